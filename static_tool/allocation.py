@@ -1,0 +1,495 @@
+"""QP thrust allocation over convex zone combinations (dissertation Ch. 4.2, Eqs. 4.1-4.13).
+
+Decision variables are the thrust components u = [Tx1, Ty1, …, TxN, TyN] (Eq. 4.1) in the
+body frame (x forward, y port) [N]. Each actuator's region is split into convex zones
+(:mod:`static_tool.regions`); every combination of one zone per actuator is a convex QP
+(Eq. 4.12), L = ∏ Z_i of them, each set up **once** as its own OSQP problem so that a new demand
+or sea state only ``update()`` s bounds and warm-starts from the last solution.
+
+Stage 1 is the dissertation's method: the power-weighted quadratic u^T W u (Eq. 4.11) with w_i
+chosen so that its optimum shares load like the DNV power law P = P_B (T/T_max)^1.5
+(:func:`power_weight`; in spoiled zones T_max carries the zone's largest loss, §4.2.4).
+Stage 2 (``refine_candidates`` > 0) takes the best combinations by DNV power and refines each
+by sequential QP on the true DNV power inside its polygons (:meth:`QpAllocator._refine`); the
+combination of least DNV power wins (Eq. 4.13 with the true power).
+
+Every answer is checked, not trusted: a feasible allocation is projected onto the balance to
+machine precision and its zone rows verified; an infeasible one is proven by a separating
+direction (see :class:`QpAllocator`). An infeasible demand is never reported as feasible.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import AllocationError
+from .regions import ThrustRegion, Zone
+from .thrust import power_kw
+
+Array = NDArray[np.float64]
+
+#: Largest zone-constraint violation accepted in a verified solution, relative to capacity.
+FEASIBILITY_TOL = 1e-6
+#: Largest balance error accepted, relative to the thrusters' total capacity (after the
+#: projection it is ~1e-16).
+BALANCE_TOL = 1e-9
+
+
+def balance_matrix(regions: Sequence[ThrustRegion]) -> Array:
+    """B with τ = B u: rows Fx, Fy, Mz = Σ(x_i·Ty_i − y_i·Tx_i), Eq. (4.8)."""
+    n = len(regions)
+    b = np.zeros((3, 2 * n))
+    for i, r in enumerate(regions):
+        b[0, 2 * i] = 1.0
+        b[1, 2 * i + 1] = 1.0
+        b[2, 2 * i] = -r.thruster.y_m
+        b[2, 2 * i + 1] = r.thruster.x_m
+    return b
+
+
+def power_weight(region: ThrustRegion, zone: Zone) -> float:
+    """QP weight w_i of one zone [kW²/N³].
+
+    With P_i = k_i T_i^1.5 and k_i = P_B / T_max^1.5, two thrusters sharing a load optimally
+    satisfy k_1 √T_1 = k_2 √T_2; a quadratic w_i T_i² reproduces that split when w_i ∝ k_i².
+    T_max uses the zone's largest loss (dissertation §4.2.4), not the loss per polygon.
+    """
+    t_max = max(region.forward_n, region.reverse_n) * zone.power_loss
+    k = region.thruster.brake_power_kw / t_max**1.5
+    return k * k
+
+
+@dataclass(frozen=True)
+class ThrusterAllocation:
+    """Allocated force of one actuator. Forces [N], angle [rad] (§3.8.2), power [kW]."""
+
+    name: str
+    tx_n: float
+    ty_n: float
+    thrust_n: float
+    angle_rad: float
+    utilisation: float
+    power_kw: float
+
+    @property
+    def angle_deg(self) -> float:
+        return math.degrees(self.angle_rad) % 360.0
+
+
+@dataclass(frozen=True)
+class AllocationResult:
+    """Outcome of one allocation.
+
+    ``demand`` is the force the thrusters must deliver, ``residual`` = delivered − demand
+    [N, N, N·m], ``balance_error`` its size relative to the demand. ``zones`` gives the zone index
+    chosen per thruster. ``solve_time_s`` is the wall time over all sub-problems tried;
+    ``unsettled`` counts zone combinations neither proven feasible nor infeasible (see
+    :class:`QpAllocator`), normally 0.
+    """
+
+    feasible: bool
+    demand: Array
+    thrusters: tuple[ThrusterAllocation, ...]
+    total_power_kw: float
+    residual: Array
+    balance_error: float
+    zones: tuple[int, ...]
+    subproblems_solved: int
+    solve_time_s: float
+    unsettled: int = 0
+
+    @property
+    def u(self) -> Array:
+        return np.array([[t.tx_n, t.ty_n] for t in self.thrusters]).ravel()
+
+
+class _SubProblem:
+    """One zone combination as a persistent OSQP problem in scaled variables x = u / s.
+
+    Rows: balance (3), then per actuator its zone's rays and chords (G t ≤ h) and equalities
+    (E t = 0).
+    """
+
+    def __init__(self, regions: Sequence[ThrustRegion], combo: tuple[int, ...], bal_scaled: Array, scale: Array,
+                 settings: dict[str, object]) -> None:
+        self.combo = combo
+        n = len(regions)
+        blocks = [bal_scaled * scale[None, :]]
+        self.zone_rows: list[tuple[int, int, Zone]] = []  # (thruster, first row, zone)
+        g_rows, h_rows, owners = [], [], []
+        row = 3
+        for i, z in enumerate(rg.zones[k] for rg, k in zip(regions, combo)):
+            g = np.vstack([z.G, z.E])
+            blk = np.zeros((len(g), 2 * n))
+            blk[:, 2 * i: 2 * i + 2] = g  # G t ≤ h with t = s x  ⇔  G x ≤ h / s
+            blocks.append(blk)
+            self.zone_rows.append((i, row, z))
+            row += len(g)
+            g_rows.append(blk[: len(z.G)])
+            h_rows.append(z.h_unit)
+            owners += [i] * len(z.G)
+        a = np.vstack(blocks)
+        self.lower = np.full(a.shape[0], -np.inf)
+        self.upper = np.zeros(a.shape[0])
+        for _, first, z in self.zone_rows:
+            self.lower[first + len(z.G): first + len(z.G) + len(z.E)] = 0.0
+        self.g_all = np.vstack(g_rows)
+        self.h_all = np.concatenate(h_rows)
+        self.row_owner = np.array(owners, dtype=int)
+        weights = np.array([power_weight(r, r.zones[k]) for r, k in zip(regions, combo)])
+        w = np.repeat(weights, 2) * scale**2
+        self.p_nominal = w / np.max(w)
+        self.solver = osqp.OSQP()
+        self.solver.setup(sp.diags(self.p_nominal).tocsc(), np.zeros(2 * n), sp.csc_matrix(a), self.lower,
+                          self.upper, **settings)
+
+    def set_bounds(self, b_scaled: Array, ventilation: Array, scale: Array) -> None:
+        lo, up = self.lower, self.upper
+        lo[:3] = up[:3] = b_scaled
+        for i, first, z in self.zone_rows:
+            up[first: first + len(z.G)] = z.h(float(ventilation[i])) / scale[2 * i]
+        self.solver.update(l=lo, u=up)
+
+    def solve(self) -> tuple[int, Array | None, Array | None]:
+        """(OSQP status value, x if solved, separating direction in scaled τ-space if infeasible)."""
+        res = self.solver.solve(raise_error=False)
+        status = int(res.info.status_val)
+        if status in (1, 2):  # solved, solved inaccurate
+            return status, np.asarray(res.x, dtype=float), None
+        if status in (3, 4):  # primal infeasible (inaccurate): y certifies it, −y_balance separates
+            return status, None, -np.asarray(res.prim_inf_cert[:3], dtype=float)
+        return status, None, None
+
+
+class QpAllocator:
+    """Power-minimising thrust allocation over the convex zone combinations of ``regions``.
+
+    Both answers are checked, not trusted. *Feasible*: the OSQP solution is projected exactly
+    onto the balance and every zone row is verified. *Infeasible*: a direction c in force space
+    with c·τ > max over the attainable set of c·τ' is exhibited, the maximum taken exactly over
+    the zone polygons' vertices (the support function). Directions come from OSQP's primal
+    infeasibility certificates and are kept, so a sweep of similar demands rejects most
+    infeasible zone combinations without solving them. A combination that neither check settles
+    is re-solved with strict tolerances; if it still is not settled it counts as infeasible and
+    is reported in :attr:`AllocationResult.unsettled`.
+
+    Parameters
+    ----------
+    regions
+        One :class:`ThrustRegion` per actuator, in the vessel's order, all of one failure case.
+    eps
+        OSQP absolute/relative tolerance on the scaled problem.
+    """
+
+    MAX_CUTS = 48
+    #: Smallest thrust used in the re-weighting, as a fraction of capacity (avoids w → ∞ at 0).
+    REFINE_FLOOR = 0.005
+
+    def __init__(self, regions: Sequence[ThrustRegion], *, eps: float = 1e-5, max_iter: int = 2000,
+                 refine_steps: int = 6, refine_candidates: int = 3) -> None:
+        if not regions:
+            raise AllocationError("no thrusters to allocate")
+        self.regions = tuple(regions)
+        self.n = len(regions)
+        self.bal = balance_matrix(self.regions)
+        cap = np.array([max(r.forward_n, r.reverse_n) for r in self.regions])
+        self.scale = np.repeat(cap, 2)
+        lever = max(1.0, max(math.hypot(r.thruster.x_m, r.thruster.y_m) for r in self.regions))
+        self.row_scale = np.array([cap.sum(), cap.sum(), cap.sum() * lever])
+        self.bal_scaled = self.bal / self.row_scale[:, None]
+        self.settings = dict(verbose=False, polishing=True, eps_abs=eps, eps_rel=eps, max_iter=max_iter,
+                             eps_prim_inf=1e-3, eps_dual_inf=1e-6, warm_starting=True, adaptive_rho=True)
+        self.strict = dict(eps_abs=1e-8, eps_rel=1e-8, eps_prim_inf=1e-7, max_iter=max_iter)
+        combos = list(itertools.product(*(range(len(r.zones)) for r in self.regions)))
+        self.combos = np.array(combos, dtype=int).reshape(len(combos), self.n)
+        self.subproblems = [_SubProblem(self.regions, c, self.bal_scaled, self.scale, self.settings) for c in combos]
+        self.refine_steps = refine_steps
+        self.refine_candidates = refine_candidates
+        self._last_feasible = 0
+        self._cuts = np.zeros((0, 3))
+        self._brake_kw = np.array([r.thruster.brake_power_kw for r in self.regions])
+        self._prepare_capacity()
+        # every zone's vertices mapped into scaled force space, stacked zone after zone, and a
+        # 0/1 matrix that sums one zone per thruster into each combination's support
+        mapped, starts, owner = [], [], []
+        for i, r in enumerate(self.regions):
+            for z in r.zones:
+                starts.append(sum(len(m) for m in mapped))
+                mapped.append((self.bal_scaled[:, 2 * i: 2 * i + 2] @ z.vertices.T).T)
+                owner.append(i)
+        self._vertex_stack = np.vstack(mapped)
+        self._vertex_starts = np.array(starts)
+        self._zone_owner = np.array(owner)
+        first_zone = np.cumsum([0] + [len(r.zones) for r in self.regions])[:-1]
+        self._zone_select = np.zeros((len(owner), len(combos)))
+        for col, combo in enumerate(combos):
+            self._zone_select[first_zone + np.array(combo), col] = 1.0
+        # free coordinates per thruster for the balance projection: u = basis · y
+        cols = []
+        eye = np.eye(2 * self.n)
+        for i, r in enumerate(self.regions):
+            if r.dead:
+                continue
+            if r.thruster.rotates or (r.thruster.type == "shaft" and r.thruster.rudder != "none"):
+                cols += [eye[:, 2 * i], eye[:, 2 * i + 1]]
+            else:
+                e = np.zeros(2 * self.n)
+                e[2 * i: 2 * i + 2] = r.segment_axis
+                cols.append(e)
+        basis = np.stack(cols, axis=1) if cols else np.zeros((2 * self.n, 0))
+        self._clean = basis @ basis.T
+        # least-change (capacity-weighted) correction onto the balance: u += P (τ − B u)
+        m = self.bal @ basis
+        wts = (basis.T @ self.scale) ** 2
+        self._project = basis @ (wts[:, None] * m.T) @ np.linalg.pinv((m * wts[None, :]) @ m.T)
+
+    @property
+    def n_subproblems(self) -> int:
+        return len(self.subproblems)
+
+    def support(self, directions: Array, ventilation: Array) -> Array:
+        """Support function of every zone combination's attainable force set, (k, L).
+
+        ``directions`` (k, 3) are in the scaled force space τ / row_scale.
+        """
+        dots = directions @ self._vertex_stack.T
+        per_zone = np.maximum.reduceat(dots, self._vertex_starts, axis=1)
+        return (per_zone * ventilation[self._zone_owner][None, :]) @ self._zone_select
+
+    def _separated(self, directions: Array, b_scaled: Array, ventilation: Array) -> Array:
+        """(k, L) mask: direction k proves combination l cannot deliver ``b_scaled``."""
+        if len(directions) == 0:
+            return np.zeros((0, len(self.subproblems)), dtype=bool)
+        margin = 1e-9 * np.linalg.norm(directions, axis=1)
+        return (directions @ b_scaled)[:, None] > self.support(directions, ventilation) + margin[:, None]
+
+    def _remember(self, direction: Array) -> None:
+        unit = direction / np.linalg.norm(direction)
+        if len(self._cuts) and np.max(self._cuts @ unit) > 1.0 - 1e-9:
+            return
+        self._cuts = np.vstack([unit[None, :], self._cuts])[: self.MAX_CUTS]
+
+    def _verify(self, sub: _SubProblem, x: Array, demand: Array, ventilation: Array) -> Array | None:
+        """Project the solution onto the balance exactly and check every zone row."""
+        # dead thrusters exactly zero, tunnels and shaft lines exactly on their axis
+        u = self._clean @ (x * self.scale)
+        u = u + self._project @ (demand - self.bal @ u)
+        slack = sub.g_all @ u - sub.h_all * ventilation[sub.row_owner]
+        if slack.size and np.max(slack / self.scale[2 * sub.row_owner]) > FEASIBILITY_TOL:
+            return None
+        if np.max(np.abs(self.bal @ u - demand) / self.row_scale) > BALANCE_TOL:
+            return None
+        return u
+
+    def _prepare_capacity(self) -> None:
+        """Tables for :meth:`power`: each actuator's exact capacity in a vectorisable form."""
+        grid_n = 36001
+        self._grid_step = 2.0 * math.pi / (grid_n - 1)
+        grid = np.linspace(0.0, 2.0 * math.pi, grid_n)
+        self._rot = np.array([r.thruster.rotates and not r.dead for r in self.regions])
+        self._fan = [i for i, r in enumerate(self.regions)
+                     if not r.dead and r.thruster.type == "shaft" and r.thruster.rudder != "none"]
+        # rotating units: the continuous loss tabulated, forbidden sectors masked exactly
+        self._loss_table = np.array([r.forward_n * r.loss_factor(grid) if rot else np.zeros(grid_n)
+                                     for r, rot in zip(self.regions, self._rot)])
+        k = max([len(r.sectors) for r in self.regions] + [1])
+        self._sector_centre = np.zeros((self.n, k))
+        self._sector_half = np.full((self.n, k), -1.0)
+        for i, r in enumerate(self.regions):
+            for j, sec in enumerate(r.sectors):
+                self._sector_centre[i, j] = sec.centre_rad
+                self._sector_half[i, j] = sec.half_width_rad - 1e-9
+        # tunnels and shaft lines: capacity along +axis and −axis
+        self._axis = np.array([r.segment_axis for r in self.regions])
+        axis_angle = np.arctan2(self._axis[:, 1], self._axis[:, 0])
+        self._seg_cap = np.array([[float(r.capacity_n(a)), float(r.capacity_n(a + math.pi))]
+                                  for r, a in zip(self.regions, axis_angle)])
+
+    def _continuous_capacity(self, theta: Array) -> Array:
+        """Rotating units' capacity at ``theta`` [rad] from the loss table, sectors not masked."""
+        pos = np.mod(theta, 2.0 * math.pi) / self._grid_step
+        i0 = np.minimum(pos.astype(int), self._loss_table.shape[1] - 2)
+        w = pos - i0
+        rows = np.arange(self.n)
+        return self._loss_table[rows, i0] * (1.0 - w) + self._loss_table[rows, i0 + 1] * w
+
+    def capacity(self, u: Array) -> Array:
+        """Exact available thrust of each actuator in the direction of its force in ``u`` [N]
+        (unit ventilation); for a rotating unit the continuous loss is read from a 0.01° table."""
+        t = u.reshape(self.n, 2)
+        theta = np.mod(np.arctan2(t[:, 1], t[:, 0]), 2.0 * math.pi)
+        rot_cap = self._continuous_capacity(theta)
+        off = np.abs(np.mod(theta[:, None] - self._sector_centre + math.pi, 2.0 * math.pi) - math.pi)
+        rot_cap = np.where(np.any(off < self._sector_half, axis=1), 0.0, rot_cap)
+        along = np.einsum("ij,ij->i", t, self._axis)
+        seg_cap = np.where(along >= 0.0, self._seg_cap[:, 0], self._seg_cap[:, 1])
+        cap = np.where(self._rot, rot_cap, seg_cap)
+        for i in self._fan:
+            cap[i] = float(self.regions[i].capacity_n(theta[i]))
+        return cap
+
+    def power(self, u: Array, ventilation: Array) -> tuple[Array, Array]:
+        """(utilisation, power [kW]) per thruster of allocation ``u`` with exact capacities."""
+        t = u.reshape(self.n, 2)
+        mag = np.hypot(t[:, 0], t[:, 1])
+        cap = self.capacity(u) * ventilation
+        with np.errstate(divide="ignore", invalid="ignore"):
+            util = np.where(mag == 0.0, 0.0, np.where(cap > 0.0, mag / cap, np.inf))
+        return util, power_kw(self._brake_kw, util)
+
+    def _power_gradient(self, u: Array, vent: Array) -> tuple[Array, Array]:
+        """(k_i = P_B / T_avail^1.5, dP/du (2N,)) of the DNV power at ``u``.
+
+        P_i = P_B (|t_i| / c_i(θ_i))^1.5: a radial part, and a tangential part where the
+        available thrust c_i changes with the angle (spoiled zones).
+        """
+        t = u.reshape(self.n, 2)
+        floor = self.REFINE_FLOOR * self.scale[::2]
+        mag = np.maximum(np.hypot(t[:, 0], t[:, 1]), floor)
+        theta = np.arctan2(t[:, 1], t[:, 0])
+        c = np.maximum(self.capacity(u) * vent, floor)
+        k = self._brake_kw / c**1.5
+        # dc/dθ of the continuous loss only: a forbidden-sector edge is a constraint, not a slope
+        h = 1e-4
+        dc = (self._continuous_capacity(theta + h) - self._continuous_capacity(theta - h)) * vent / (2 * h)
+        dc = np.where(self._rot, dc, 0.0)  # tunnels and shaft lines do not turn
+        radial = 1.5 * k * np.sqrt(mag)
+        tangential = -1.5 * k * mag**0.5 * dc / c
+        e_r = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        e_t = np.stack([-np.sin(theta), np.cos(theta)], axis=1)
+        return k, (radial[:, None] * e_r + tangential[:, None] * e_t).ravel()
+
+    def _refine(self, k: int, u: Array, power: float, tau: Array, vent: Array) -> tuple[Array, float, int]:
+        """Sequential QP on the DNV power inside one zone combination.
+
+        Each step replaces the quadratic by one that matches the DNV power's gradient at the
+        current point: curvature w_i = 0.75·k_i/√|t_i| (so w_i|t_i|² is tangent radially to
+        k_i|t_i|^1.5) plus a linear term for the rest of the gradient (the tangential part in
+        spoiled zones). A step is followed by backtracking on the true power: the zone polygons
+        are convex and the balance linear, so every point between two verified allocations is
+        one too. A fixed point is a KKT point of least DNV power over the zone polygons.
+        Returns the best allocation seen, its power and the number of solves.
+        """
+        sub = self.subproblems[k]
+        best_u, best_p, solves = u, power, 0
+        for _ in range(self.refine_steps):
+            t = best_u.reshape(self.n, 2)
+            mag = np.maximum(np.hypot(t[:, 0], t[:, 1]), self.REFINE_FLOOR * self.scale[::2])
+            k_coef, grad = self._power_gradient(best_u, vent)
+            w = np.repeat(0.75 * k_coef / np.sqrt(mag), 2)
+            q = grad - 2.0 * w * best_u
+            norm = float(np.max(w * self.scale**2))
+            # OSQP minimises ½xᵀPx + qᵀx; in x = u / s the model is w s² x² + (q s)·x
+            sub.solver.update(Px=2.0 * w * self.scale**2 / norm, q=q * self.scale / norm)
+            _, x, _ = sub.solve()
+            solves += 1
+            cand = None if x is None else self._verify(sub, x, tau, vent)
+            if cand is None:
+                break
+            step, p = 1.0, float(np.sum(self.power(cand, vent)[1]))
+            while p >= best_p and step > 1.0 / 32.0:
+                step *= 0.5
+                p = float(np.sum(self.power(best_u + step * (cand - best_u), vent)[1]))
+            if p >= best_p * (1.0 - 1e-7):
+                break
+            best_u, best_p = best_u + step * (cand - best_u), p
+        sub.solver.update(Px=sub.p_nominal, q=np.zeros(2 * self.n))
+        return best_u, best_p, solves
+
+    def _settle(self, k: int, b_scaled: Array, tau: Array, vent: Array) -> tuple[Array | None, bool, int]:
+        """Solve combination ``k``: (verified allocation or None, settled?, solves used)."""
+        sub = self.subproblems[k]
+        sub.set_bounds(b_scaled, vent, self.scale)
+        status, x, cert = sub.solve()
+        solves = 1
+        for attempt in range(2):
+            if x is not None:
+                u = self._verify(sub, x, tau, vent)
+                if u is not None:
+                    return u, True, solves
+            if cert is not None and np.linalg.norm(cert) > 0:
+                if self._separated(cert[None, :] / np.linalg.norm(cert), b_scaled, vent)[0, k]:
+                    self._remember(cert)
+                    return None, True, solves
+            if attempt == 0:
+                sub.solver.update_settings(**self.strict)
+                status, x, cert = sub.solve()
+                sub.solver.update_settings(**{key: self.settings[key] for key in self.strict})
+                solves += 1
+        return None, False, solves
+
+    def allocate(self, demand: ArrayLike, ventilation: ArrayLike | None = None, *,
+                 feasibility_only: bool = False) -> AllocationResult:
+        """Allocate ``demand`` = (Fx [N], Fy [N], Mz [N·m]) the thrusters must deliver.
+
+        ``ventilation`` scales each actuator's region (β_vent, default 1). With
+        ``feasibility_only`` the search stops at the first verified feasible zone combination
+        (DP-number stepping needs no optimum); otherwise every combination that is not proven
+        infeasible is solved and the one of least DNV power is returned.
+        """
+        t0 = time.perf_counter()
+        tau = np.asarray(demand, dtype=float).reshape(3)
+        vent = np.ones(self.n) if ventilation is None else np.asarray(ventilation, dtype=float).reshape(self.n)
+        if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(vent))):
+            raise AllocationError(f"demand {tau.tolist()} or ventilation {vent.tolist()} is not finite")
+        b_scaled = tau / self.row_scale
+        rejected = self._separated(self._cuts, b_scaled, vent).any(axis=0)
+        order = [k for k in range(len(self.subproblems)) if not rejected[k]]
+        if feasibility_only and self._last_feasible in order:
+            order.remove(self._last_feasible)
+            order.insert(0, self._last_feasible)
+        best: tuple[float, Array, int] | None = None
+        candidates: list[tuple[float, Array, int]] = []
+        solves = 0
+        unsettled = 0
+        n_cuts = len(self._cuts)
+        for k in order:
+            if len(self._cuts) > n_cuts:  # a cut found a moment ago may reject the rest too
+                rejected |= self._separated(self._cuts[:1], b_scaled, vent)[0]
+                n_cuts = len(self._cuts)
+                if rejected[k]:
+                    continue
+            u, settled, used = self._settle(k, b_scaled, tau, vent)
+            solves += used
+            unsettled += not settled
+            if u is None:
+                continue
+            if feasibility_only:
+                best = (math.nan, u, k)
+                break
+            candidates.append((float(np.sum(self.power(u, vent)[1])), u, k))
+        if candidates:
+            candidates.sort(key=lambda c: c[0])
+            for total, u, k in candidates[: self.refine_candidates]:
+                u, total, used = self._refine(k, u, total, tau, vent)
+                solves += used
+                if best is None or total < best[0]:
+                    best = (total, u, k)
+        elapsed = time.perf_counter() - t0
+        if best is None:
+            return self._result(False, tau, np.zeros(2 * self.n), vent, (), solves, unsettled, elapsed)
+        self._last_feasible = best[2]
+        return self._result(True, tau, best[1], vent, self.subproblems[best[2]].combo, solves, unsettled, elapsed)
+
+    def _result(self, feasible: bool, tau: Array, u: Array, vent: Array, combo: tuple[int, ...], solved: int,
+                unsettled: int, elapsed: float) -> AllocationResult:
+        util, pw = self.power(u, vent)
+        rows = []
+        for i, r in enumerate(self.regions):
+            tx, ty = float(u[2 * i]), float(u[2 * i + 1])
+            rows.append(ThrusterAllocation(r.thruster.name, tx, ty, math.hypot(tx, ty), math.atan2(ty, tx),
+                                           float(util[i]), float(pw[i])))
+        residual = self.bal @ u - tau
+        denom = max(float(np.linalg.norm(tau / self.row_scale)), 1e-12)
+        return AllocationResult(feasible, tau, tuple(rows), float(np.sum(pw)) if feasible else math.nan, residual,
+                                float(np.linalg.norm(residual / self.row_scale)) / denom if feasible else math.inf,
+                                combo, solved, elapsed, unsettled)

@@ -1,0 +1,371 @@
+"""DP capability sweeps: DNV-ST-0111 Levels 1, 2 and 2-site, intact and failure cases.
+
+For each environment direction (from, clockwise from the bow) the environmental load, factored
+by the DNV dynamic allowance (1.25, §3.2.2) and a separate user dynamic factor f_dyn, must be
+balanced by the thrusters (allocation: :mod:`static_tool.allocation`).
+
+Level 1/2: DP numbers 1, 2, … 11 are tried in turn; the DP number held is the last before the
+first failure (§2.2.2). ``fraction`` is the continuous capability: the largest DP number, with
+Table 2-1 interpolated between rows, that still holds (its integer part is the DP number).
+Level 2-site: ``fraction`` is the largest factor on the site's wind speed, current speed and Hs
+(Tp kept) that still holds, so ≥ 1 means the site is held.
+
+All computation is at full scale; results are reported at the vessel file's own scale.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import dnv_tables as T
+from .allocation import AllocationResult, QpAllocator, ThrusterAllocation
+from .environment import Site, dp_environment
+from .errors import InputError
+from .loads import CoefficientTable, Environment, LoadBreakdown, LoadModel, WaveDriftTable
+from .regions import DEFAULT_TOLERANCE, ThrustRegion, build_regions
+from .thrust import ventilation_factor
+from .vessel import Vessel
+
+Array = NDArray[np.float64]
+LEVELS = ("1", "2", "2-site")
+DEFAULT_DIRECTIONS_DEG = tuple(float(d) for d in range(0, 360, 10))
+
+
+@dataclass(frozen=True)
+class CapabilityOptions:
+    """What to compute.
+
+    Parameters
+    ----------
+    level
+        ``"1"`` (DNV formulas only), ``"2"`` (the vessel file's Level 2 tables replace the
+        formulas they cover), ``"2-site"`` (Level 2 models in the ``site`` environment).
+    dnv_allowance
+        Multiply environmental loads by the DNV dynamic allowance 1.25 (§3.2.2).
+    f_dyn
+        A further user dynamic factor on the environmental loads (e.g. from Level 3 runs).
+    failure
+        ``intact``, ``worst`` (intact + worst case), ``all`` (intact, every single thruster,
+        every failure group, worst) or the name of one thruster or failure group.
+    power_dp_number
+        DP number of the power-utilisation polar (Level 1/2).
+    """
+
+    level: str = "1"
+    site: Site | None = None
+    dnv_allowance: bool = True
+    f_dyn: float = 1.0
+    directions_deg: tuple[float, ...] = DEFAULT_DIRECTIONS_DEG
+    failure: str = "intact"
+    power_dp_number: int = 6
+    fraction_resolution: float = 0.01
+    max_site_factor: float = 4.0
+    polygon_tolerance: float = DEFAULT_TOLERANCE
+
+    def __post_init__(self) -> None:
+        if self.level not in LEVELS:
+            raise InputError("argument", "level", self.level, f"must be one of {', '.join(LEVELS)}")
+        if self.level == "2-site" and self.site is None:
+            raise InputError("argument", "site", None, "level 2-site needs a site file")
+        if not (math.isfinite(self.f_dyn) and self.f_dyn > 0):
+            raise InputError("argument", "f_dyn", self.f_dyn, "must be a finite number > 0")
+        if not 0 <= self.power_dp_number <= 11:
+            raise InputError("argument", "power_dp_number", self.power_dp_number, "must be 0..11")
+
+    @property
+    def load_factor(self) -> float:
+        """Total factor on the environmental loads."""
+        return (T.DNV_DYNAMIC_ALLOWANCE if self.dnv_allowance else 1.0) * self.f_dyn
+
+
+@dataclass(frozen=True)
+class DirectionResult:
+    """Capability in one environment direction. Loads and allocation at the vessel's scale.
+
+    ``environment`` is the decisive condition (the highest DP number held, or the site),
+    full scale; ``loads`` are its unfactored loads and ``allocation`` its allocation.
+    """
+
+    direction_deg: float
+    dp_number: int | None
+    fraction: float
+    limiting_wind_m_s: float
+    holds: bool
+    environment: Environment
+    loads: LoadBreakdown
+    allocation: AllocationResult
+    limiting_case: str = ""
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """One intact or failure case over all directions."""
+
+    name: str
+    dead: tuple[str, ...]
+    directions: tuple[DirectionResult, ...]
+    power_utilisation: Array
+    power_allocations: tuple[AllocationResult, ...]
+    approximation_error: float
+    subproblems: int
+
+    @property
+    def directions_deg(self) -> Array:
+        return np.array([d.direction_deg for d in self.directions])
+
+    @property
+    def dp_numbers(self) -> Array:
+        return np.array([-1 if d.dp_number is None else d.dp_number for d in self.directions])
+
+    @property
+    def fractions(self) -> Array:
+        return np.array([d.fraction for d in self.directions])
+
+    @property
+    def limiting_wind_m_s(self) -> Array:
+        return np.array([d.limiting_wind_m_s for d in self.directions])
+
+
+@dataclass(frozen=True)
+class CapabilityResult:
+    """The result of one capability run."""
+
+    vessel: Vessel
+    options: CapabilityOptions
+    cases: dict[str, CaseResult]
+    notation: tuple[int | None, int | None, int | None, int | None] | None
+    load_models: dict[str, str]
+    elapsed_s: float = 0.0
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def notation_text(self) -> str:
+        if self.notation is None:
+            return "n/a (DP capability notation is defined for Level 1)"
+        parts = ["NA" if v is None else str(v) for v in self.notation]
+        return f"DP capability-L1({', '.join(parts)})"
+
+
+# --------------------------------------------------------------------------------------------
+
+
+def load_model_for(vessel_full: Vessel, level: str) -> LoadModel:
+    """The load model of ``level``: Level 1 formulas, with the vessel's tables from Level 2 on."""
+    if level == "1":
+        return LoadModel(vessel_full.hull)
+    l2 = vessel_full.level2
+    return LoadModel(
+        vessel_full.hull,
+        wind_table=CoefficientTable.from_csv(l2.wind) if l2.wind else None,
+        current_table=CoefficientTable.from_csv(l2.current) if l2.current else None,
+        wave_table=WaveDriftTable.from_csv(l2.waves) if l2.waves else None,
+    )
+
+
+def failure_cases(vessel: Vessel, failure: str) -> list[tuple[str, frozenset[int]]]:
+    """(name, dead thruster indices) of every failure case that ``failure`` asks for.
+
+    ``worst`` needs all the cases the worst case is taken over: the failure groups if the
+    vessel defines any (DNV §2.4.7), else each single thruster.
+    """
+    singles = [(t.name, frozenset({i})) for i, t in enumerate(vessel.thrusters)]
+    groups = [(g.name, frozenset(vessel.thruster_index(n) for n in g.thrusters)) for g in vessel.failure_groups]
+    if failure == "intact":
+        return []
+    if failure == "worst":
+        return groups or singles
+    if failure == "all":
+        names = {n for n, _ in singles}
+        return singles + [(n if n not in names else f"group {n}", d) for n, d in groups]
+    for name, dead in singles + groups:
+        if name == failure:
+            return [(name, dead)]
+    have = ", ".join([n for n, _ in singles] + [n for n, _ in groups])
+    raise InputError("argument", "failure", failure, f"not intact/worst/all nor a thruster or failure group ({have})")
+
+
+class CaseEvaluator:
+    """Feasibility and allocation of one failure case at any environment and direction."""
+
+    def __init__(self, vessel_full: Vessel, dead: frozenset[int], options: CapabilityOptions, loads: LoadModel):
+        self.vessel = vessel_full
+        self.options = options
+        self.load_model = loads
+        level = 1 if options.level == "1" else 2
+        self.regions: tuple[ThrustRegion, ...] = build_regions(vessel_full, dead, level=level,
+                                                               tolerance=options.polygon_tolerance)
+        self.allocator = QpAllocator(self.regions)
+
+    def demand(self, env: Environment, beta_rad: float) -> tuple[Array, Array, LoadBreakdown]:
+        """(thrust demand [N, N, N·m], ventilation factor per thruster, unfactored loads)."""
+        loads = self.load_model.loads(env, beta_rad)
+        tau = -self.options.load_factor * loads.total
+        wave_dir = beta_rad + env.waves_offset_rad
+        vent = np.array([float(ventilation_factor(t, self.vessel.hull, env.hs_m, env.tp_s, wave_dir))
+                         for t in self.vessel.thrusters])
+        return tau, vent, loads
+
+    def holds(self, env: Environment, beta_rad: float) -> bool:
+        tau, vent, _ = self.demand(env, beta_rad)
+        return self.allocator.allocate(tau, vent, feasibility_only=True).feasible
+
+    def allocate(self, env: Environment, beta_rad: float) -> tuple[AllocationResult, LoadBreakdown]:
+        tau, vent, loads = self.demand(env, beta_rad)
+        return self.allocator.allocate(tau, vent), loads
+
+
+def _bisect(holds: Callable[[float], bool], lo: float, hi: float, resolution: float) -> float:
+    """Largest x in [lo, hi] with ``holds(x)``, given ``holds(lo)`` and not ``holds(hi)``."""
+    while hi - lo > resolution:
+        mid = 0.5 * (lo + hi)
+        if holds(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def _scale_allocation(res: AllocationResult, vessel: Vessel) -> AllocationResult:
+    """An allocation computed at full scale, expressed at ``vessel``'s own scale."""
+    if vessel.scale == 1.0:
+        return res
+    f, lam, p = vessel.force_scale, vessel.scale, vessel.power_scale
+    moment = np.array([f, f, f * lam])
+    rows = tuple(replace(t, tx_n=t.tx_n / f, ty_n=t.ty_n / f, thrust_n=t.thrust_n / f, power_kw=t.power_kw / p)
+                 for t in res.thrusters)
+    return replace(res, demand=res.demand / moment, thrusters=rows, total_power_kw=res.total_power_kw / p,
+                   residual=res.residual / moment)
+
+
+def _scale_loads(loads: LoadBreakdown, vessel: Vessel) -> LoadBreakdown:
+    if vessel.scale == 1.0:
+        return loads
+    m = np.array([vessel.force_scale, vessel.force_scale, vessel.force_scale * vessel.scale])
+    return LoadBreakdown(loads.wind / m, loads.current / m, loads.waves / m)
+
+
+def _sweep_case(name: str, dead_names: tuple[str, ...], ev: CaseEvaluator, vessel: Vessel,
+                options: CapabilityOptions) -> CaseResult:
+    results = []
+    power_util = []
+    power_allocs = []
+    brake_total = sum(t.brake_power_kw for t in ev.vessel.thrusters)
+    for d_deg in options.directions_deg:
+        beta = math.radians(d_deg)
+        if options.level == "2-site":
+            assert options.site is not None
+            site = options.site
+
+            def site_holds(x: float) -> bool:
+                return ev.holds(site.environment(vessel.scale, x), beta)
+
+            holds = site_holds(1.0)
+            if site_holds(options.max_site_factor):
+                frac = options.max_site_factor
+            elif holds:
+                frac = _bisect(site_holds, 1.0, options.max_site_factor, options.fraction_resolution)
+            else:
+                frac = _bisect(site_holds, 0.0, 1.0, options.fraction_resolution)
+            env = site.environment(vessel.scale, 1.0 if holds else frac)
+            dp: int | None = None
+            wind = env.wind_speed_m_s / vessel.speed_scale
+            power_env = site.environment(vessel.scale, 1.0)
+        else:
+            dp = 0
+            for k in range(1, 12):
+                if not ev.holds(dp_environment(k), beta):
+                    break
+                dp = k
+            frac = 11.0 if dp == 11 else _bisect(lambda s: ev.holds(dp_environment(s), beta), float(dp),
+                                                   float(dp + 1), options.fraction_resolution)
+            env = dp_environment(dp)
+            holds = dp >= 1
+            wind = float(T.WIND_SPEED_M_S[dp]) / vessel.speed_scale
+            power_env = dp_environment(options.power_dp_number)
+        alloc, loads = ev.allocate(env, beta)
+        results.append(DirectionResult(d_deg, dp, float(frac), wind, bool(holds), env,
+                                       _scale_loads(loads, vessel), _scale_allocation(alloc, vessel), name))
+        p_alloc, _ = ev.allocate(power_env, beta)
+        power_util.append(p_alloc.total_power_kw / brake_total if p_alloc.feasible else math.nan)
+        power_allocs.append(_scale_allocation(p_alloc, vessel))
+    return CaseResult(name, dead_names, tuple(results), np.array(power_util), tuple(power_allocs),
+                      max(r.approximation_error for r in ev.regions), ev.allocator.n_subproblems)
+
+
+def _worst_of(cases: list[CaseResult], name: str = "worst") -> CaseResult:
+    """Per-direction minimum over ``cases`` (by fraction, which orders DP number too)."""
+    dirs = []
+    power = []
+    allocs = []
+    for k in range(len(cases[0].directions)):
+        c = min(cases, key=lambda cr: cr.directions[k].fraction)
+        dirs.append(c.directions[k])
+        pw = [cr.power_utilisation[k] for cr in cases]
+        power.append(math.nan if any(math.isnan(p) for p in pw) else max(pw))
+        allocs.append(max(cases, key=lambda cr: np.nan_to_num(cr.power_utilisation[k], nan=np.inf)).power_allocations[k])
+    dead = tuple(sorted({n for c in cases for n in c.dead}))
+    return CaseResult(name, dead, tuple(dirs), np.array(power), tuple(allocs),
+                      max(c.approximation_error for c in cases), max(c.subproblems for c in cases))
+
+
+def _notation(intact: CaseResult, worst: CaseResult | None) -> tuple[int | None, int | None, int | None, int | None]:
+    def pair(case: CaseResult) -> tuple[int, int]:
+        d = case.directions_deg % 360.0
+        bow = (d >= 330.0) | (d <= 30.0)
+        dp = case.dp_numbers
+        return int(dp[bow].min()) if bow.any() else int(dp.min()), int(dp.min())
+
+    a, b = pair(intact)
+    if worst is None:
+        return a, b, None, None
+    c, d = pair(worst)
+    return a, b, c, d
+
+
+def capability(vessel: Vessel, options: CapabilityOptions = CapabilityOptions()) -> CapabilityResult:
+    """Run a capability sweep of ``vessel`` (at its own scale) as ``options`` say."""
+    t0 = time.perf_counter()
+    full = vessel.full_scale()
+    loads = load_model_for(full, options.level)
+    intact_ev = CaseEvaluator(full, frozenset(), options, loads)
+    cases = {"intact": _sweep_case("intact", (), intact_ev, vessel, options)}
+    failed = []
+    for name, dead in failure_cases(full, options.failure):
+        ev = CaseEvaluator(full, dead, options, loads)
+        dead_names = tuple(full.thrusters[i].name for i in sorted(dead))
+        failed.append(_sweep_case(name, dead_names, ev, vessel, options))
+    worst = None
+    if options.failure in ("worst", "all"):
+        pool = failed
+        if options.failure == "all":
+            group_names = {g.name for g in full.failure_groups}
+            pool = [c for c in failed if c.name in group_names or c.name.removeprefix("group ") in group_names] or failed
+        worst = _worst_of(pool)
+    if options.failure != "worst":
+        cases.update({c.name: c for c in failed})
+    if worst is not None:
+        cases["worst"] = worst
+    notation = _notation(cases["intact"], worst) if options.level == "1" else None
+    return CapabilityResult(vessel, options, cases, notation, loads.description, time.perf_counter() - t0)
+
+
+def allocate_demand(vessel: Vessel, demand: Array, *, dead: frozenset[int] = frozenset(), level: str = "1",
+                    ventilation: Array | None = None, tolerance: float = DEFAULT_TOLERANCE) -> AllocationResult:
+    """One allocation of ``demand`` (Fx [N], Fy [N], Mz [N·m]) at the vessel's own scale."""
+    full = vessel.full_scale()
+    regions = build_regions(full, dead, level=1 if level == "1" else 2, tolerance=tolerance)
+    m = np.array([vessel.force_scale, vessel.force_scale, vessel.force_scale * vessel.scale])
+    res = QpAllocator(regions).allocate(np.asarray(demand, dtype=float) * m, ventilation)
+    return _scale_allocation(res, vessel)
+
+
+__all__ = [
+    "CapabilityOptions", "CapabilityResult", "CaseResult", "DirectionResult", "ThrusterAllocation",
+    "capability", "allocate_demand", "failure_cases", "load_model_for", "CaseEvaluator",
+]

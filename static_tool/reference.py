@@ -1,0 +1,259 @@
+"""Exact nonlinear reference allocation, to measure what the QP's simplifications cost.
+
+Same allocation problem as :mod:`static_tool.allocation` without its approximations: regions
+are the *true* ones (circular arcs and the exact DNV loss curves, the rudder's parabola) and
+power is the DNV law P_i = P_B,i·ρ_i^1.5 with ρ_i the thrust utilisation. It is written in the
+actuators' own coordinates, as dissertation §4.3.1 does for its NSGA-II reference:
+
+* rotating unit: utilisation ρ ∈ [0, 1] and thrust angle θ within one allowed arc (arcs are
+  what remains of the circle after the forbidden sectors; no convex split is needed),
+  t = ρ·T_avail(θ)·(cos θ, sin θ);
+* tunnel / shaft line: signed utilisation ρ ∈ [−1, 1] along its axis;
+* shaft line with rudder: ρ ∈ [0, 1] and rudder angle α ahead, or ρ ∈ [−1, 0] astern.
+
+The objective Σ P_B,i ρ_i^1.5 and the box bounds are exact; only the balance (3 equations) is
+nonlinear. Every arc/mode combination is solved by SLSQP with analytic gradients from the QP's
+solution and from seeded random starts; the least power found wins. Tens of ms per demand:
+for tests and benchmarks, not for sweeps.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import minimize
+
+from .allocation import AllocationResult, balance_matrix
+from .interactions import TWO_PI
+from .regions import ThrustRegion, allowed_arcs
+from .thrust import RUDDER_FORMULA_MAX_DEG
+
+Array = NDArray[np.float64]
+_EDGE = 1e-9  # keep θ off the forbidden-sector edges, where the exact capacity drops to zero
+
+
+@dataclass(frozen=True)
+class ReferenceResult:
+    """Best allocation found: forces ``u`` [N], DNV power [kW], and whether one was found."""
+
+    feasible: bool
+    u: Array
+    total_power_kw: float
+    solve_time_s: float
+    starts: int
+
+
+@dataclass(frozen=True)
+class _Mode:
+    """One actuator in one arc or mode: how (ρ, angle) map to force, and their bounds."""
+
+    kind: str  # "rotating", "axis", "rudder", "zero"
+    bounds: tuple[tuple[float, float], ...]
+
+
+def _modes(region: ThrustRegion) -> list[_Mode]:
+    t = region.thruster
+    if region.dead:
+        return [_Mode("zero", ())]
+    if t.rotates:
+        arcs = allowed_arcs(region.sectors)
+        if arcs is None:
+            return [_Mode("rotating", ((0.0, 1.0), (0.0, TWO_PI)))]
+        return [_Mode("rotating", ((0.0, 1.0), (s + _EDGE, s + ln - _EDGE))) for s, ln in arcs]
+    if t.type == "shaft" and t.rudder != "none":
+        a = math.radians(min(t.rudder_max_deg, RUDDER_FORMULA_MAX_DEG))
+        modes = [_Mode("rudder", ((0.0, 1.0), (-a, a)))]
+        if region.reverse_n > 0:
+            modes.append(_Mode("axis", ((-1.0, 0.0),)))
+        return modes
+    return [_Mode("axis", ((-1.0, 1.0),))]
+
+
+class ExactAllocator:
+    """Exact-region, exact-power allocation by multi-start SLSQP."""
+
+    def __init__(self, regions: Sequence[ThrustRegion], *, starts: int = 4, seed: int = 0) -> None:
+        self.regions = tuple(regions)
+        self.n = len(regions)
+        self.bal = balance_matrix(self.regions)
+        cap = np.array([max(r.forward_n, r.reverse_n, 1.0) for r in self.regions])
+        lever = max(1.0, max(math.hypot(r.thruster.x_m, r.thruster.y_m) for r in self.regions))
+        self.row_scale = np.array([cap.sum(), cap.sum(), cap.sum() * lever])
+        self.brake = np.array([r.thruster.brake_power_kw for r in self.regions])
+        self.starts = starts
+        self.seed = seed
+        self.mode_sets = [_modes(r) for r in self.regions]
+
+    # ---- mapping (ρ, angle) → force, with derivatives -----------------------------------
+
+    def _force(self, i: int, mode: _Mode, p: Array, vent: float) -> tuple[Array, Array]:
+        """Force (2,) of actuator ``i`` and its Jacobian (2, n_params) w.r.t. its parameters."""
+        r = self.regions[i]
+        if mode.kind == "zero":
+            return np.zeros(2), np.zeros((2, 0))
+        if mode.kind == "axis":
+            axis = r.segment_axis
+            angle = math.atan2(axis[1], axis[0])
+            cap = float(r.capacity_n(angle if p[0] >= 0 else angle + math.pi)) * vent
+            return p[0] * cap * axis, (cap * axis)[:, None]
+        rho, ang = float(p[0]), float(p[1])
+        if mode.kind == "rotating":
+            h = 1e-7
+            c = float(r.capacity_n(ang)) * vent
+            dc = (float(r.capacity_n(ang + h)) - float(r.capacity_n(ang - h))) * vent / (2 * h)
+            e = np.array([math.cos(ang), math.sin(ang)])
+            de = np.array([-math.sin(ang), math.cos(ang)])
+            return rho * c * e, np.stack([c * e, rho * (dc * e + c * de)], axis=1)
+        # rudder fan, §3.10: α in degrees inside the formula
+        c_y, c_x = r.rudder
+        a_deg = math.degrees(ang)
+        direction = np.array([1.0 - c_x * a_deg**2, c_y * a_deg])
+        d_dir = np.array([-2.0 * c_x * a_deg, c_y]) * (180.0 / math.pi)
+        loss = float(r.loss_factor(math.atan2(direction[1], direction[0])))
+        cap = r.forward_n * loss * vent
+        return rho * cap * direction, np.stack([cap * direction, rho * cap * d_dir], axis=1)
+
+    def _unpack(self, combo: Sequence[_Mode], z: Array) -> list[Array]:
+        out, k = [], 0
+        for m in combo:
+            out.append(z[k: k + len(m.bounds)])
+            k += len(m.bounds)
+        return out
+
+    def _u(self, combo: Sequence[_Mode], z: Array, vent: Array) -> tuple[Array, Array]:
+        """Forces u (2N,) and du/dz (2N, len(z))."""
+        u = np.zeros(2 * self.n)
+        jac = np.zeros((2 * self.n, len(z)))
+        k = 0
+        for i, (m, p) in enumerate(zip(combo, self._unpack(combo, z))):
+            f, j = self._force(i, m, p, float(vent[i]))
+            u[2 * i: 2 * i + 2] = f
+            jac[2 * i: 2 * i + 2, k: k + len(p)] = j
+            k += len(p)
+        return u, jac
+
+    def _power(self, combo: Sequence[_Mode], z: Array) -> tuple[float, Array]:
+        """Σ P_B ρ^1.5 [kW] and its gradient."""
+        total = 0.0
+        grad = np.zeros(len(z))
+        k = 0
+        for i, m in enumerate(combo):
+            if m.bounds:
+                rho = abs(z[k])
+                total += self.brake[i] * rho**1.5
+                grad[k] = 1.5 * self.brake[i] * math.sqrt(rho) * math.copysign(1.0, z[k])
+            k += len(m.bounds)
+        return total, grad
+
+    # ---- starts ----------------------------------------------------------------------------
+
+    def _start_from(self, combo: Sequence[_Mode], u: Array, vent: Array) -> Array | None:
+        """Parameters that reproduce force ``u``, or None if ``u`` lies outside this combination."""
+        z = []
+        for i, m in enumerate(combo):
+            r = self.regions[i]
+            t = u[2 * i: 2 * i + 2]
+            mag = math.hypot(t[0], t[1])
+            if m.kind == "zero":
+                continue
+            if m.kind == "axis":
+                axis = r.segment_axis
+                along = float(t @ axis)
+                angle = math.atan2(axis[1], axis[0]) + (0.0 if along >= 0 else math.pi)
+                cap = float(r.capacity_n(angle)) * vent[i]
+                rho = along / cap if cap > 0 else 0.0
+                lo, hi = m.bounds[0]
+                if not lo - 1e-9 <= rho <= hi + 1e-9:
+                    return None
+                z.append(min(max(rho, lo), hi))
+            elif m.kind == "rotating":
+                lo, hi = m.bounds[1]
+                ang = math.atan2(t[1], t[0]) if mag > 0 else 0.5 * (lo + hi)
+                off = (ang - lo) % TWO_PI
+                if off > hi - lo:  # outside the arc, or on an edge within round-off
+                    if off - (hi - lo) < 1e-6:
+                        off = hi - lo
+                    elif TWO_PI - off < 1e-6:
+                        off = 0.0
+                    elif mag > 1e-9 * r.forward_n:
+                        return None
+                    else:
+                        off = 0.5 * (hi - lo)
+                ang = lo + off
+                cap = float(r.capacity_n(ang)) * vent[i]
+                z += [min(mag / cap, 1.0) if cap > 0 else 0.0, ang]
+            else:
+                lo, hi = m.bounds[1]
+                if t[0] < 0:
+                    return None
+                c_y, c_x = r.rudder
+                ratio = t[1] / t[0] if t[0] > 0 else 0.0
+                a = 0.0 if abs(ratio) < 1e-15 else 2 * ratio / (c_y + math.sqrt(c_y**2 + 4 * c_x * ratio**2))
+                a_rad = min(max(math.radians(a), lo), hi)
+                cap = float(r.capacity_n(math.atan2(t[1], t[0]))) * vent[i]
+                z += [min(mag / cap, 1.0) if cap > 0 else 0.0, a_rad]
+        return np.array(z)
+
+    def _random_start(self, combo: Sequence[_Mode], rng: np.random.Generator) -> Array:
+        return np.array([rng.uniform(lo, hi) for m in combo for lo, hi in m.bounds])
+
+    # ---- solve -----------------------------------------------------------------------------
+
+    def allocate(self, demand: ArrayLike, ventilation: ArrayLike | None = None,
+                 qp_result: AllocationResult | None = None) -> ReferenceResult:
+        """Least-power exact allocation of ``demand`` (Fx [N], Fy [N], Mz [N·m]).
+
+        ``qp_result`` (the QP's answer to the same demand) adds its solution as a start.
+        """
+        t0 = time.perf_counter()
+        tau = np.asarray(demand, dtype=float).reshape(3)
+        vent = np.ones(self.n) if ventilation is None else np.asarray(ventilation, dtype=float)
+        rng = np.random.default_rng(self.seed)
+        target = tau / self.row_scale
+        bal = self.bal / self.row_scale[:, None]
+        best: tuple[float, Array] | None = None
+        tried = 0
+        for combo in itertools.product(*self.mode_sets):
+            bounds = [b for m in combo for b in m.bounds]
+            starts = []
+            if qp_result is not None and qp_result.feasible:
+                z0 = self._start_from(combo, qp_result.u, vent)
+                if z0 is not None:
+                    starts.append(z0)
+            starts += [self._random_start(combo, rng) for _ in range(self.starts)]
+
+            def fun(z: Array, combo: tuple[_Mode, ...] = combo) -> tuple[float, Array]:
+                p, g = self._power(combo, z)
+                return p / self.brake.sum(), g / self.brake.sum()
+
+            def eq(z: Array, combo: tuple[_Mode, ...] = combo) -> Array:
+                return bal @ self._u(combo, z, vent)[0] - target
+
+            def eq_jac(z: Array, combo: tuple[_Mode, ...] = combo) -> Array:
+                return bal @ self._u(combo, z, vent)[1]
+
+            for z0 in starts:
+                tried += 1
+                if np.max(np.abs(eq(z0))) <= 1e-9:  # a start may already be the best point
+                    p0 = self._power(combo, z0)[0]
+                    if best is None or p0 < best[0]:
+                        best = (p0, self._u(combo, z0, vent)[0])
+                res = minimize(fun, z0, jac=True, method="SLSQP", bounds=bounds,
+                               constraints=[{"type": "eq", "fun": eq, "jac": eq_jac}],
+                               options={"maxiter": 200, "ftol": 1e-12})
+                z = np.clip(res.x, [b[0] for b in bounds], [b[1] for b in bounds])
+                if np.max(np.abs(eq(z))) > 1e-9:
+                    continue
+                p = self._power(combo, z)[0]
+                if best is None or p < best[0]:
+                    best = (p, self._u(combo, z, vent)[0])
+        elapsed = time.perf_counter() - t0
+        if best is None:
+            return ReferenceResult(False, np.zeros(2 * self.n), math.nan, elapsed, tried)
+        return ReferenceResult(True, best[1], best[0], elapsed, tried)

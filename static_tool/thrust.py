@@ -1,0 +1,115 @@
+"""Thrust capacity of one actuator: DNV-ST-0111 §3.9-§3.10 (reference §4-§5, §8).
+
+Full scale. Thrust in N, brake power in kW (the DNV formula's unit) and power results in kW.
+Thrust angles follow §3.8.2: 0 = thrust forward (+x), counter-clockwise (π/2 = thrust to port).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.special import ndtr
+
+from .dnv_tables import (
+    BETA_MISC,
+    ETA1,
+    ETA2_REVERSE,
+    ETA2_TUNNEL,
+    ETA_M,
+    KV1,
+    KV2,
+    KV3,
+    KV4,
+    KV5,
+    RUDDER_FORMULA_MAX_DEG,
+    RUDDER_K1,
+    TP_OVER_TZ,
+)
+from .vessel import Hull, Thruster
+
+Array = NDArray[np.float64]
+
+
+def nominal_thrust_n(thruster: Thruster, *, reverse: bool = False) -> float:
+    """Nominal thrust T = η1·η2·(D·P)^(2/3), P = P_B·η_M, §3.9.2 [N].
+
+    ``reverse=True`` gives the astern value (Table 3-3); 0 when the unit has no reverse mode.
+    Tunnels use the inlet η2 of Table 3-2 both ways; azimuths and pods run forward only.
+    """
+    eta1 = ETA1[(thruster.type, thruster.propeller)]
+    if thruster.type == "tunnel":
+        eta2 = ETA2_TUNNEL[thruster.tunnel_inlet]
+    elif thruster.type == "cycloidal":
+        eta2 = 1.0
+    elif reverse:
+        if not thruster.reverse or thruster.rotates:
+            return 0.0
+        eta2 = ETA2_REVERSE[(thruster.pitch, thruster.propeller)]
+    else:
+        eta2 = 1.0
+    power_kw = thruster.brake_power_kw * ETA_M[thruster.motor]
+    return eta1 * eta2 * (thruster.diameter_m * power_kw) ** (2.0 / 3.0)
+
+
+def ventilation_factor(
+    thruster: Thruster, hull: Hull, hs_m: float, tp_s: float, wave_dir_rad: ArrayLike
+) -> Array:
+    """β_vent, thrust loss by ventilation/emergence, §3.9.4 (2021 form) [-].
+
+    ``wave_dir_rad`` is the wave direction (from, clockwise from bow); only its fold |dir|
+    matters. PLF uses the maximum nominal thrust of the unit (both DNV implementations do).
+    With ``hs_m == 0`` the wave term is dropped (σ from loading alone).
+    """
+    d = np.abs(np.mod(np.asarray(wave_dir_rad, dtype=float) + np.pi, 2 * np.pi) - np.pi)
+    xi = hull.draft_m - thruster.z_m
+    t_nom = max(nominal_thrust_n(thruster), nominal_thrust_n(thruster, reverse=True))
+    plf = math.sqrt(t_nom / thruster.diameter_m**3) / KV3
+    load_term = max(plf - 1.0, 0.0)
+    if hs_m == 0.0:
+        wave_term = np.zeros_like(d)
+    else:
+        bf = np.where(d <= np.pi / 2, 1.0 + KV5 * d / np.pi, (1.0 + KV5) - KV5 * d / np.pi)
+        c = 1.0 if thruster.x_m >= 0 else 1.0 + 0.4 * thruster.x_m / hull.lpp_m
+        tz = tp_s / TP_OVER_TZ
+        t0 = 0.64 * math.sqrt(hull.lpp_m) / tz
+        wave_term = KV4 * bf * c * hs_m * min(t0, 1.0)
+    sigma = 0.25 * (wave_term + load_term)
+    return np.asarray(ndtr(KV1 * 2.0 * xi / thruster.diameter_m - KV2 * sigma), dtype=float)
+
+
+def ventilation_factors(thrusters: "tuple[Thruster, ...]", hull: Hull, hs_m: float, tp_s: float,
+                        wave_dir_rad: float) -> Array:
+    """:func:`ventilation_factor` of several thrusters for one sea state and wave direction."""
+    return np.array([float(ventilation_factor(t, hull, hs_m, tp_s, wave_dir_rad)) for t in thrusters])
+
+
+def rudder_coefficients(thruster: Thruster) -> tuple[float, float]:
+    """(C_Y per degree, C_x per degree²) of a rudder behind a propeller at zero speed, §3.10."""
+    k1 = RUDDER_K1[thruster.rudder]
+    k2 = 1.15 if thruster.behind_nozzle else 1.0
+    c_y = 0.0126 * k1 * k2 * thruster.rudder_area_m2 / thruster.diameter_m**2
+    return c_y, 0.02 * c_y
+
+
+def rudder_fan(thruster: Thruster, n_points: int) -> tuple[Array, Array]:
+    """Unit-thrust force fan of a propeller with rudder, §3.10.
+
+    Returns (angles of the rudder [rad], (n, 2) force per unit effective propeller thrust),
+    for rudder angles from -α_max to +α_max with α_max = min(rudder_max, 30°).
+    """
+    c_y, c_x = rudder_coefficients(thruster)
+    a_max = min(thruster.rudder_max_deg, RUDDER_FORMULA_MAX_DEG)
+    alpha_deg = np.linspace(-a_max, a_max, n_points)
+    force = np.stack([1.0 - c_x * alpha_deg**2, c_y * alpha_deg], axis=-1)
+    return np.deg2rad(alpha_deg), force
+
+
+def power_kw(brake_power_kw: ArrayLike, utilisation: ArrayLike) -> Array:
+    """Power at part thrust, P = P_B · u^1.5 with u = delivered / available thrust (reference §8) [kW]."""
+    return np.asarray(brake_power_kw, dtype=float) * np.abs(np.asarray(utilisation, dtype=float)) ** 1.5
+
+
+#: Loss factor of §3.9.3 that applies to every actuator.
+MISC_LOSS = BETA_MISC
