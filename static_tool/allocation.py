@@ -195,7 +195,7 @@ class QpAllocator:
     REFINE_FLOOR = 0.005
 
     def __init__(self, regions: Sequence[ThrustRegion], *, eps: float = 1e-5, max_iter: int = 2000,
-                 refine_steps: int = 6, refine_candidates: int = 3) -> None:
+                 refine_steps: int = 6, refine_candidates: int = 3, rerank: bool = False) -> None:
         if not regions:
             raise AllocationError("no thrusters to allocate")
         self.regions = tuple(regions)
@@ -208,12 +208,13 @@ class QpAllocator:
         self.bal_scaled = self.bal / self.row_scale[:, None]
         self.settings = dict(verbose=False, polishing=True, eps_abs=eps, eps_rel=eps, max_iter=max_iter,
                              eps_prim_inf=1e-3, eps_dual_inf=1e-6, warm_starting=True, adaptive_rho=True)
-        self.strict = dict(eps_abs=1e-8, eps_rel=1e-8, eps_prim_inf=1e-7, max_iter=max_iter)
+        self.strict = dict(eps_abs=1e-8, eps_rel=1e-8, eps_prim_inf=1e-7, max_iter=5 * max_iter)
         combos = list(itertools.product(*(range(len(r.zones)) for r in self.regions)))
         self.combos = np.array(combos, dtype=int).reshape(len(combos), self.n)
         self.subproblems = [_SubProblem(self.regions, c, self.bal_scaled, self.scale, self.settings) for c in combos]
         self.refine_steps = refine_steps
         self.refine_candidates = refine_candidates
+        self.rerank = rerank
         self._last_feasible = 0
         self._cuts = np.zeros((0, 3))
         self._brake_kw = np.array([r.thruster.brake_power_kw for r in self.regions])
@@ -368,7 +369,8 @@ class QpAllocator:
         e_t = np.stack([-np.sin(theta), np.cos(theta)], axis=1)
         return k, (radial[:, None] * e_r + tangential[:, None] * e_t).ravel()
 
-    def _refine(self, k: int, u: Array, power: float, tau: Array, vent: Array) -> tuple[Array, float, int]:
+    def _refine(self, k: int, u: Array, power: float, tau: Array, vent: Array,
+                steps: int | None = None) -> tuple[Array, float, int]:
         """Sequential QP on the DNV power inside one zone combination.
 
         Each step replaces the quadratic by one that matches the DNV power's gradient at the
@@ -381,7 +383,7 @@ class QpAllocator:
         """
         sub = self.subproblems[k]
         best_u, best_p, solves = u, power, 0
-        for _ in range(self.refine_steps):
+        for _ in range(self.refine_steps if steps is None else steps):
             t = best_u.reshape(self.n, 2)
             mag = np.maximum(np.hypot(t[:, 0], t[:, 1]), self.REFINE_FLOOR * self.scale[::2])
             k_coef, grad = self._power_gradient(best_u, vent)
@@ -467,13 +469,24 @@ class QpAllocator:
                 best = (math.nan, u, k)
                 break
             candidates.append((float(np.sum(self.power(u, vent)[1])), u, k))
-        if candidates:
+        if candidates and self.refine_candidates:
+            # stage 1 ranks combinations poorly where spoiled-zone weights are crude: one
+            # refinement step each re-ranks them, then the best few are refined fully
+            if self.rerank and len(candidates) > 1:
+                ranked = []
+                for total, u, k in candidates:
+                    u, total, used = self._refine(k, u, total, tau, vent, steps=1)
+                    solves += used
+                    ranked.append((total, u, k))
+                candidates = ranked
             candidates.sort(key=lambda c: c[0])
             for total, u, k in candidates[: self.refine_candidates]:
                 u, total, used = self._refine(k, u, total, tau, vent)
                 solves += used
                 if best is None or total < best[0]:
                     best = (total, u, k)
+        elif candidates:
+            best = min(candidates, key=lambda c: c[0])
         elapsed = time.perf_counter() - t0
         if best is None:
             return self._result(False, tau, np.zeros(2 * self.n), vent, (), solves, unsettled, elapsed)

@@ -274,11 +274,23 @@ def _ray_rows(theta_start: float, theta_end: float) -> Array:
     ])
 
 
-def _fan_pieces(angles: Array, points: Array, closed: bool, scale_n: float) -> list[Zone]:
-    """Split a star-shaped polygon boundary into convex fans at reflex vertices and at π."""
+def _fan_pieces(angles: Array, points: Array, closed: bool, scale_n: float,
+                kinks: Sequence[float] = ()) -> list[Zone]:
+    """Split a star-shaped polygon boundary into convex fans at reflex vertices and at π.
+
+    It is also cut at the ``kinks`` of the loss functions, so that a spoiled stretch is a zone
+    of its own and its (pessimistic) power weight does not spread over clean directions.
+    """
     turns = _turns(points, closed)
     eps = 1e-12 * scale_n**2
     reflex = [k for k in range(len(points)) if turns[k] < -eps]
+    if kinks:
+        kink_arr = np.asarray(kinks)
+        reflex = sorted(set(reflex) | {
+            k for k in range(len(points))
+            if np.min(np.abs(np.mod(angles[k] - kink_arr + math.pi, TWO_PI) - math.pi)) < 1e-9
+            and (closed or 0 < k < len(points) - 1)
+        })
     if closed and not reflex:
         g, h = _edge_rows(points, closed=True)
         loss = float(np.min(np.hypot(points[:, 0], points[:, 1]))) / scale_n
@@ -366,7 +378,7 @@ def build_region(vessel: Vessel, i: int, dead: frozenset[int] = frozenset(), *, 
         if arcs is None:
             angles, worst = _vertex_angles(0.0, TWO_PI, kinks, region.capacity_n, tolerance, closed=True)
             pts = region.capacity_n(angles)[:, None] * np.stack([np.cos(angles), np.sin(angles)], -1)
-            zones = _fan_pieces(angles, pts, True, forward)
+            zones = _fan_pieces(angles, pts, True, forward, kinks)
         else:
             for start, length in arcs:
                 # the exact capacity is zero on the sector edges themselves; sample just inside
@@ -380,7 +392,7 @@ def build_region(vessel: Vessel, i: int, dead: frozenset[int] = frozenset(), *, 
                 angles, err = _vertex_angles(start, length, kinks, inner, tolerance, closed=False)
                 worst = max(worst, err)
                 pts = inner(angles)[:, None] * np.stack([np.cos(angles), np.sin(angles)], -1)
-                zones += _fan_pieces(angles, pts, False, forward)
+                zones += _fan_pieces(angles, pts, False, forward, kinks)
     else:
         axis = region.segment_axis
         axis_angle = math.atan2(axis[1], axis[0])
