@@ -23,8 +23,8 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 import osqp
@@ -120,7 +120,7 @@ class _SubProblem:
     """
 
     def __init__(self, regions: Sequence[ThrustRegion], combo: tuple[int, ...], bal_scaled: Array, scale: Array,
-                 settings: dict[str, object]) -> None:
+                 settings: Mapping[str, object]) -> None:
         self.combo = combo
         n = len(regions)
         blocks = [bal_scaled * scale[None, :]]
@@ -221,7 +221,9 @@ class QpAllocator:
         self._prepare_capacity()
         # every zone's vertices mapped into scaled force space, stacked zone after zone, and a
         # 0/1 matrix that sums one zone per thruster into each combination's support
-        mapped, starts, owner = [], [], []
+        mapped: list[Array] = []
+        starts: list[int] = []
+        owner: list[int] = []
         for i, r in enumerate(self.regions):
             for z in r.zones:
                 starts.append(sum(len(m) for m in mapped))
@@ -444,7 +446,7 @@ class QpAllocator:
         if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(vent))):
             raise AllocationError(f"demand {tau.tolist()} or ventilation {vent.tolist()} is not finite")
         b_scaled = tau / self.row_scale
-        rejected = self._separated(self._cuts, b_scaled, vent).any(axis=0)
+        rejected: NDArray[np.bool_] = np.asarray(self._separated(self._cuts, b_scaled, vent).any(axis=0))
         order = [k for k in range(len(self.subproblems)) if not rejected[k]]
         if feasibility_only and self._last_feasible in order:
             order.remove(self._last_feasible)

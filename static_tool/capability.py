@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -262,7 +262,7 @@ def _sweep_case(name: str, dead_names: tuple[str, ...], ev: CaseEvaluator, vesse
             assert options.site is not None
             site = options.site
 
-            def site_holds(x: float) -> bool:
+            def site_holds(x: float, site: Site = site, beta: float = beta) -> bool:
                 return ev.holds(site.environment(vessel.scale, x), beta)
 
             holds = site_holds(1.0)
@@ -282,8 +282,10 @@ def _sweep_case(name: str, dead_names: tuple[str, ...], ev: CaseEvaluator, vesse
                 if not ev.holds(dp_environment(k), beta):
                     break
                 dp = k
-            frac = 11.0 if dp == 11 else _bisect(lambda s: ev.holds(dp_environment(s), beta), float(dp),
-                                                   float(dp + 1), options.fraction_resolution)
+            def dp_holds(s: float, beta: float = beta) -> bool:
+                return ev.holds(dp_environment(s), beta)
+
+            frac = 11.0 if dp == 11 else _bisect(dp_holds, float(dp), float(dp + 1), options.fraction_resolution)
             env = dp_environment(dp)
             holds = dp >= 1
             wind = float(T.WIND_SPEED_M_S[dp]) / vessel.speed_scale

@@ -12,8 +12,8 @@ vertices.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -56,7 +56,7 @@ class Sector:
     centre_rad: float
     half_width_rad: float
 
-    def contains(self, theta: ArrayLike) -> Array:
+    def contains(self, theta: ArrayLike) -> NDArray[np.bool_]:
         # the edges themselves are allowed (closed complement), with a little slack for round-off
         return np.abs(angle_offset(theta, self.centre_rad)) < self.half_width_rad - 1e-9
 

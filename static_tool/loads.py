@@ -13,6 +13,7 @@ References are to ``shared/reference/dnv_st_0111_level1.md`` (sections 3.1-3.3).
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 

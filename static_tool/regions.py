@@ -18,8 +18,8 @@ A zone is written as linear rows ``G t ≤ h`` (``rays`` are the exact sector ed
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -108,7 +108,7 @@ class ThrustRegion:
         th = np.asarray(theta, dtype=float)
         ok = np.ones(th.shape, dtype=bool)
         for s in self.sectors:
-            ok &= ~s.contains(th)
+            ok &= np.logical_not(s.contains(th))
         return ok
 
     def capacity_n(self, theta: ArrayLike) -> Array:
@@ -201,7 +201,7 @@ def allowed_arcs(sectors: Sequence[Sector]) -> list[tuple[float, float]] | None:
     return arcs
 
 
-def _chord_error(theta0: float, theta1: float, radius: callable, n: int = 16) -> float:
+def _chord_error(theta0: float, theta1: float, radius: Callable[[ArrayLike], Array], n: int = 16) -> float:
     """Largest relative radial gap between the exact boundary and the chord over [θ0, θ1]."""
     r0, r1 = float(radius(theta0)), float(radius(theta1))
     p0 = r0 * np.array([math.cos(theta0), math.sin(theta0)])
@@ -219,7 +219,7 @@ def _chord_error(theta0: float, theta1: float, radius: callable, n: int = 16) ->
     return float(np.max(err, initial=0.0))
 
 
-def _vertex_angles(start: float, length: float, kinks: Sequence[float], radius: callable, tol: float,
+def _vertex_angles(start: float, length: float, kinks: Sequence[float], radius: Callable[[ArrayLike], Array], tol: float,
                    closed: bool) -> tuple[Array, float]:
     """Polygon vertex angles over an arc: its ends, every kink inside, and bisection until the
     chord error is ≤ ``tol`` (intervals are also kept ≤ 45° so no chord skips a feature)."""
@@ -343,7 +343,7 @@ def _thruster_losses(vessel: Vessel, i: int, dead: frozenset[int], level: int) -
     t = vessel.thrusters[i]
     if level >= 2 and t.loss_table is not None:
         data = read_angle_table(t.loss_table, ("angle", "factor"))
-        return [table_loss(f"table {t.loss_table}", data[:, 0], data[:, 1])]
+        return [table_loss(f"table {t.loss_table}", data[:, 0].tolist(), data[:, 1].tolist())]
     losses = [loss for s in vessel.skegs if (loss := skeg_loss(vessel, i, s)) is not None]
     losses += [loss for j in sorted(dead) if j != i and (loss := dead_flushing_loss(vessel, i, j)) is not None]
     return losses
@@ -382,9 +382,7 @@ def build_region(vessel: Vessel, i: int, dead: frozenset[int] = frozenset(), *, 
         else:
             for start, length in arcs:
                 # the exact capacity is zero on the sector edges themselves; sample just inside
-                eps = 1e-9
-
-                def inner(theta: ArrayLike, s: float = start, ln: float = length) -> Array:
+                def inner(theta: ArrayLike, s: float = start, ln: float = length, eps: float = 1e-9) -> Array:
                     th = np.asarray(theta, dtype=float)
                     rel = np.clip(np.mod(th - s, TWO_PI), eps, ln - eps)
                     return np.asarray(region.forward_n * region.loss_factor(s + rel), dtype=float)

@@ -79,7 +79,7 @@ def ventilation_factor(
     return np.asarray(ndtr(KV1 * 2.0 * xi / thruster.diameter_m - KV2 * sigma), dtype=float)
 
 
-def ventilation_factors(thrusters: "tuple[Thruster, ...]", hull: Hull, hs_m: float, tp_s: float,
+def ventilation_factors(thrusters: tuple[Thruster, ...], hull: Hull, hs_m: float, tp_s: float,
                         wave_dir_rad: float) -> Array:
     """:func:`ventilation_factor` of several thrusters for one sea state and wave direction."""
     return np.array([float(ventilation_factor(t, hull, hs_m, tp_s, wave_dir_rad)) for t in thrusters])

@@ -23,7 +23,7 @@ from typing import Any
 
 import yaml
 
-from .dnv_tables import ETA1, ETA2_TUNNEL, ETA_M, RUDDER_K1, RHO_SEA_KG_M3
+from .dnv_tables import ETA1, ETA2_TUNNEL, ETA_M, RHO_SEA_KG_M3, RUDDER_K1
 from .errors import InputError
 
 THRUSTER_TYPES = ("azimuth", "pod", "tunnel", "shaft", "cycloidal")

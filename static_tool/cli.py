@@ -1,0 +1,141 @@
+"""Command line: ``python -m static_tool capability …`` and ``python -m static_tool allocate …``.
+
+Exit codes: 0 success; 1 ``allocate`` found the demand infeasible; 2 bad input (one line on
+stderr naming the file, field and value).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
+
+import numpy as np
+
+from .capability import CapabilityOptions, CapabilityResult, allocate_demand, capability, failure_cases
+from .environment import load_site
+from .errors import InputError, StaticToolError
+from .results_io import allocation_dict, write_csv, write_json
+from .vessel import BUILTIN_VESSELS, Vessel, builtin_vessel_path, load_vessel
+
+
+def _vessel(arg: str) -> Vessel:
+    """A vessel file path, or the name of a shipped vessel (rescue_vessel, msv, msv_1to36)."""
+    p = Path(arg)
+    if not p.exists() and arg in BUILTIN_VESSELS:
+        p = builtin_vessel_path(arg)
+    return load_vessel(p)
+
+
+class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args: object, **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+        # let "--force 1e5 -2e5 -1e6" through: argparse only knows plain negative numbers
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+    def error(self, message: str) -> NoReturn:  # one line, exit 2, as for every bad input
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="python -m static_tool", description="DNV-ST-0111 static DP capability (Levels 1, 2, 2-site).")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    c = sub.add_parser("capability", help="capability sweep, polar plots, report, JSON and CSV",
+                       description="Capability sweep over 36 directions and DP numbers 0-11 (or a site).")
+    c.add_argument("vessel", help="vessel YAML file, or rescue_vessel / msv / msv_1to36")
+    c.add_argument("--level", choices=["1", "2", "2-site"], default="1", help="DNV-ST-0111 level (default 1)")
+    c.add_argument("--site", help="site YAML file (Level 2-site)")
+    c.add_argument("--failure", default="intact", help="intact | worst | all | a thruster or failure-group name")
+    c.add_argument("--out", default="out/capability", help="output folder (default out/capability)")
+    c.add_argument("--no-dnv-allowance", action="store_true", help="do not multiply loads by DNV's 1.25")
+    c.add_argument("--f-dyn", type=float, default=1.0, help="extra user dynamic factor on the loads (default 1)")
+    c.add_argument("--power-dp", type=int, default=6, help="DP number of the power-utilisation polar (default 6)")
+    c.add_argument("--no-plots", action="store_true", help="JSON and CSV only")
+    a = sub.add_parser("allocate", help="one thrust allocation", description="Allocate one force demand.")
+    a.add_argument("vessel", help="vessel YAML file, or rescue_vessel / msv / msv_1to36")
+    a.add_argument("--force", nargs=3, type=float, required=True, metavar=("FX", "FY", "MZ"),
+                   help="force the thrusters must deliver: Fx [N], Fy [N], Mz [N*m], body frame (x fwd, y port)")
+    a.add_argument("--failure", default="intact", help="intact, or a thruster or failure-group name that is lost")
+    a.add_argument("--json", action="store_true", help="print the allocation as JSON")
+    return p
+
+
+def _summary(r: CapabilityResult) -> str:
+    lines = [f"{r.vessel.name}: {r.notation_text}"]
+    dirs = r.cases["intact"].directions_deg
+    lines.append("dir [deg]  " + " ".join(f"{d:>4.0f}" for d in dirs))
+    for name, c in r.cases.items():
+        if r.options.level == "2-site":
+            vals = " ".join(f"{f:>4.2f}"[:4] for f in c.fractions)
+        else:
+            vals = " ".join(f"{v:>4d}" for v in c.dp_numbers)
+        lines.append(f"{name[:10]:<10} " + vals)
+    return "\n".join(lines)
+
+
+def _run_capability(args: argparse.Namespace) -> int:
+    vessel = _vessel(args.vessel)
+    site = None
+    if args.level == "2-site":
+        if not args.site:
+            raise InputError("argument", "--site", None, "--level 2-site needs --site SITE.yaml")
+        site = load_site(args.site)
+    elif args.site:
+        raise InputError("argument", "--site", args.site, "a site file is used with --level 2-site only")
+    opts = CapabilityOptions(level=args.level, site=site, dnv_allowance=not args.no_dnv_allowance, f_dyn=args.f_dyn,
+                             failure=args.failure, power_dp_number=args.power_dp,
+                             directions_deg=site.directions_deg if site else CapabilityOptions().directions_deg)
+    result = capability(vessel, opts)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = [write_json(result, out / "capability.json"), *write_csv(result, out)]
+    if not args.no_plots:
+        from .plots import save_polars, save_report  # matplotlib only when plotting
+
+        files += save_polars(result, out)
+        files.append(save_report(result, out / "report.pdf"))
+    print(_summary(result))
+    print(f"wrote {len(files)} files to {out}/ ({', '.join(f.name for f in files)}) in {result.elapsed_s:.2f} s")
+    return 0
+
+
+def _run_allocate(args: argparse.Namespace) -> int:
+    vessel = _vessel(args.vessel)
+    dead: frozenset[int] = frozenset()
+    if args.failure != "intact":
+        cases = failure_cases(vessel, args.failure)
+        dead = cases[0][1]
+    if not all(math.isfinite(v) for v in args.force):
+        raise InputError("argument", "--force", args.force, "must be finite numbers")
+    res = allocate_demand(vessel, np.array(args.force), dead=dead)
+    if args.json:
+        print(json.dumps(allocation_dict(res), indent=1))
+    else:
+        print(f"{'feasible' if res.feasible else 'INFEASIBLE'}: demand Fx {args.force[0]:g} N, "
+              f"Fy {args.force[1]:g} N, Mz {args.force[2]:g} N*m")
+        if res.feasible:
+            print(f"{'thruster':<10}{'Tx [N]':>12}{'Ty [N]':>12}{'|T| [N]':>12}{'beta [deg]':>11}{'util':>7}{'P [kW]':>11}")
+            for t in res.thrusters:
+                print(f"{t.name:<10}{t.tx_n:>12.4g}{t.ty_n:>12.4g}{t.thrust_n:>12.4g}{t.angle_deg:>11.1f}"
+                      f"{t.utilisation:>7.3f}{t.power_kw:>11.4g}")
+            print(f"total power {res.total_power_kw:.4g} kW, balance error {res.balance_error:.1e}, "
+                  f"{res.subproblems_solved} QP solves in {1e3 * res.solve_time_s:.2f} ms")
+    return 0 if res.feasible else 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return _run_capability(args) if args.command == "capability" else _run_allocate(args)
+    except StaticToolError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
