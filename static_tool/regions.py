@@ -380,16 +380,14 @@ def build_region(vessel: Vessel, i: int, dead: frozenset[int] = frozenset(), *, 
             pts = region.capacity_n(angles)[:, None] * np.stack([np.cos(angles), np.sin(angles)], -1)
             zones = _fan_pieces(angles, pts, True, forward, kinks)
         else:
-            for start, length in arcs:
-                # the exact capacity is zero on the sector edges themselves; sample just inside
-                def inner(theta: ArrayLike, s: float = start, ln: float = length, eps: float = 1e-9) -> Array:
-                    th = np.asarray(theta, dtype=float)
-                    rel = np.clip(np.mod(th - s, TWO_PI), eps, ln - eps)
-                    return np.asarray(region.forward_n * region.loss_factor(s + rel), dtype=float)
+            def unmasked(theta: ArrayLike) -> Array:
+                # within an allowed arc, edges included, the capacity is the continuous loss
+                return np.asarray(region.forward_n * region.loss_factor(theta), dtype=float)
 
-                angles, err = _vertex_angles(start, length, kinks, inner, tolerance, closed=False)
+            for start, length in arcs:
+                angles, err = _vertex_angles(start, length, kinks, unmasked, tolerance, closed=False)
                 worst = max(worst, err)
-                pts = inner(angles)[:, None] * np.stack([np.cos(angles), np.sin(angles)], -1)
+                pts = unmasked(angles)[:, None] * np.stack([np.cos(angles), np.sin(angles)], -1)
                 zones += _fan_pieces(angles, pts, False, forward, kinks)
     else:
         axis = region.segment_axis

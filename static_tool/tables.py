@@ -20,17 +20,19 @@ def read_table(path: str, columns: tuple[str, ...]) -> NDArray[np.float64]:
     """
     p = Path(path)
     try:
-        lines = [ln.strip() for ln in p.read_text(encoding="utf-8").splitlines() if ln.strip()]
+        # keep the file's own line numbers (1-based) for the error messages
+        lines = [(i, ln.strip()) for i, ln in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if ln.strip()]
     except OSError as exc:
         raise InputError(path, "<file>", path, f"cannot read the file ({exc.strerror})") from exc
     if not lines:
         raise InputError(path, "<file>", "", "empty table")
-    sep = ";" if ";" in lines[0] else ","
-    header = tuple(h.strip().lower() for h in lines[0].split(sep))
+    first = lines[0][1]
+    sep = ";" if ";" in first else ","
+    header = tuple(h.strip().lower() for h in first.split(sep))
     if header != columns:
-        raise InputError(path, "header", lines[0], f"expected columns {sep.join(columns)}")
+        raise InputError(path, "header", first, f"expected columns {sep.join(columns)}")
     rows = []
-    for i, line in enumerate(lines[1:], start=2):
+    for i, line in lines[1:]:
         cells = [c.strip() for c in line.split(sep)]
         if len(cells) != len(columns):
             raise InputError(path, f"line {i}", line, f"expected {len(columns)} values")

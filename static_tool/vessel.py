@@ -92,6 +92,10 @@ class Thruster:
     loss_table: str | None = None
     description: str = ""
 
+    def __post_init__(self) -> None:
+        if not self.motor:  # Table 3-4 by actuator type unless the file says otherwise
+            object.__setattr__(self, "motor", self.type if self.type in ETA_M else "azimuth")
+
     @property
     def rotates(self) -> bool:
         """True for actuators that can point their thrust in any direction."""

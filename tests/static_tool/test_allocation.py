@@ -1,0 +1,161 @@
+"""QP thrust allocation: balance, exactness against the nonlinear reference, infeasibility."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from static_tool import ExactAllocator, QpAllocator, build_regions, builtin_vessel_path, load_vessel
+from static_tool.regions import ThrustRegion
+
+VESSELS = ("rescue_vessel", "msv")
+
+
+def _regions(name: str, dead: frozenset[int] = frozenset()) -> tuple[ThrustRegion, ...]:
+    return build_regions(load_vessel(builtin_vessel_path(name)).full_scale(), dead)
+
+
+def random_feasible_demands(regions: tuple[ThrustRegion, ...], n: int, seed: int) -> list[np.ndarray]:
+    """Demands B·u with u_i a random point of a random zone of each thruster, shrunk by 0.2-0.95."""
+    rng = np.random.default_rng(seed)
+    qp = QpAllocator(regions)
+    out = []
+    for _ in range(n):
+        u = np.zeros(2 * len(regions))
+        for i, r in enumerate(regions):
+            z = r.zones[rng.integers(len(r.zones))]
+            w = rng.dirichlet(np.ones(len(z.vertices)))
+            u[2 * i: 2 * i + 2] = rng.uniform(0.2, 0.95) * (w @ z.vertices)
+        out.append(qp.bal @ u)
+    return out
+
+
+def assert_physically_valid(regions: tuple[ThrustRegion, ...], res, vent: np.ndarray | None = None) -> None:
+    """Every force lies in its exact region: within capacity, outside forbidden sectors, on its axis."""
+    vent = np.ones(len(regions)) if vent is None else vent
+    for r, t, v in zip(regions, res.thrusters, vent):
+        mag = math.hypot(t.tx_n, t.ty_n)
+        if r.dead:
+            assert mag == 0.0
+            continue
+        if mag == 0.0:
+            continue
+        theta = math.atan2(t.ty_n, t.tx_n)
+        assert bool(r.allowed(theta)), f"{r.thruster.name} thrusts into a forbidden sector at {math.degrees(theta):.2f} deg"
+        assert mag <= v * float(r.capacity_n(theta)) * (1 + 1e-6), f"{r.thruster.name} over capacity"
+        if r.thruster.type == "tunnel":
+            assert t.tx_n == 0.0
+
+
+@pytest.mark.parametrize("name", VESSELS)
+def test_balance_met_to_1e6_when_feasible(name: str) -> None:
+    """Σ thruster forces and moments equal the demand to 1e-6 relative, and every force is valid."""
+    regions = _regions(name)
+    qp = QpAllocator(regions)
+    for tau in random_feasible_demands(regions, 60, seed=1):
+        res = qp.allocate(tau)
+        assert res.feasible
+        delivered = qp.bal @ res.u
+        assert np.linalg.norm(delivered - tau) <= 1e-6 * np.linalg.norm(tau)
+        assert res.balance_error <= 1e-6
+        assert_physically_valid(regions, res)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", VESSELS)
+def test_qp_power_close_to_exact_reference(name: str) -> None:
+    """On 200 random feasible demands the QP's DNV power is within 2 % (median 0.5 %) of the
+    exact nonlinear optimum (true circles and loss curves, P ∝ T^1.5, multi-start SLSQP)."""
+    regions = _regions(name)
+    qp = QpAllocator(regions)
+    # starts: the QP's point (exactly feasible, since polygons are inscribed) and 3 seeded random
+    # points, so that a basin the QP misses is still found
+    exact = ExactAllocator(regions, starts=3, seed=3)
+    ratios = []
+    for tau in random_feasible_demands(regions, 200, seed=2):
+        a = qp.allocate(tau)
+        b = exact.allocate(tau, qp_result=a)
+        assert a.feasible and b.feasible
+        ratios.append(a.total_power_kw / b.total_power_kw)
+    ratios = np.array(ratios)
+    assert np.median(ratios) <= 1.005, f"median {np.median(ratios):.4f}"
+    assert ratios.max() <= 1.02, f"worst {ratios.max():.4f}"
+    assert ratios.min() >= 1.0 - 1e-6, "the QP beat the exact optimum: the reference did not converge"
+
+
+@pytest.mark.parametrize("name", VESSELS)
+def test_impossible_demands_are_infeasible(name: str) -> None:
+    """Demands beyond what all thrusters together can push in a direction are reported infeasible."""
+    regions = _regions(name)
+    qp = QpAllocator(regions)
+    total_surge = sum(max(r.forward_n, r.reverse_n) for r in regions)
+    for demand in ([1.05 * total_surge, 0, 0], [-1.05 * total_surge, 0, 0], [0, 1.05 * total_surge, 0]):
+        res = qp.allocate(demand)
+        assert not res.feasible
+        assert math.isnan(res.total_power_kw)
+
+
+@pytest.mark.parametrize("name", VESSELS)
+def test_feasible_answers_are_never_wrong_near_the_boundary(name: str) -> None:
+    """Demands scaled up towards and past the capacity limit: whatever the QP calls feasible is a
+    valid allocation of the exact regions that meets the balance; scaling further never regains
+    feasibility once lost by a wide margin."""
+    regions = _regions(name)
+    qp = QpAllocator(regions)
+    rng = np.random.default_rng(5)
+    for _ in range(12):
+        direction = rng.normal(size=3) * np.array([1.0, 1.0, 30.0])
+        lo, hi = 0.0, 1e8
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            res = qp.allocate(mid * direction / np.linalg.norm(direction))
+            if res.feasible:
+                assert_physically_valid(regions, res)
+                assert np.linalg.norm(qp.bal @ res.u - res.demand) <= 1e-6 * np.linalg.norm(res.demand)
+                lo = mid
+            else:
+                hi = mid
+        assert not qp.allocate(1.2 * hi * direction / np.linalg.norm(direction)).feasible
+
+
+def test_dead_thruster_delivers_nothing_and_others_take_over() -> None:
+    """With RV Thr1 dead its force is exactly zero and a demand it could help with still balances."""
+    regions = _regions("rescue_vessel", frozenset({0}))
+    qp = QpAllocator(regions)
+    res = qp.allocate([5e4, 1e4, 0.0])
+    assert res.feasible
+    assert res.thrusters[0].tx_n == 0.0 and res.thrusters[0].ty_n == 0.0
+    assert np.allclose(qp.bal @ res.u, [5e4, 1e4, 0.0], rtol=0, atol=1e-6 * 5e4)
+
+
+def test_ventilation_shrinks_capacity() -> None:
+    """A demand just feasible at full capacity becomes infeasible with every region scaled by 0.8."""
+    regions = _regions("msv")
+    qp = QpAllocator(regions)
+    direction = np.array([0.0, 1.0, 0.0])
+    lo, hi = 0.0, 2e6
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if qp.allocate(mid * direction).feasible else (lo, mid)
+    assert qp.allocate(0.99 * lo * direction).feasible
+    assert not qp.allocate(0.99 * lo * direction, np.full(len(regions), 0.8)).feasible
+
+
+def test_power_is_dnv_law_of_utilisation() -> None:
+    """Reported power per thruster is P_B·u^1.5 and the total is their sum."""
+    regions = _regions("rescue_vessel")
+    res = QpAllocator(regions).allocate([2e4, 8e4, 1e6])
+    for r, t in zip(regions, res.thrusters):
+        assert t.power_kw == pytest.approx(r.thruster.brake_power_kw * t.utilisation**1.5, rel=1e-12)
+    assert res.total_power_kw == pytest.approx(sum(t.power_kw for t in res.thrusters), rel=1e-12)
+
+
+def test_symmetric_demand_gives_mirrored_allocation() -> None:
+    """RV is port/starboard symmetric: a pure surge demand loads the two main azimuths as mirror images."""
+    regions = _regions("rescue_vessel")
+    res = QpAllocator(regions).allocate([-1.5e5, 0.0, 0.0])
+    t1, t2 = res.thrusters[0], res.thrusters[1]
+    assert t1.tx_n == pytest.approx(t2.tx_n, rel=1e-4, abs=1.0)
+    assert t1.ty_n == pytest.approx(-t2.ty_n, rel=1e-4, abs=1.0)
