@@ -13,7 +13,12 @@ from forward (DNV-ST-0111 §2.8.2, §3.8.2). SI units, power in kW.
 """
 
 from .allocation import AllocationResult, QpAllocator, ThrusterAllocation
-from .capability import (
+from .environment import Site, dp_environment, load_site
+from .errors import AllocationError, InputError, StaticToolError
+from .loads import Environment, LoadBreakdown, LoadModel
+from .reference import ExactAllocator, ReferenceResult
+from .regions import ThrustRegion, Zone, build_region, build_regions
+from .sweep import (
     CapabilityOptions,
     CapabilityResult,
     CaseResult,
@@ -22,11 +27,6 @@ from .capability import (
     capability,
     failure_cases,
 )
-from .environment import Site, dp_environment, load_site
-from .errors import AllocationError, InputError, StaticToolError
-from .loads import Environment, LoadBreakdown, LoadModel
-from .reference import ExactAllocator, ReferenceResult
-from .regions import ThrustRegion, Zone, build_region, build_regions
 from .vessel import Vessel, builtin_vessel_path, load_vessel, vessel_from_mapping
 
 __all__ = [

@@ -30,6 +30,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import linprog
 
 from .errors import AllocationError
 from .regions import ThrustRegion, Zone
@@ -195,7 +196,7 @@ class QpAllocator:
     REFINE_FLOOR = 0.005
 
     def __init__(self, regions: Sequence[ThrustRegion], *, eps: float = 1e-5, max_iter: int = 2000,
-                 refine_steps: int = 6, refine_candidates: int = 3, rerank: bool = False) -> None:
+                 refine_steps: int = 6, refine_candidates: int = 3, rerank: bool = True) -> None:
         if not regions:
             raise AllocationError("no thrusters to allocate")
         self.regions = tuple(regions)
@@ -425,10 +426,30 @@ class QpAllocator:
                     self._remember(cert)
                     return None, True, solves
             if attempt == 0:
+                # unsettled: again from a cold start (a warm start from a distant demand can
+                # stall ADMM near the feasibility boundary) with strict tolerances
                 sub.solver.update_settings(**self.strict)
+                sub.solver.warm_start(x=np.zeros(2 * self.n), y=np.zeros(len(sub.lower)))
                 status, x, cert = sub.solve()
                 sub.solver.update_settings(**{key: self.settings[key] for key in self.strict})
                 solves += 1
+        return self._settle_lp(sub, tau, vent, solves)
+
+    def _settle_lp(self, sub: _SubProblem, tau: Array, vent: Array, solves: int) -> tuple[Array | None, bool, int]:
+        """Last resort when ADMM cannot settle a combination (it can stall on near-degenerate
+        feasible sets at the capacity limit): the feasibility LP by HiGHS' simplex, which ends
+        in a vertex or an infeasibility proof. A feasible point found is verified like any other."""
+        n2 = 2 * self.n
+        eq = [self.bal] + [np.pad(z.E, ((0, 0), (2 * i, n2 - 2 * i - 2))) for i, _, z in sub.zone_rows if len(z.E)]
+        b_eq = np.concatenate([tau, np.zeros(sum(len(m) for m in eq) - 3)])
+        res = linprog(np.zeros(n2), A_ub=sub.g_all, b_ub=sub.h_all * vent[sub.row_owner], A_eq=np.vstack(eq),
+                      b_eq=b_eq, bounds=[(None, None)] * n2, method="highs-ds")
+        solves += 1
+        if res.status == 2:
+            return None, True, solves
+        if res.status == 0:
+            u = self._verify(sub, np.asarray(res.x) / self.scale, tau, vent)
+            return u, u is not None, solves
         return None, False, solves
 
     def allocate(self, demand: ArrayLike, ventilation: ArrayLike | None = None, *,

@@ -17,10 +17,10 @@ from typing import NoReturn
 
 import numpy as np
 
-from .capability import CapabilityOptions, CapabilityResult, allocate_demand, capability, failure_cases
 from .environment import load_site
 from .errors import InputError, StaticToolError
 from .results_io import allocation_dict, write_csv, write_json
+from .sweep import CapabilityOptions, CapabilityResult, allocate_demand, capability, failure_cases
 from .vessel import BUILTIN_VESSELS, Vessel, builtin_vessel_path, load_vessel
 
 

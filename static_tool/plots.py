@@ -19,7 +19,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.projections.polar import PolarAxes as Axes  # noqa: E402
 
 from . import dnv_tables as T  # noqa: E402
-from .capability import CapabilityResult, CaseResult  # noqa: E402
+from .sweep import CapabilityResult, CaseResult  # noqa: E402
 
 _FAILURE_COLOURS = ["#e69f00", "#009e73", "#cc79a7", "#56b4e9", "#8c564b", "#7f7f7f", "#bcbd22", "#17becf"]
 

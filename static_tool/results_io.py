@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from .allocation import AllocationResult
-from .capability import CapabilityResult, CaseResult, DirectionResult
 from .loads import Environment, LoadBreakdown
+from .sweep import CapabilityResult, CaseResult, DirectionResult
 
 
 def _num(x: float) -> float | None:

@@ -1,0 +1,145 @@
+"""Capability sweeps: symmetry, failures, factors, scaling, levels and notation."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from static_tool import CapabilityOptions, builtin_vessel_path, capability, load_vessel
+from static_tool.environment import Site, dp_environment
+
+RES = CapabilityOptions().fraction_resolution
+
+
+@pytest.fixture(scope="module")
+def rv_all():
+    """RV Level 1 with every failure case (single thrusters, groups, worst)."""
+    return capability(load_vessel(builtin_vessel_path("rescue_vessel")), CapabilityOptions(failure="all"))
+
+
+def test_symmetric_vessel_gives_mirror_symmetric_capability(rv_all) -> None:
+    """The RV is port/starboard symmetric: capability from β equals capability from 360° − β."""
+    intact = rv_all.cases["intact"]
+    deg = intact.directions_deg
+    mirror = [int(np.argmin(np.abs((360.0 - d) % 360.0 - deg))) for d in deg]
+    assert np.array_equal(intact.dp_numbers, intact.dp_numbers[mirror])
+    assert np.allclose(intact.fractions, intact.fractions[mirror], atol=2 * RES)
+    assert np.allclose(intact.power_utilisation, intact.power_utilisation[mirror], rtol=1e-3, equal_nan=True)
+
+
+def test_failure_never_increases_capability(rv_all) -> None:
+    """Losing thrusters can only lower the DP number and the continuous capability."""
+    intact = rv_all.cases["intact"]
+    assert len(rv_all.cases) == 1 + 5 + 2 + 1
+    for name, case in rv_all.cases.items():
+        if name == "intact":
+            continue
+        assert np.all(case.dp_numbers <= intact.dp_numbers), name
+        assert np.all(case.fractions <= intact.fractions + RES), name
+
+
+def test_worst_case_is_the_minimum_over_the_failure_groups(rv_all) -> None:
+    """`worst` is the per-direction minimum over the redundancy-group failures (DNV §2.4.7)."""
+    groups = [rv_all.cases[g.name] for g in rv_all.vessel.failure_groups]
+    expect = np.min([g.dp_numbers for g in groups], axis=0)
+    assert np.array_equal(rv_all.cases["worst"].dp_numbers, expect)
+
+
+def test_notation_follows_its_definition(rv_all) -> None:
+    """L1(A, B, C, D): A/C the minimum within ±30° of the bow, B/D over 360°, intact / worst."""
+    a, b, c, d = rv_all.notation
+    intact, worst = rv_all.cases["intact"], rv_all.cases["worst"]
+    deg = intact.directions_deg
+    bow = (deg >= 330) | (deg <= 30)
+    assert (a, b) == (intact.dp_numbers[bow].min(), intact.dp_numbers.min())
+    assert (c, d) == (worst.dp_numbers[bow].min(), worst.dp_numbers.min())
+    assert a >= b and c >= d and c <= a and d <= b
+    assert rv_all.notation_text == f"DP capability-L1({a}, {b}, {c}, {d})"
+
+
+def test_dp_number_is_last_before_first_failure(rv_all) -> None:
+    """The fraction lies in [DP, DP+1) and the DP number's own environment holds."""
+    intact = rv_all.cases["intact"]
+    for d in intact.directions:
+        assert d.dp_number <= d.fraction < d.dp_number + 1 or d.fraction == 11.0
+        assert d.allocation.feasible
+        assert d.environment == dp_environment(d.dp_number)
+
+
+def test_larger_dynamic_factor_never_helps() -> None:
+    """f_dyn > 1 (or the DNV allowance on) can only lower capability."""
+    v = load_vessel(builtin_vessel_path("msv"))
+    base = capability(v, CapabilityOptions(dnv_allowance=False)).cases["intact"]
+    dnv = capability(v, CapabilityOptions()).cases["intact"]
+    harsh = capability(v, CapabilityOptions(f_dyn=1.5)).cases["intact"]
+    assert np.all(dnv.fractions <= base.fractions + RES)
+    assert np.all(harsh.fractions <= dnv.fractions + RES)
+    assert np.any(harsh.dp_numbers < base.dp_numbers)
+
+
+def test_model_scale_file_gives_full_scale_capability() -> None:
+    """msv_1to36 is msv Froude-scaled: the same DP numbers; loads scale with ρ ratio·36³ (·36 for
+    the moment), power with ρ ratio·36^3.5 and wind speed with √36."""
+    full = capability(load_vessel(builtin_vessel_path("msv"))).cases["intact"]
+    model_vessel = load_vessel(builtin_vessel_path("msv_1to36"))
+    model = capability(model_vessel).cases["intact"]
+    assert np.array_equal(full.dp_numbers, model.dp_numbers)
+    f = model_vessel.force_scale
+    for a, b in zip(full.directions, model.directions):
+        assert np.allclose(a.allocation.demand, b.allocation.demand * [f, f, 36 * f], rtol=2e-4, atol=1.0)
+        assert b.allocation.total_power_kw * model_vessel.power_scale == pytest.approx(a.allocation.total_power_kw,
+                                                                                     rel=2e-3, abs=1e-3)
+        assert b.limiting_wind_m_s == pytest.approx(a.limiting_wind_m_s / 6.0)
+
+
+def test_level2_table_equal_to_level1_formula_changes_nothing(tmp_path) -> None:
+    """A Level 2 wind table holding the Level 1 coefficients reproduces Level 1 exactly."""
+    src = builtin_vessel_path("rescue_vessel").read_text()
+    ang = np.arange(0, 360, 5.0)
+    h = load_vessel(builtin_vessel_path("rescue_vessel")).hull
+    d = np.where(ang <= 180, ang, 360 - ang)
+    lever = (h.x_lateral_wind_m + 0.3 * (1 - 2 * d / 180) * h.lpp_m) / h.lpp_m
+    cy = 0.9 * np.sin(np.deg2rad(ang))
+    rows = "\n".join(f"{a:g};{-0.7 * np.cos(np.deg2rad(a)):.15g};{y:.15g};{y * lv:.15g}" for a, y, lv in zip(ang, cy, lever))
+    (tmp_path / "wind.csv").write_text("angle;cx;cy;cn\n" + rows + "\n")
+    (tmp_path / "rv.yaml").write_text(src + "\nlevel2:\n  wind: wind.csv\n")
+    v2 = load_vessel(tmp_path / "rv.yaml")
+    dirs = tuple(float(a) for a in range(0, 360, 30))
+    l1 = capability(v2, CapabilityOptions(level="1", directions_deg=dirs)).cases["intact"]
+    l2 = capability(v2, CapabilityOptions(level="2", directions_deg=dirs)).cases["intact"]
+    assert np.array_equal(l1.dp_numbers, l2.dp_numbers)
+    assert np.allclose(l1.fractions, l2.fractions, atol=RES)
+
+
+def test_site_at_a_dp_condition_agrees_with_level1() -> None:
+    """A site equal to Table 2-1 row 5 holds wherever Level 1 holds DP 5, and its factor
+    brackets the Level 1 result: factor ≥ 1 ⇔ the site holds."""
+    v = load_vessel(builtin_vessel_path("rescue_vessel"))
+    e = dp_environment(5)
+    dirs = tuple(float(a) for a in range(0, 360, 20))
+    site = Site("DP 5", e.wind_speed_m_s, e.hs_m, e.tp_s, e.current_m_s, dirs)
+    s = capability(v, CapabilityOptions(level="2-site", site=site, directions_deg=dirs)).cases["intact"]
+    l1 = capability(v, CapabilityOptions(directions_deg=dirs)).cases["intact"]
+    for a, b in zip(l1.directions, s.directions):
+        assert b.holds == (b.fraction >= 1.0)
+        if a.dp_number >= 5:
+            assert b.holds
+        if a.dp_number < 4:
+            assert not b.holds
+    assert capability(v, CapabilityOptions(level="2-site", site=site, directions_deg=dirs)).notation is None
+
+
+def test_options_reject_bad_values() -> None:
+    """Level, site and factors are validated with the field named."""
+    from static_tool import InputError
+
+    with pytest.raises(InputError, match="level"):
+        CapabilityOptions(level="3")
+    with pytest.raises(InputError, match="site"):
+        CapabilityOptions(level="2-site")
+    with pytest.raises(InputError, match="f_dyn"):
+        CapabilityOptions(f_dyn=float("nan"))
+    with pytest.raises(InputError, match="failure"):
+        capability(load_vessel(builtin_vessel_path("msv")), dataclasses.replace(CapabilityOptions(), failure="Thr9"))
