@@ -1,0 +1,151 @@
+"""Benchmark of static_tool on one core: sweep time, single-allocation time, QP vs exact reference.
+
+Run: ``./dp python bench/static_sweep.py`` (about two minutes). Prints the machine first.
+Figures (targets from issue 2):
+  1. RV Level 1 sweep, 36 directions x DP 0-11, intact, every DNV loss on:
+     (a) the DP-number sweep itself (target <= 0.3 s; the best open Level 1 code ~0.9 s),
+     (b) the whole capability run as the CLI does it (+ fractional capability by bisection,
+         least-power allocations at the DP held and at the power-polar DP number).
+  2. Median time of one least-power allocation over all its zone combinations (target <= 1 ms):
+     on the sweep's own demands and on random feasible demands; stage 1 (the dissertation's QP
+     over all sub-problems) and with the refinement on DNV power.
+  3. Speed ratio QP / exact nonlinear reference on the same demands (target >= 50x), with the
+     power ratio QP / exact.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import math  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import osqp  # noqa: E402
+import scipy  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from static_tool import (  # noqa: E402
+    CapabilityOptions,
+    ExactAllocator,
+    QpAllocator,
+    build_regions,
+    builtin_vessel_path,
+    capability,
+    load_vessel,
+)
+from static_tool.environment import dp_environment  # noqa: E402
+from static_tool.sweep import CaseEvaluator, load_model_for  # noqa: E402
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (f"{cpu}; {os.cpu_count()} cores (pinned to 1); Python {platform.python_version()}, numpy {np.__version__}, "
+            f"scipy {scipy.__version__}, osqp {osqp.__version__}; {platform.platform()}")
+
+
+def dp_sweep(vessel_full, options: CapabilityOptions) -> list[int]:
+    """The DNV stepping of §2.2.2 for every direction: DP 1, 2, … until the first failure."""
+    ev = CaseEvaluator(vessel_full, frozenset(), options, load_model_for(vessel_full, options.level))
+    out = []
+    for d in options.directions_deg:
+        beta = math.radians(d)
+        dp = 0
+        for k in range(1, 12):
+            if not ev.holds(dp_environment(k), beta):
+                break
+            dp = k
+        out.append(dp)
+    return out
+
+
+def best_of(fn, repeat: int) -> tuple[float, float, object]:
+    times, value = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        value = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), statistics.median(times), value
+
+
+def random_feasible(regions, n: int, seed: int) -> list[np.ndarray]:
+    rng = np.random.default_rng(seed)
+    bal = QpAllocator(regions).bal
+    out = []
+    for _ in range(n):
+        u = np.zeros(2 * len(regions))
+        for i, r in enumerate(regions):
+            z = r.zones[rng.integers(len(r.zones))]
+            u[2 * i: 2 * i + 2] = rng.uniform(0.2, 0.95) * (rng.dirichlet(np.ones(len(z.vertices))) @ z.vertices)
+        out.append(bal @ u)
+    return out
+
+
+def main() -> None:
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    print("machine:", machine())
+    rv = load_vessel(builtin_vessel_path("rescue_vessel"))
+    full = rv.full_scale()
+    opts = CapabilityOptions()
+
+    t_min, t_med, dps = best_of(lambda: dp_sweep(full, opts), 5)
+    print(f"1a RV L1 DP-number sweep 36 x 12 intact, all losses: best {t_min:.3f} s, median {t_med:.3f} s "
+          f"(target <= 0.3 s; ratio to the ~0.9 s open code: {0.9 / t_min:.1f}x)  DP = {dps}")
+    t_min, t_med, res = best_of(lambda: capability(rv, opts), 3)
+    print(f"1b RV L1 full capability run (sweep + fractions + 72 least-power allocations): best {t_min:.3f} s, "
+          f"median {t_med:.3f} s  -> {res.notation_text}")
+
+    # 2: single allocations
+    regions = build_regions(full)
+    ev = CaseEvaluator(full, frozenset(), opts, load_model_for(full, "1"))
+    sweep_demands = []
+    for d, dp in zip(opts.directions_deg, res.cases["intact"].dp_numbers):
+        for k in (int(dp), opts.power_dp_number):
+            tau, vent, _ = ev.demand(dp_environment(k), math.radians(d))
+            sweep_demands.append((tau, vent))
+    rand = random_feasible(regions, 200, seed=11)
+    for label, kw in (("stage 1 (QP over all sub-problems)", dict(refine_candidates=0)),
+                      ("with DNV-power refinement (default)", {})):
+        qp = QpAllocator(regions, **kw)
+        ts_sweep = [qp.allocate(tau, vent).solve_time_s for tau, vent in sweep_demands]
+        qp = QpAllocator(regions, **kw)
+        ts_rand = [qp.allocate(tau).solve_time_s for tau in rand]
+        print(f"2  median single allocation, {label}: sweep demands {1e3 * statistics.median(ts_sweep):.2f} ms, "
+              f"random demands {1e3 * statistics.median(ts_rand):.2f} ms "
+              f"(L = {qp.n_subproblems} zone combinations; target <= 1 ms)")
+
+    # 3: QP vs exact reference on the same demands
+    for name in ("rescue_vessel", "msv"):
+        regs = build_regions(load_vessel(builtin_vessel_path(name)).full_scale())
+        qp = QpAllocator(regs)
+        ex = ExactAllocator(regs, starts=3, seed=3)
+        tq, te, ratio = [], [], []
+        for tau in random_feasible(regs, 60, seed=21):
+            a = qp.allocate(tau)
+            b = ex.allocate(tau, qp_result=a)
+            tq.append(a.solve_time_s)
+            te.append(b.solve_time_s)
+            ratio.append(a.total_power_kw / b.total_power_kw)
+        print(f"3  {name}: QP {1e3 * statistics.median(tq):.2f} ms vs exact {1e3 * statistics.median(te):.0f} ms per "
+              f"allocation -> speed ratio {statistics.median(te) / statistics.median(tq):.0f}x (target >= 50x); "
+              f"power QP/exact median {statistics.median(ratio):.4f}, max {max(ratio):.4f}")
+
+
+if __name__ == "__main__":
+    main()
