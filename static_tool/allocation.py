@@ -189,6 +189,14 @@ class QpAllocator:
         One :class:`ThrustRegion` per actuator, in the vessel's order, all of one failure case.
     eps
         OSQP absolute/relative tolerance on the scaled problem.
+    refine_candidates
+        How many of the best zone combinations are refined on the DNV power (0: stage 1 only,
+        the dissertation's method).
+    rerank
+        Give every feasible combination one refinement step before choosing the candidates
+        (stage 1 ranks combinations with spoiled zones poorly).
+    refine_steps, refine_tol
+        At most this many refinement steps; stop when a step gains less than ``refine_tol``.
     """
 
     MAX_CUTS = 48
@@ -196,7 +204,8 @@ class QpAllocator:
     REFINE_FLOOR = 0.005
 
     def __init__(self, regions: Sequence[ThrustRegion], *, eps: float = 1e-5, max_iter: int = 2000,
-                 refine_steps: int = 6, refine_candidates: int = 3, rerank: bool = True) -> None:
+                 refine_steps: int = 6, refine_candidates: int = 3, rerank: bool = True,
+                 refine_tol: float = 1e-4) -> None:
         if not regions:
             raise AllocationError("no thrusters to allocate")
         self.regions = tuple(regions)
@@ -216,6 +225,7 @@ class QpAllocator:
         self.refine_steps = refine_steps
         self.refine_candidates = refine_candidates
         self.rerank = rerank
+        self.refine_tol = refine_tol
         self._last_feasible = 0
         self._cuts = np.zeros((0, 3))
         self._brake_kw = np.array([r.thruster.brake_power_kw for r in self.regions])
@@ -404,7 +414,7 @@ class QpAllocator:
             while p >= best_p and step > 1.0 / 32.0:
                 step *= 0.5
                 p = float(np.sum(self.power(best_u + step * (cand - best_u), vent)[1]))
-            if p >= best_p * (1.0 - 1e-7):
+            if p >= best_p * (1.0 - self.refine_tol):
                 break
             best_u, best_p = best_u + step * (cand - best_u), p
         sub.solver.update(Px=sub.p_nominal, q=np.zeros(2 * self.n))
