@@ -358,11 +358,15 @@ def build_region(vessel: Vessel, i: int, dead: frozenset[int] = frozenset(), *, 
     tolerance
         Largest relative radial error of the polygon approximation (0.005 = 0.5 %).
     level
-        1 uses the DNV interaction losses; 2 uses the thruster's ``loss_table`` where given.
+        1: DNV formulas only. 2: the thruster's ``loss_table`` and measured ``thrust_n`` where
+        given replace the DNV interaction losses and nominal thrust.
     """
     t = vessel.thrusters[i]
-    forward = nominal_thrust_n(t) * MISC_LOSS
-    reverse = nominal_thrust_n(t, reverse=True) * MISC_LOSS
+    forward, reverse = (nominal_thrust_n(t), nominal_thrust_n(t, reverse=True))
+    if level >= 2 and t.thrust_n is not None:  # measured bollard pull replaces §3.9.2
+        forward = t.thrust_n
+        reverse = t.thrust_reverse_n if t.thrust_reverse_n is not None else (reverse if t.reverse else 0.0)
+    forward, reverse = forward * MISC_LOSS, reverse * MISC_LOSS
     if i in dead:
         zero = Zone("zero", _EMPTY, _EMPTY, np.zeros(0), np.eye(2), np.zeros((1, 2)), (0.0, 0.0), 1.0)
         return ThrustRegion(t, i, True, forward, reverse, (), (), (zero,), 0.0)

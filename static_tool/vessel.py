@@ -69,7 +69,9 @@ class Thruster:
     ``forbidden_zones_deg`` are user-defined forbidden thrust-angle sectors (DNV Table A-6),
     each ``(start, end)`` counter-clockwise in the §3.8.2 thrust-angle convention.
     ``loss_table`` is an optional Level 2 CSV of thrust efficiency vs thrust angle that
-    replaces the DNV interaction losses (skeg, thruster-thruster) of this thruster.
+    replaces the DNV interaction losses (skeg, dead-thruster flushing) of this thruster;
+    ``thrust_n`` / ``thrust_reverse_n`` are optional Level 2 measured bollard pulls [N] that
+    replace the §3.9.2 nominal thrust (the losses still apply).
     """
 
     name: str
@@ -90,6 +92,8 @@ class Thruster:
     behind_nozzle: bool = False
     forbidden_zones_deg: tuple[tuple[float, float], ...] = ()
     loss_table: str | None = None
+    thrust_n: float | None = None
+    thrust_reverse_n: float | None = None
     description: str = ""
 
     def __post_init__(self) -> None:
@@ -184,6 +188,8 @@ class Vessel:
                 diameter_m=t.diameter_m * lam,
                 brake_power_kw=t.brake_power_kw * self.power_scale,
                 rudder_area_m2=t.rudder_area_m2 * lam**2,
+                thrust_n=None if t.thrust_n is None else t.thrust_n * self.force_scale,
+                thrust_reverse_n=None if t.thrust_reverse_n is None else t.thrust_reverse_n * self.force_scale,
             )
             for t in self.thrusters
         )
@@ -307,7 +313,7 @@ _HULL_FIELDS = {
 _THRUSTER_KEYS = {
     "name", "type", "x_m", "y_m", "z_m", "diameter_m", "brake_power_kw", "propeller", "pitch",
     "reverse", "tunnel_inlet", "motor", "rudder", "rudder_area_m2", "rudder_max_deg",
-    "behind_nozzle", "forbidden_zones_deg", "loss_table", "description",
+    "behind_nozzle", "forbidden_zones_deg", "loss_table", "thrust_n", "thrust_reverse_n", "description",
 }
 _TOP_KEYS = {"name", "scale", "water_density_kg_m3", "hull", "skegs", "thrusters", "failure_groups", "level2", "notes"}
 
@@ -376,6 +382,8 @@ def _read_thruster(r: _Reader, raw: object, i: int, base_dir: Path) -> Thruster:
         behind_nozzle=r.flag(obj, "behind_nozzle", path, default=False),
         forbidden_zones_deg=tuple(zones),
         loss_table=loss_table,
+        thrust_n=r.number(obj, "thrust_n", path, positive=True) if "thrust_n" in obj else None,
+        thrust_reverse_n=r.number(obj, "thrust_reverse_n", path, minimum=0.0) if "thrust_reverse_n" in obj else None,
         description=str(obj.get("description", "")),
     )
 

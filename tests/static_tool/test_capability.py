@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import shutil
 
 import numpy as np
 import pytest
@@ -143,3 +144,24 @@ def test_options_reject_bad_values() -> None:
         CapabilityOptions(f_dyn=float("nan"))
     with pytest.raises(InputError, match="failure"):
         capability(load_vessel(builtin_vessel_path("msv")), dataclasses.replace(CapabilityOptions(), failure="Thr9"))
+
+
+def test_level2_measured_thrust_and_loss_table(tmp_path) -> None:
+    """Level 2 thruster data: a measured bollard pull replaces the nominal thrust (capacity scales
+    with it) and a flat loss table of 1.0 removes the skeg loss; Level 1 ignores both."""
+    from static_tool import build_region
+
+    src = builtin_vessel_path("msv").read_text()
+    shutil.copy(builtin_vessel_path("msv").parent / "msv_wind_coefficients.csv", tmp_path)
+    (tmp_path / "flat.csv").write_text("angle;factor\n0;1.0\n180;1.0\n")
+    extra = "    thrust_n: 300000\n    loss_table: flat.csv\n"
+    src = src.replace("    brake_power_kw: 2250\n", "    brake_power_kw: 2250\n" + extra, 1)
+    (tmp_path / "msv.yaml").write_text(src)
+    v = load_vessel(tmp_path / "msv.yaml").full_scale()
+    l1 = build_region(v, 0, level=1)
+    l2 = build_region(v, 0, level=2)
+    assert l2.forward_n == pytest.approx(300000 * 0.9)
+    assert l1.forward_n != pytest.approx(l2.forward_n)
+    skeg_angle = np.deg2rad(115.7)
+    assert float(l1.loss_factor(skeg_angle)) < 0.5
+    assert float(l2.loss_factor(skeg_angle)) == pytest.approx(1.0)
