@@ -43,6 +43,7 @@ from static_tool import (  # noqa: E402
     load_vessel,
 )
 from static_tool.environment import dp_environment  # noqa: E402
+from static_tool.reference import sample_feasible_demands  # noqa: E402
 from static_tool.sweep import CaseEvaluator, load_model_for  # noqa: E402
 
 
@@ -83,19 +84,6 @@ def best_of(fn, repeat: int) -> tuple[float, float, object]:
     return min(times), statistics.median(times), value
 
 
-def random_feasible(regions, n: int, seed: int) -> list[np.ndarray]:
-    rng = np.random.default_rng(seed)
-    bal = QpAllocator(regions).bal
-    out = []
-    for _ in range(n):
-        u = np.zeros(2 * len(regions))
-        for i, r in enumerate(regions):
-            z = r.zones[rng.integers(len(r.zones))]
-            u[2 * i: 2 * i + 2] = rng.uniform(0.2, 0.95) * (rng.dirichlet(np.ones(len(z.vertices))) @ z.vertices)
-        out.append(bal @ u)
-    return out
-
-
 def main() -> None:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
@@ -119,7 +107,7 @@ def main() -> None:
         for k in (int(dp), opts.power_dp_number):
             tau, vent, _ = ev.demand(dp_environment(k), math.radians(d))
             sweep_demands.append((tau, vent))
-    rand = random_feasible(regions, 200, seed=11)
+    rand = sample_feasible_demands(regions, 200, seed=11)
     for label, kw in (("stage 1 (QP over all sub-problems)", dict(refine_candidates=0)),
                       ("with DNV-power refinement (default)", {})):
         qp = QpAllocator(regions, **kw)
@@ -136,7 +124,7 @@ def main() -> None:
         qp = QpAllocator(regs)
         ex = ExactAllocator(regs, starts=3, seed=3)
         tq, te, ratio = [], [], []
-        for tau in random_feasible(regs, 60, seed=21):
+        for tau in sample_feasible_demands(regs, 60, seed=21):
             a = qp.allocate(tau)
             b = ex.allocate(tau, qp_result=a)
             tq.append(a.solve_time_s)

@@ -11,10 +11,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from . import dnv_tables as T
-from .errors import InputError
+from .fields import FieldReader, read_yaml
 from .loads import Environment
 
 
@@ -85,49 +84,27 @@ def load_site(path: str | Path) -> Site:
     InputError
         Naming the file, the field and the value on any missing, unknown or invalid field.
     """
-    p = Path(path)
-    src = str(p)
-    try:
-        raw = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputError(src, "<file>", src, f"cannot read the file ({exc.strerror})") from exc
-    except yaml.YAMLError as exc:
-        raise InputError(src, "<yaml>", str(getattr(exc, "problem", exc)), "malformed YAML") from exc
-    if not isinstance(raw, dict):
-        raise InputError(src, "<top>", raw, "expected a mapping")
-    for key in raw:
-        if key not in _SITE_KEYS:
-            raise InputError(src, str(key), raw[key], f"unknown field (allowed: {', '.join(sorted(_SITE_KEYS))})")
-
-    def num(key: str, default: float | None = None, minimum: float | None = 0.0) -> float:
-        if key not in raw:
-            if default is None:
-                raise InputError(src, key, "<missing>", "required field is missing")
-            return default
-        v = raw[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise InputError(src, key, v, "expected a finite number")
-        if minimum is not None and v < minimum:
-            raise InputError(src, key, v, f"must be >= {minimum}")
-        return float(v)
-
-    hs = num("hs_m")
-    tp = num("tp_s", default=0.0)
+    raw, src = read_yaml(path)
+    r = FieldReader(src)
+    top = r.mapping(raw, "<top>")
+    r.check_keys(top, "", _SITE_KEYS)
+    hs = r.number(top, "hs_m", "", minimum=0.0)
+    tp = r.number(top, "tp_s", "", default=0.0, minimum=0.0)
     if hs > 0 and tp <= 0:
-        raise InputError(src, "tp_s", raw.get("tp_s", "<missing>"), "a sea state with hs_m > 0 needs tp_s > 0")
-    dirs = raw.get("directions_deg", list(range(0, 360, 10)))
+        raise r.fail("tp_s", top.get("tp_s", "<missing>"), "a sea state with hs_m > 0 needs tp_s > 0")
+    dirs = top.get("directions_deg", list(range(0, 360, 10)))
     if (not isinstance(dirs, list) or not dirs
             or not all(isinstance(d, (int, float)) and not isinstance(d, bool) and 0 <= d < 360 for d in dirs)):
-        raise InputError(src, "directions_deg", dirs, "expected a non-empty list of angles in [0, 360)")
+        raise r.fail("directions_deg", dirs, "expected a non-empty list of angles in [0, 360)")
     return Site(
-        name=str(raw.get("name", p.stem)),
-        wind_speed_m_s=num("wind_speed_m_s"),
+        name=str(top.get("name", Path(path).stem)),
+        wind_speed_m_s=r.number(top, "wind_speed_m_s", "", minimum=0.0),
         hs_m=hs,
         tp_s=tp,
-        current_m_s=num("current_m_s"),
+        current_m_s=r.number(top, "current_m_s", "", minimum=0.0),
         directions_deg=tuple(float(d) for d in dirs),
-        wind_offset_deg=num("wind_offset_deg", 0.0, None),
-        current_offset_deg=num("current_offset_deg", 0.0, None),
-        waves_offset_deg=num("waves_offset_deg", 0.0, None),
+        wind_offset_deg=r.number(top, "wind_offset_deg", "", default=0.0),
+        current_offset_deg=r.number(top, "current_offset_deg", "", default=0.0),
+        waves_offset_deg=r.number(top, "waves_offset_deg", "", default=0.0),
         source=src,
     )

@@ -257,3 +257,22 @@ class ExactAllocator:
         if best is None:
             return ReferenceResult(False, np.zeros(2 * self.n), math.nan, elapsed, tried)
         return ReferenceResult(True, best[1], best[0], elapsed, tried)
+
+
+def sample_feasible_demands(regions: Sequence[ThrustRegion], n: int, seed: int) -> list[Array]:
+    """``n`` force demands that are certainly feasible, for tests and benchmarks.
+
+    Each is B·u with u_i a random point of a random zone polygon of each actuator (a Dirichlet
+    mix of its vertices) shrunk by a factor in [0.2, 0.95]; polygons are inscribed in the true
+    regions, so the demand is feasible for the QP and the exact reference alike.
+    """
+    rng = np.random.default_rng(seed)
+    bal = balance_matrix(regions)
+    out = []
+    for _ in range(n):
+        u = np.zeros(2 * len(regions))
+        for i, r in enumerate(regions):
+            z = r.zones[rng.integers(len(r.zones))]
+            u[2 * i: 2 * i + 2] = rng.uniform(0.2, 0.95) * (rng.dirichlet(np.ones(len(z.vertices))) @ z.vertices)
+        out.append(bal @ u)
+    return out

@@ -21,10 +21,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from .dnv_tables import ETA1, ETA2_TUNNEL, ETA_M, RHO_SEA_KG_M3, RUDDER_K1
-from .errors import InputError
+from .fields import FieldReader, read_yaml
 
 THRUSTER_TYPES = ("azimuth", "pod", "tunnel", "shaft", "cycloidal")
 PROPELLERS = ("open", "ducted", "contra_rotating")
@@ -207,95 +205,6 @@ class Vessel:
 # --------------------------------------------------------------------------------------------
 # Reading and validation
 
-
-class _Reader:
-    """Walks a parsed YAML mapping and raises :class:`InputError` naming file and field."""
-
-    def __init__(self, source: str) -> None:
-        self.source = source
-
-    def fail(self, path: str, value: object, reason: str) -> InputError:
-        return InputError(self.source, path, value, reason)
-
-    def mapping(self, obj: object, path: str) -> dict[str, Any]:
-        if not isinstance(obj, dict):
-            raise self.fail(path, obj, "expected a mapping")
-        return obj
-
-    def check_keys(self, obj: dict[str, Any], path: str, allowed: set[str]) -> None:
-        for key in obj:
-            if key not in allowed:
-                where = f"{path}.{key}" if path else str(key)
-                raise self.fail(where, obj[key], f"unknown field (allowed: {', '.join(sorted(allowed))})")
-
-    def number(
-        self,
-        obj: dict[str, Any],
-        key: str,
-        path: str,
-        *,
-        default: float | None = None,
-        minimum: float | None = None,
-        positive: bool = False,
-    ) -> float:
-        where = f"{path}.{key}" if path else key
-        if key not in obj:
-            if default is None:
-                raise self.fail(where, "<missing>", "required field is missing")
-            return default
-        value = obj[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(where, value, "expected a number")
-        value = float(value)
-        if not math.isfinite(value):
-            raise self.fail(where, value, "must be finite")
-        if positive and value <= 0.0:
-            raise self.fail(where, value, "must be > 0")
-        if minimum is not None and value < minimum:
-            raise self.fail(where, value, f"must be >= {minimum}")
-        return value
-
-    def choice(self, obj: dict[str, Any], key: str, path: str, options: tuple[str, ...], default: str | None = None) -> str:
-        where = f"{path}.{key}" if path else key
-        if key not in obj:
-            if default is None:
-                raise self.fail(where, "<missing>", "required field is missing")
-            return default
-        value = obj[key]
-        if value not in options:
-            raise self.fail(where, value, f"must be one of {', '.join(options)}")
-        return str(value)
-
-    def text(self, obj: dict[str, Any], key: str, path: str, default: str | None = None) -> str:
-        where = f"{path}.{key}" if path else key
-        if key not in obj:
-            if default is None:
-                raise self.fail(where, "<missing>", "required field is missing")
-            return default
-        value = obj[key]
-        if not isinstance(value, str) or not value.strip():
-            raise self.fail(where, value, "expected a non-empty string")
-        return value
-
-    def flag(self, obj: dict[str, Any], key: str, path: str, default: bool) -> bool:
-        where = f"{path}.{key}" if path else key
-        value = obj.get(key, default)
-        if not isinstance(value, bool):
-            raise self.fail(where, value, "expected true or false")
-        return value
-
-    def items(self, obj: dict[str, Any], key: str, path: str, *, required: bool) -> list[Any]:
-        where = f"{path}.{key}" if path else key
-        if key not in obj:
-            if required:
-                raise self.fail(where, "<missing>", "required field is missing")
-            return []
-        value = obj[key]
-        if not isinstance(value, list):
-            raise self.fail(where, value, "expected a list")
-        return value
-
-
 _HULL_FIELDS = {
     "lpp_m": True,
     "breadth_m": True,
@@ -318,7 +227,7 @@ _THRUSTER_KEYS = {
 _TOP_KEYS = {"name", "scale", "water_density_kg_m3", "hull", "skegs", "thrusters", "failure_groups", "level2", "notes"}
 
 
-def _read_hull(r: _Reader, raw: object) -> Hull:
+def _read_hull(r: FieldReader, raw: object) -> Hull:
     obj = r.mapping(raw, "hull")
     r.check_keys(obj, "hull", set(_HULL_FIELDS))
     values = {k: r.number(obj, k, "hull", positive=positive) for k, positive in _HULL_FIELDS.items()}
@@ -327,7 +236,7 @@ def _read_hull(r: _Reader, raw: object) -> Hull:
     return Hull(**values)
 
 
-def _read_thruster(r: _Reader, raw: object, i: int, base_dir: Path) -> Thruster:
+def _read_thruster(r: FieldReader, raw: object, i: int, base_dir: Path) -> Thruster:
     path = f"thrusters[{i}]"
     obj = r.mapping(raw, path)
     r.check_keys(obj, path, _THRUSTER_KEYS)
@@ -388,7 +297,7 @@ def _read_thruster(r: _Reader, raw: object, i: int, base_dir: Path) -> Thruster:
     )
 
 
-def _resolve_file(r: _Reader, value: object, where: str, base_dir: Path) -> Path:
+def _resolve_file(r: FieldReader, value: object, where: str, base_dir: Path) -> Path:
     if not isinstance(value, str) or not value:
         raise r.fail(where, value, "expected a file path")
     p = Path(value)
@@ -407,7 +316,7 @@ def vessel_from_mapping(raw: object, source: str = "<memory>", base_dir: Path | 
     InputError
         On a missing, unknown, mistyped or out-of-range field, naming ``source`` and the field.
     """
-    r = _Reader(source)
+    r = FieldReader(source)
     base = base_dir or Path.cwd()
     top = r.mapping(raw, "<top>")
     r.check_keys(top, "", _TOP_KEYS | EXTRA_SECTIONS)
@@ -469,19 +378,8 @@ def load_vessel(path: str | Path) -> Vessel:
     InputError
         When the file is missing, is not YAML, or a field is missing/unknown/invalid.
     """
-    p = Path(path)
-    source = str(p)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(source, "<file>", str(p), f"cannot read the file ({exc.strerror})") from exc
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "<yaml>"
-        raise InputError(source, where, getattr(exc, "problem", str(exc)), "malformed YAML") from exc
-    return vessel_from_mapping(raw, source, p.parent)
+    raw, source = read_yaml(path)
+    return vessel_from_mapping(raw, source, Path(path).parent)
 
 
 BUILTIN_VESSELS = ("rescue_vessel", "msv", "msv_1to36")

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from static_tool import ExactAllocator, QpAllocator, build_regions, builtin_vessel_path, load_vessel
+from static_tool.reference import sample_feasible_demands
 from static_tool.regions import ThrustRegion
 
 VESSELS = ("rescue_vessel", "msv")
@@ -15,21 +16,6 @@ VESSELS = ("rescue_vessel", "msv")
 
 def _regions(name: str, dead: frozenset[int] = frozenset()) -> tuple[ThrustRegion, ...]:
     return build_regions(load_vessel(builtin_vessel_path(name)).full_scale(), dead)
-
-
-def random_feasible_demands(regions: tuple[ThrustRegion, ...], n: int, seed: int) -> list[np.ndarray]:
-    """Demands B·u with u_i a random point of a random zone of each thruster, shrunk by 0.2-0.95."""
-    rng = np.random.default_rng(seed)
-    qp = QpAllocator(regions)
-    out = []
-    for _ in range(n):
-        u = np.zeros(2 * len(regions))
-        for i, r in enumerate(regions):
-            z = r.zones[rng.integers(len(r.zones))]
-            w = rng.dirichlet(np.ones(len(z.vertices)))
-            u[2 * i: 2 * i + 2] = rng.uniform(0.2, 0.95) * (w @ z.vertices)
-        out.append(qp.bal @ u)
-    return out
 
 
 def assert_physically_valid(regions: tuple[ThrustRegion, ...], res, vent: np.ndarray | None = None) -> None:
@@ -54,7 +40,7 @@ def test_balance_met_to_1e6_when_feasible(name: str) -> None:
     """Σ thruster forces and moments equal the demand to 1e-6 relative, and every force is valid."""
     regions = _regions(name)
     qp = QpAllocator(regions)
-    for tau in random_feasible_demands(regions, 60, seed=1):
+    for tau in sample_feasible_demands(regions, 60, seed=1):
         res = qp.allocate(tau)
         assert res.feasible
         delivered = qp.bal @ res.u
@@ -74,7 +60,7 @@ def test_qp_power_close_to_exact_reference(name: str) -> None:
     # points, so that a basin the QP misses is still found
     exact = ExactAllocator(regions, starts=3, seed=3)
     ratios = []
-    for tau in random_feasible_demands(regions, 200, seed=2):
+    for tau in sample_feasible_demands(regions, 200, seed=2):
         a = qp.allocate(tau)
         b = exact.allocate(tau, qp_result=a)
         assert a.feasible and b.feasible

@@ -1,0 +1,99 @@
+"""Field-by-field reading of the project's YAML files with errors that name file, field and value."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .errors import InputError
+
+
+class FieldReader:
+    """Reads fields of a parsed YAML mapping; every error names the file, the field and the value."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, path: str, value: object, reason: str) -> InputError:
+        return InputError(self.source, path, value, reason)
+
+    def mapping(self, obj: object, path: str) -> dict[str, Any]:
+        if not isinstance(obj, dict):
+            raise self.fail(path, obj, "expected a mapping")
+        return obj
+
+    def check_keys(self, obj: dict[str, Any], path: str, allowed: set[str]) -> None:
+        for key in obj:
+            if key not in allowed:
+                where = f"{path}.{key}" if path else str(key)
+                raise self.fail(where, obj[key], f"unknown field (allowed: {', '.join(sorted(allowed))})")
+
+    def _get(self, obj: dict[str, Any], key: str, path: str, default: Any) -> tuple[str, Any, bool]:
+        """(dotted name, value, present?); a missing field without default is an error."""
+        where = f"{path}.{key}" if path else key
+        if key in obj:
+            return where, obj[key], True
+        if default is None:
+            raise self.fail(where, "<missing>", "required field is missing")
+        return where, default, False
+
+    def number(self, obj: dict[str, Any], key: str, path: str, *, default: float | None = None,
+               minimum: float | None = None, positive: bool = False) -> float:
+        where, value, present = self._get(obj, key, path, default)
+        if not present:
+            return float(value)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(where, value, "expected a number")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(where, value, "must be finite")
+        if positive and value <= 0.0:
+            raise self.fail(where, value, "must be > 0")
+        if minimum is not None and value < minimum:
+            raise self.fail(where, value, f"must be >= {minimum}")
+        return value
+
+    def choice(self, obj: dict[str, Any], key: str, path: str, options: tuple[str, ...],
+               default: str | None = None) -> str:
+        where, value, _ = self._get(obj, key, path, default)
+        if value not in options:
+            raise self.fail(where, value, f"must be one of {', '.join(options)}")
+        return str(value)
+
+    def text(self, obj: dict[str, Any], key: str, path: str, default: str | None = None) -> str:
+        where, value, _ = self._get(obj, key, path, default)
+        if not isinstance(value, str) or not value.strip():
+            raise self.fail(where, value, "expected a non-empty string")
+        return value
+
+    def flag(self, obj: dict[str, Any], key: str, path: str, default: bool) -> bool:
+        where, value, _ = self._get(obj, key, path, default)
+        if not isinstance(value, bool):
+            raise self.fail(where, value, "expected true or false")
+        return value
+
+    def items(self, obj: dict[str, Any], key: str, path: str, *, required: bool) -> list[Any]:
+        where, value, _ = self._get(obj, key, path, None if required else [])
+        if not isinstance(value, list):
+            raise self.fail(where, value, "expected a list")
+        return value
+
+
+def read_yaml(path: str | Path) -> tuple[object, str]:
+    """Parse a YAML file: (content, source name). Unreadable or malformed files raise
+    :class:`InputError` with the file and, for YAML errors, the line and column."""
+    p = Path(path)
+    source = str(p)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(source, "<file>", str(p), f"cannot read the file ({exc.strerror})") from exc
+    try:
+        return yaml.safe_load(text), source
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "<yaml>"
+        raise InputError(source, where, getattr(exc, "problem", str(exc)), "malformed YAML") from exc
