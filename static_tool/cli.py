@@ -27,8 +27,12 @@ from .vessel import BUILTIN_VESSELS, Vessel, builtin_vessel_path, load_vessel
 def _vessel(arg: str) -> Vessel:
     """A vessel file path, or the name of a shipped vessel (rescue_vessel, msv, msv_1to36)."""
     p = Path(arg)
-    if not p.exists() and arg in BUILTIN_VESSELS:
-        p = builtin_vessel_path(arg)
+    if not p.exists():
+        if arg in BUILTIN_VESSELS:
+            p = builtin_vessel_path(arg)
+        elif p.suffix not in (".yaml", ".yml") and "/" not in arg:
+            raise InputError("argument", "VESSEL", arg,
+                             f"no such file and not a shipped vessel ({', '.join(BUILTIN_VESSELS)})")
     return load_vessel(p)
 
 
@@ -67,14 +71,24 @@ def _parser() -> argparse.ArgumentParser:
 
 def _summary(r: CapabilityResult) -> str:
     lines = [f"{r.vessel.name}: {r.notation_text}"]
+    site = r.options.level == "2-site"
+    if site:
+        lines.append("factor on the site's wind, current and Hs that still holds (>= 1: the site is held; "
+                     f"'>' marks the search limit {r.options.max_site_factor:g})")
+    else:
+        lines.append("DP capability number held per environment direction (from, clockwise from the bow)")
+    width = max(10, *(len(n) for n in r.cases))
     dirs = r.cases["intact"].directions_deg
-    lines.append("dir [deg]  " + " ".join(f"{d:>4.0f}" for d in dirs))
+    lines.append(f"{'dir [deg]':<{width}} " + " ".join(f"{d:>5.0f}" for d in dirs))
     for name, c in r.cases.items():
-        if r.options.level == "2-site":
-            vals = " ".join(f"{f:>4.2f}"[:4] for f in c.fractions)
+        if site:
+            cells = [(">" if f >= r.options.max_site_factor else "") + f"{f:.2f}" for f in c.fractions]
         else:
-            vals = " ".join(f"{v:>4d}" for v in c.dp_numbers)
-        lines.append(f"{name[:10]:<10} " + vals)
+            cells = [str(v) for v in c.dp_numbers]
+        lines.append(f"{name:<{width}} " + " ".join(f"{x:>5}" for x in cells))
+    if "worst" in r.cases:
+        limiting = sorted({d.limiting_case for d in r.cases["worst"].directions})
+        lines.append(f"worst failure set by: {', '.join(limiting)}")
     return "\n".join(lines)
 
 
@@ -90,6 +104,10 @@ def _run_capability(args: argparse.Namespace) -> int:
     opts = CapabilityOptions(level=args.level, site=site, dnv_allowance=not args.no_dnv_allowance, f_dyn=args.f_dyn,
                              failure=args.failure, power_dp_number=args.power_dp,
                              directions_deg=site.directions_deg if site else CapabilityOptions().directions_deg)
+    if args.level != "1" and not any((vessel.level2.wind, vessel.level2.current, vessel.level2.waves,
+                                      *(t.loss_table or t.thrust_n for t in vessel.thrusters))):
+        print(f"note: {vessel.source} has no Level 2 data (level2 tables, loss_table, thrust_n); "
+              "the Level 1 formulas are used throughout", file=sys.stderr)
     result = capability(vessel, opts)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

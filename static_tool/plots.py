@@ -7,6 +7,7 @@ straight lines, which the standard allows for drawing only.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Callable
 from pathlib import Path
 
@@ -17,6 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.projections.polar import PolarAxes as Axes  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from . import dnv_tables as T  # noqa: E402
 from .sweep import CapabilityResult, CaseResult  # noqa: E402
@@ -31,18 +33,26 @@ def _closed(deg: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return np.append(th, th[0] + 2 * np.pi), np.append(v, v[0])
 
 
+def _nice_ticks(vmax: float, n: int = 4) -> list[float]:
+    """Round radial tick values up to ``vmax`` (e.g. 10, 20, 30 m/s)."""
+    return [float(t) for t in MaxNLocator(n, steps=[1, 2, 2.5, 5, 10]).tick_values(0, vmax) if 0 < t <= vmax]
+
+
 def _style(ax: Axes, rmax: float, ticks: list[float], label: str) -> None:
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
     ax.set_thetagrids(range(0, 360, 30))
     ax.set_rlim(0, rmax)
     ax.set_rticks(ticks)
-    ax.set_rlabel_position(100)
+    # radial labels between two spokes, on a white patch so that curves do not hide them
+    ax.set_rlabel_position(195)
+    for t in ax.get_yticklabels():
+        t.set_bbox({"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 0.5})
     ax.tick_params(labelsize=7)
-    ax.set_title(label, fontsize=9, pad=14)
-    # a bow-up hull silhouette at the centre
-    hull = np.array([(0, 1.0), (0.3, 0.45), (0.3, -0.9), (-0.3, -0.9), (-0.3, 0.45), (0, 1.0)]) * 0.11 * rmax
-    ax.fill(np.arctan2(hull[:, 0], hull[:, 1]), np.hypot(hull[:, 0], hull[:, 1]), color="#555555", zorder=5)
+    ax.set_title(label, fontsize=9, pad=12)
+    # a small bow-up hull silhouette at the centre, under the curves
+    hull = np.array([(0, 1.0), (0.3, 0.45), (0.3, -0.9), (-0.3, -0.9), (-0.3, 0.45), (0, 1.0)]) * 0.06 * rmax
+    ax.fill(np.arctan2(hull[:, 0], hull[:, 1]), np.hypot(hull[:, 0], hull[:, 1]), color="#777777", alpha=0.6, zorder=1)
 
 
 def _draw(ax: Axes, result: CapabilityResult, value: Callable[[CaseResult], np.ndarray]) -> None:
@@ -65,7 +75,7 @@ def _figure_dp(result: CapabilityResult, ax: Axes) -> None:
         _draw(ax, result, lambda c: c.fractions)
         th = np.linspace(0, 2 * np.pi, 181)
         ax.plot(th, np.ones_like(th), color="k", lw=0.8, ls=":", label="site")
-        _style(ax, vmax, [0.5, 1.0, 1.5, 2.0, 3.0, 4.0][: max(2, int(vmax / 0.5))], "site environment factor held")
+        _style(ax, vmax, _nice_ticks(vmax), "site environment factor held (1 = the site)")
     else:
         _draw(ax, result, lambda c: c.dp_numbers.astype(float))
         _style(ax, 11.5, list(range(0, 12, 2)), "DP capability number")
@@ -76,13 +86,13 @@ def _figure_wind(result: CapabilityResult, ax: Axes) -> None:
     vmax = float(T.WIND_SPEED_M_S[-1]) / scale
     _draw(ax, result, lambda c: c.limiting_wind_m_s)
     unit = "m/s" if result.vessel.scale == 1.0 else f"m/s, model scale 1:{result.vessel.scale:g}"
-    _style(ax, vmax * 1.04, [round(vmax * f, 1) for f in (0.25, 0.5, 0.75, 1.0)], f"limiting wind speed [{unit}]")
+    _style(ax, vmax * 1.04, _nice_ticks(vmax), f"limiting wind speed [{unit}]")
 
 
 def _figure_power(result: CapabilityResult, ax: Axes) -> None:
     _draw(ax, result, lambda c: 100.0 * c.power_utilisation)
-    where = "site" if result.options.level == "2-site" else f"DP number {result.options.power_dp_number}"
-    _style(ax, 105, [25, 50, 75, 100], f"power utilisation at {where} [%]")
+    where = "the site" if result.options.level == "2-site" else f"DP number {result.options.power_dp_number}"
+    _style(ax, 105, [25, 50, 75, 100], f"power utilisation at {where} [%] (gap: not held)")
 
 
 def _header(result: CapabilityResult) -> str:
@@ -103,21 +113,35 @@ def save_polars(result: CapabilityResult, out_dir: Path) -> list[Path]:
     """Write ``capability_dp.{png,svg}``, ``capability_wind.{png,svg}``, ``power.{png,svg}``."""
     paths = []
     for stem, draw in (("capability_dp", _figure_dp), ("capability_wind", _figure_wind), ("power", _figure_power)):
-        fig = plt.figure(figsize=(6.0, 6.6))
-        ax = _polar(fig, (0.1, 0.15, 0.8, 0.68))
+        fig = plt.figure(figsize=(6.0, 6.8))
+        ax = _polar(fig, (0.1, 0.17, 0.8, 0.66))
         draw(result, ax)
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.05), ncol=4, fontsize=7, frameon=False)
-        fig.text(0.5, 0.975, _header(result), ha="center", va="top", fontsize=9)
+        fig.text(0.5, 0.98, _header(result), ha="center", va="top", fontsize=9)
         if result.notation is not None:
-            fig.text(0.5, 0.945, result.notation_text, ha="center", va="top", fontsize=10, weight="bold")
-        fig.text(0.5, 0.925 - 0.03 * (result.notation is not None), "environment direction = from, clockwise from the bow",
-                 ha="center", va="top", fontsize=7, color="#444444")
+            fig.text(0.5, 0.95, result.notation_text, ha="center", va="top", fontsize=10, weight="bold")
+        fig.text(0.5, 0.012, "environment direction = where it comes from, clockwise from the bow",
+                 ha="center", va="bottom", fontsize=7, color="#444444")
         for ext in ("png", "svg"):
             p = out_dir / f"{stem}.{ext}"
             fig.savefig(p, dpi=130)
             paths.append(p)
         plt.close(fig)
     return paths
+
+
+def _failure_lines(result: CapabilityResult) -> list[str]:
+    lines = []
+    if result.notation is not None:
+        lines.append("Notation L1(A, B, C, D): A/B intact, min within +-30 deg")
+        lines.append("  of the bow / over 360 deg; C/D the same for the worst failure")
+    groups = result.vessel.failure_groups
+    if groups:
+        lines.append("Failure groups: " + "; ".join(f"{g.name} = {', '.join(g.thrusters)}" for g in groups))
+    if "worst" in result.cases:
+        limiting = sorted({d.limiting_case for d in result.cases["worst"].directions})
+        lines.append("Worst failure set by: " + ", ".join(limiting))
+    return lines
 
 
 def save_report(result: CapabilityResult, path: Path) -> Path:
@@ -141,8 +165,10 @@ def save_report(result: CapabilityResult, path: Path) -> Path:
         f"A_L,current {h.lateral_current_area_m2:g} m2",
         "",
         "Thrusters:",
-        *[f"  {t.name}: {t.type} {t.propeller if t.type != 'tunnel' else t.tunnel_inlet}, "
+        *[f"  {t.name}: {t.type}, {t.propeller if t.type != 'tunnel' else t.tunnel_inlet + ' inlet'}, "
           f"D {t.diameter_m:g} m, {t.brake_power_kw:g} kW" for t in v.thrusters],
+        "",
+        *_failure_lines(result),
         "",
         "Load models:",
         *[f"  {k}: {Path(m).name if '/' in m else m}" for k, m in result.load_models.items()],
@@ -151,7 +177,8 @@ def save_report(result: CapabilityResult, path: Path) -> Path:
         f"Zone combinations (intact): {result.cases['intact'].subproblems}",
         f"Run time: {result.elapsed_s:.2f} s",
     ]
-    fig.text(0.53, 0.52, "\n".join(lines), fontsize=7, va="top", family="monospace")
+    wrapped = [w for line in lines for w in (textwrap.wrap(line, 62, subsequent_indent="    ") or [""])]
+    fig.text(0.53, 0.52, "\n".join(wrapped), fontsize=7, va="top", family="monospace")
     # per-direction table: intact and worst
     names = [n for n in ("intact", "worst") if n in result.cases]
     rows = []

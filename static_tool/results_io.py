@@ -82,6 +82,7 @@ def _direction_dict(d: DirectionResult) -> dict[str, Any]:
 def case_dict(c: CaseResult) -> dict[str, Any]:
     return {
         "dead_thrusters": list(c.dead),
+        "worst_of": list(c.worst_of),
         "directions_deg": [float(v) for v in c.directions_deg],
         "dp_number": [d.dp_number for d in c.directions],
         "fraction": [float(v) for v in c.fractions],
@@ -109,6 +110,7 @@ def result_dict(r: CapabilityResult) -> dict[str, Any]:
         "load_models": r.load_models,
         "notation": r.notation_text,
         "notation_values": None if r.notation is None else list(r.notation),
+        "fraction_search_limit": o.max_site_factor if o.level == "2-site" else 11.0,
         "fraction_meaning": ("largest factor on the site's wind speed, current and Hs that holds"
                              if o.level == "2-site" else
                              "continuous DP number: Table 2-1 interpolated between rows, largest that holds"),

@@ -114,6 +114,7 @@ class CaseResult:
     power_allocations: tuple[AllocationResult, ...]
     approximation_error: float
     subproblems: int
+    worst_of: tuple[str, ...] = ()
 
     @property
     def directions_deg(self) -> Array:
@@ -311,9 +312,10 @@ def _worst_of(cases: list[CaseResult], name: str = "worst") -> CaseResult:
         pw = [cr.power_utilisation[k] for cr in cases]
         power.append(math.nan if any(math.isnan(p) for p in pw) else max(pw))
         allocs.append(max(cases, key=lambda cr: np.nan_to_num(cr.power_utilisation[k], nan=np.inf)).power_allocations[k])
-    dead = tuple(sorted({n for c in cases for n in c.dead}))
-    return CaseResult(name, dead, tuple(dirs), np.array(power), tuple(allocs),
-                      max(c.approximation_error for c in cases), max(c.subproblems for c in cases))
+    # no single set of dead thrusters: each direction's limiting case is in `limiting_case`
+    return CaseResult(name, (), tuple(dirs), np.array(power), tuple(allocs),
+                      max(c.approximation_error for c in cases), max(c.subproblems for c in cases),
+                      tuple(c.name for c in cases))
 
 
 def _notation(intact: CaseResult, worst: CaseResult | None) -> tuple[int | None, int | None, int | None, int | None]:
