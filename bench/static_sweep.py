@@ -108,15 +108,20 @@ def main() -> None:
             tau, vent, _ = ev.demand(dp_environment(k), math.radians(d))
             sweep_demands.append((tau, vent))
     rand = sample_feasible_demands(regions, 200, seed=11)
+    # a demand that turns slowly, as a DP controller's does between 10 Hz ticks
+    track_dir = np.deg2rad(np.arange(0.0, 360.0, 1.0))
+    track = [np.array([1.2e5 * np.cos(a), 1.6e5 * np.sin(a), 2.0e6 * np.sin(2 * a)]) for a in track_dir]
     for label, kw in (("stage 1 (QP over all sub-problems)", dict(refine_candidates=0)),
                       ("with DNV-power refinement (default)", {})):
         qp = QpAllocator(regions, **kw)
         ts_sweep = [qp.allocate(tau, vent).solve_time_s for tau, vent in sweep_demands]
         qp = QpAllocator(regions, **kw)
         ts_rand = [qp.allocate(tau).solve_time_s for tau in rand]
+        qp = QpAllocator(regions, **kw)
+        ts_track = [qp.allocate(tau).solve_time_s for tau in track]
         print(f"2  median single allocation, {label}: sweep demands {1e3 * statistics.median(ts_sweep):.2f} ms, "
-              f"random demands {1e3 * statistics.median(ts_rand):.2f} ms "
-              f"(L = {qp.n_subproblems} zone combinations; target <= 1 ms)")
+              f"random demands {1e3 * statistics.median(ts_rand):.2f} ms, slowly turning demand "
+              f"{1e3 * statistics.median(ts_track):.2f} ms (L = {qp.n_subproblems} zone combinations; target <= 1 ms)")
 
     # 3: QP vs exact reference on the same demands
     for name in ("rescue_vessel", "msv"):
