@@ -42,7 +42,6 @@ from .vessel import Thruster, Vessel
 Array = NDArray[np.float64]
 DEFAULT_TOLERANCE = 0.005
 _EMPTY = np.zeros((0, 2))
-_TABLE_GRID = np.linspace(0.0, TWO_PI, 36001)
 
 
 @dataclass(frozen=True)
@@ -145,30 +144,6 @@ class ThrustRegion:
         fy = c_y * alpha
         inside = (np.cos(theta) > 0) & (np.abs(alpha) <= a_max + 1e-9)
         return np.where(inside, self.forward_n * np.hypot(fx, fy), 0.0)
-
-    def capacity_lookup(self, theta: ArrayLike) -> Array:
-        """:meth:`capacity_n` from a table at 0.01° steps (linear interpolation), for speed.
-
-        Used to report utilisation and power; the kinks of the loss functions fall between
-        table points, so the relative error is below 1e-6 there and ~1e-12 elsewhere.
-        """
-        th = wrap(theta)
-        if self.dead or not self.thruster.rotates:
-            return self.capacity_n(th)
-        table = self.__dict__.get("_table")
-        if table is None:
-            # tabulate the continuous loss only; forbidden sectors are masked exactly below
-            table = self.forward_n * self.loss_factor(_TABLE_GRID)
-            object.__setattr__(self, "_table", table)
-        return np.where(self.allowed(th), np.interp(th, _TABLE_GRID, table), 0.0)
-
-    def utilisation(self, force: Array, ventilation: float) -> float:
-        """Delivered thrust over the available thrust in its direction, ∈ [0, 1] when feasible."""
-        mag = float(np.hypot(force[0], force[1]))
-        if mag == 0.0:
-            return 0.0
-        cap = float(self.capacity_lookup(math.atan2(force[1], force[0]))) * ventilation
-        return math.inf if cap <= 0.0 else mag / cap
 
 
 # --------------------------------------------------------------------------------------------

@@ -29,7 +29,7 @@ from .environment import Site, dp_environment
 from .errors import InputError
 from .loads import CoefficientTable, Environment, LoadBreakdown, LoadModel, WaveDriftTable
 from .regions import DEFAULT_TOLERANCE, ThrustRegion, build_regions
-from .thrust import ventilation_factor
+from .thrust import ventilation_factors
 from .vessel import Vessel
 
 Array = NDArray[np.float64]
@@ -208,8 +208,7 @@ class CaseEvaluator:
         loads = self.load_model.loads(env, beta_rad)
         tau = -self.options.load_factor * loads.total
         wave_dir = beta_rad + env.waves_offset_rad
-        vent = np.array([float(ventilation_factor(t, self.vessel.hull, env.hs_m, env.tp_s, wave_dir))
-                         for t in self.vessel.thrusters])
+        vent = ventilation_factors(self.vessel.thrusters, self.vessel.hull, env.hs_m, env.tp_s, wave_dir)
         return tau, vent, loads
 
     def holds(self, env: Environment, beta_rad: float) -> bool:
