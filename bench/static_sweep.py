@@ -114,14 +114,18 @@ def main() -> None:
     for label, kw in (("stage 1 (QP over all sub-problems)", dict(refine_candidates=0)),
                       ("with DNV-power refinement (default)", {})):
         qp = QpAllocator(regions, **kw)
-        ts_sweep = [qp.allocate(tau, vent).solve_time_s for tau, vent in sweep_demands]
+        sweep_results = [qp.allocate(tau, vent) for tau, vent in sweep_demands]
+        ts_sweep = [r.solve_time_s for r in sweep_results]
+        per_solve = statistics.median(r.solve_time_s / max(r.subproblems_solved, 1) for r in sweep_results)
         qp = QpAllocator(regions, **kw)
         ts_rand = [qp.allocate(tau).solve_time_s for tau in rand]
         qp = QpAllocator(regions, **kw)
         ts_track = [qp.allocate(tau).solve_time_s for tau in track]
         print(f"2  median single allocation, {label}: sweep demands {1e3 * statistics.median(ts_sweep):.2f} ms, "
               f"random demands {1e3 * statistics.median(ts_rand):.2f} ms, slowly turning demand "
-              f"{1e3 * statistics.median(ts_track):.2f} ms (L = {qp.n_subproblems} zone combinations; target <= 1 ms)")
+              f"{1e3 * statistics.median(ts_track):.2f} ms (L = {qp.n_subproblems} zone combinations, "
+              f"{statistics.mean(r.subproblems_solved for r in sweep_results):.1f} QP solves per allocation, "
+              f"{1e3 * per_solve:.2f} ms per solve; target <= 1 ms per allocation)")
 
     # 3: QP vs exact reference on the same demands
     for name in ("rescue_vessel", "msv"):
