@@ -126,7 +126,7 @@ class _SubProblem:
         n = len(regions)
         blocks = [bal_scaled * scale[None, :]]
         self.zone_rows: list[tuple[int, int, Zone]] = []  # (thruster, first row, zone)
-        g_rows, h_rows, owners = [], [], []
+        g_rows, h_rows, owners, e_rows = [], [], [], []
         row = 3
         for i, z in enumerate(rg.zones[k] for rg, k in zip(regions, combo)):
             g = np.vstack([z.G, z.E])
@@ -138,6 +138,7 @@ class _SubProblem:
             g_rows.append(blk[: len(z.G)])
             h_rows.append(z.h_unit)
             owners += [i] * len(z.G)
+            e_rows.append(blk[len(z.G):])
         a = np.vstack(blocks)
         self.lower = np.full(a.shape[0], -np.inf)
         self.upper = np.zeros(a.shape[0])
@@ -146,6 +147,7 @@ class _SubProblem:
         self.g_all = np.vstack(g_rows)
         self.h_all = np.concatenate(h_rows)
         self.row_owner = np.array(owners, dtype=int)
+        self.e_all = np.vstack(e_rows)
         weights = np.array([power_weight(r, r.zones[k]) for r, k in zip(regions, combo)])
         w = np.repeat(weights, 2) * scale**2
         self.p_nominal = w / np.max(w)
@@ -299,6 +301,8 @@ class QpAllocator:
         u = u + self._project @ (demand - self.bal @ u)
         slack = sub.g_all @ u - sub.h_all * ventilation[sub.row_owner]
         if slack.size and np.max(slack / self.scale[2 * sub.row_owner]) > FEASIBILITY_TOL:
+            return None
+        if sub.e_all.size and np.max(np.abs(sub.e_all @ u)) > FEASIBILITY_TOL * float(np.min(self.scale)):
             return None
         if np.max(np.abs(self.bal @ u - demand) / self.row_scale) > BALANCE_TOL:
             return None

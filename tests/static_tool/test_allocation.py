@@ -145,3 +145,42 @@ def test_symmetric_demand_gives_mirrored_allocation() -> None:
     t1, t2 = res.thrusters[0], res.thrusters[1]
     assert t1.tx_n == pytest.approx(t2.tx_n, rel=1e-4, abs=1.0)
     assert t1.ty_n == pytest.approx(-t2.ty_n, rel=1e-4, abs=1.0)
+
+
+TWIN_SCREW = {
+    "name": "twin-screw test vessel",
+    "hull": {"lpp_m": 80, "breadth_m": 16, "draft_m": 5, "los_m": 84, "x_los_m": 0, "bow_angle_deg": 25,
+             "c_wl_aft": 1.0, "frontal_wind_area_m2": 300, "lateral_wind_area_m2": 900, "x_lateral_wind_m": 3,
+             "lateral_current_area_m2": 400, "x_lateral_current_m": 0},
+    "thrusters": [
+        {"name": name, "type": "shaft", "propeller": "open", "pitch": "cpp", "reverse": True, "rudder": "flap",
+         "rudder_area_m2": 9.0, "rudder_max_deg": 35, "x_m": -38, "y_m": y, "z_m": 2, "diameter_m": 3.5,
+         "brake_power_kw": 2000}
+        for name, y in (("PS", 4.0), ("SB", -4.0))
+    ] + [{"name": "BT", "type": "tunnel", "tunnel_inlet": "rounded", "x_m": 35, "y_m": 0, "z_m": 2,
+          "diameter_m": 2, "brake_power_kw": 800}],
+}
+
+
+def test_propellers_with_rudders_against_exact_reference() -> None:
+    """Shaft lines with flap rudders (fan ahead, CPP reverse astern, Fig. 4.4) and a tunnel: every
+    allocation lies in the true regions (ahead within the §3.10 fan, astern on the shaft axis) and
+    its power is within 2 % of the exact optimum."""
+    from static_tool import vessel_from_mapping
+
+    regions = build_regions(vessel_from_mapping(TWIN_SCREW))
+    assert [z.kind for z in regions[0].zones] == ["fan", "segment"]
+    assert regions[0].reverse_n == pytest.approx(0.65 * regions[0].forward_n)  # CPP open, Table 3-3
+    qp = QpAllocator(regions)
+    exact = ExactAllocator(regions, starts=3, seed=4)
+    for tau in sample_feasible_demands(regions, 30, seed=6):
+        a = qp.allocate(tau)
+        assert a.feasible
+        assert_physically_valid(regions, a)
+        for t in a.thrusters[:2]:
+            if t.tx_n < 0:
+                assert abs(t.ty_n) <= 1e-9 * abs(t.tx_n)  # astern: no rudder force
+            else:
+                assert abs(t.ty_n) <= t.tx_n * math.tan(math.radians(35.0))
+        b = exact.allocate(tau, qp_result=a)
+        assert a.total_power_kw <= 1.02 * b.total_power_kw
