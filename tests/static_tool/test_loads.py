@@ -249,3 +249,25 @@ def test_coefficient_table_error_line_counts_blank_lines(tmp_path):
     assert str(csv) in msg
     assert "line 5" in msg
     assert "cy" in msg
+
+
+def test_wave_drift_table_reproduces_level1_and_interpolates_tp(round_hull, tmp_path):
+    """A Level 2 drift table (per Hs², at two periods) holding the Level 1 values gives the Level 1
+    load at its grid points and Tp-interpolates linearly between them."""
+    from static_tool.loads import WaveDriftTable, wave_drift_load_l1
+
+    angles = np.arange(0.0, 360.0, 15.0)
+    rows = ["angle;tp;fx;fy;mz"]
+    for tp in (6.0, 10.0):
+        per_hs2 = wave_drift_load_l1(round_hull, 1.0, tp, np.deg2rad(angles))
+        rows += [f"{a:g};{tp:g};{f[0]:.12g};{f[1]:.12g};{f[2]:.12g}" for a, f in zip(angles, per_hs2)]
+    (tmp_path / "drift.csv").write_text("\n".join(rows) + "\n")
+    table = WaveDriftTable.from_csv(str(tmp_path / "drift.csv"))
+    beta = np.deg2rad(angles)
+    assert np.allclose(table.load(3.0, 6.0, beta), wave_drift_load_l1(round_hull, 3.0, 6.0, beta), rtol=1e-9, atol=1e-6)
+    mid = 0.5 * (wave_drift_load_l1(round_hull, 3.0, 6.0, beta) + wave_drift_load_l1(round_hull, 3.0, 10.0, beta))
+    assert np.allclose(table.load(3.0, 8.0, beta), mid, rtol=1e-9, atol=1e-6)
+    assert np.all(table.load(0.0, 8.0, beta) == 0.0)
+    (tmp_path / "holes.csv").write_text("\n".join(rows[:-1]) + "\n")
+    with pytest.raises(InputError, match="full grid"):
+        WaveDriftTable.from_csv(str(tmp_path / "holes.csv"))
