@@ -235,8 +235,8 @@ def _scale_allocation(res: AllocationResult, vessel: Vessel) -> AllocationResult
     """An allocation computed at full scale, expressed at ``vessel``'s own scale."""
     if vessel.scale == 1.0:
         return res
-    f, lam, p = vessel.force_scale, vessel.scale, vessel.power_scale
-    moment = np.array([f, f, f * lam])
+    f, p = vessel.force_scale, vessel.power_scale
+    moment = np.array(vessel.load_scale)
     rows = tuple(replace(t, tx_n=t.tx_n / f, ty_n=t.ty_n / f, thrust_n=t.thrust_n / f, power_kw=t.power_kw / p)
                  for t in res.thrusters)
     return replace(res, demand=res.demand / moment, thrusters=rows, total_power_kw=res.total_power_kw / p,
@@ -246,7 +246,7 @@ def _scale_allocation(res: AllocationResult, vessel: Vessel) -> AllocationResult
 def _scale_loads(loads: LoadBreakdown, vessel: Vessel) -> LoadBreakdown:
     if vessel.scale == 1.0:
         return loads
-    m = np.array([vessel.force_scale, vessel.force_scale, vessel.force_scale * vessel.scale])
+    m = np.array(vessel.load_scale)
     return LoadBreakdown(loads.wind / m, loads.current / m, loads.waves / m)
 
 
@@ -363,7 +363,7 @@ def allocate_demand(vessel: Vessel, demand: Array, *, dead: frozenset[int] = fro
     """One allocation of ``demand`` (Fx [N], Fy [N], Mz [N·m]) at the vessel's own scale."""
     full = vessel.full_scale()
     regions = build_regions(full, dead, level=1 if level == "1" else 2, tolerance=tolerance)
-    m = np.array([vessel.force_scale, vessel.force_scale, vessel.force_scale * vessel.scale])
+    m = np.array(vessel.load_scale)
     res = QpAllocator(regions).allocate(np.asarray(demand, dtype=float) * m, ventilation)
     return _scale_allocation(res, vessel)
 

@@ -149,6 +149,11 @@ class Vessel:
         return self.scale**3 * RHO_SEA_KG_M3 / self.water_density_kg_m3
 
     @property
+    def load_scale(self) -> tuple[float, float, float]:
+        """Full-scale / this vessel's (Fx, Fy, Mz): the force scale, and ·λ more for the moment."""
+        return (self.force_scale, self.force_scale, self.force_scale * self.scale)
+
+    @property
     def speed_scale(self) -> float:
         """Full-scale speed / this vessel's speed (Froude)."""
         return math.sqrt(self.scale)
