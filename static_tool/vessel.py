@@ -9,6 +9,11 @@ A file may describe a model (``scale`` > 1, e.g. 36 for the 1:36 MSV): its numbe
 scale and :meth:`Vessel.full_scale` Froude-scales them for the DNV formulas, which are only valid
 at full scale.
 
+A file may start from another with ``base: other.yaml`` (relative to the file's folder): each
+top-level section the file gives replaces the base's section of the same name wholesale (no deep
+merge), so a simulator file can add ``dynamics`` to the static description without repeating the
+thrusters.
+
 Sections other tools of the project add (for instance ``dynamics`` for the simulator) are kept
 verbatim in :attr:`Vessel.extra_sections` once registered in :data:`EXTRA_SECTIONS`; anything
 else unknown is an error, because a misspelt key must never be silently ignored.
@@ -375,15 +380,36 @@ def vessel_from_mapping(raw: object, source: str = "<memory>", base_dir: Path | 
     )
 
 
+def _read_with_base(path: Path, chain: tuple[Path, ...] = ()) -> tuple[object, str]:
+    """The file's mapping with its ``base:`` chain resolved (sections replace the base's)."""
+    raw, source = read_yaml(path)
+    if not isinstance(raw, dict) or "base" not in raw:
+        return raw, source
+    r = FieldReader(source)
+    base_path = _resolve_file(r, raw["base"], "base", path.parent).resolve()
+    if base_path in chain or base_path == path.resolve():
+        raise r.fail("base", raw["base"], "the base chain refers back to this file")
+    base_raw, base_source = _read_with_base(base_path, (*chain, path.resolve()))
+    if not isinstance(base_raw, dict):
+        raise r.fail("base", raw["base"], f"{base_source} is not a vessel mapping")
+    base_raw = dict(base_raw)
+    # Table paths in a section inherited from the base are relative to the base's folder.
+    if "level2" in base_raw and "level2" not in raw and isinstance(base_raw["level2"], dict):
+        base_raw["level2"] = {k: str(base_path.parent / v) if isinstance(v, str) else v
+                              for k, v in base_raw["level2"].items()}
+    merged = {**base_raw, **{k: v for k, v in raw.items() if k != "base"}}
+    return merged, f"{source} (base {base_source})"
+
+
 def load_vessel(path: str | Path) -> Vessel:
-    """Read and validate a vessel YAML file.
+    """Read and validate a vessel YAML file (resolving its ``base:`` chain, if any).
 
     Raises
     ------
     InputError
         When the file is missing, is not YAML, or a field is missing/unknown/invalid.
     """
-    raw, source = read_yaml(path)
+    raw, source = _read_with_base(Path(path))
     return vessel_from_mapping(raw, source, Path(path).parent)
 
 

@@ -149,3 +149,40 @@ def test_default_motor_from_file_is_type_specific():
     """Without a motor key the file reader picks the Table 3-4 motor kind of the thruster's own type."""
     v = load_vessel(builtin_vessel_path("rescue_vessel"))
     assert [t.motor for t in v.thrusters] == ["azimuth", "azimuth", "azimuth", "tunnel", "tunnel"]
+
+
+def test_base_file_sections_are_replaced_not_merged(tmp_path):
+    """A file with ``base:`` inherits every section it does not give, and replaces those it does."""
+    base = tmp_path / "base"
+    base.mkdir()
+    _write(base, _rv_mapping())
+    child = tmp_path / "child.yaml"
+    child.write_text("base: base/vessel.yaml\nname: RV copy\nfailure_groups: []\ndynamics: {mass_kg: 1.0}\n",
+                     encoding="utf-8")
+    parent = load_vessel(base / "vessel.yaml")
+    v = load_vessel(child)
+    assert v.name == "RV copy"
+    assert v.thrusters == parent.thrusters and v.hull == parent.hull
+    assert v.failure_groups == () and parent.failure_groups != ()
+    assert v.extra_sections == {"dynamics": {"mass_kg": 1.0}}
+
+
+def test_base_inherits_level2_tables_relative_to_the_base(tmp_path):
+    """Level 2 table paths inherited from the base resolve against the base file's folder."""
+    child = tmp_path / "child.yaml"
+    child.write_text(f"base: {builtin_vessel_path('msv_1to36')}\nname: MSV copy\n", encoding="utf-8")
+    v = load_vessel(child)
+    assert v.level2 == load_vessel(builtin_vessel_path("msv_1to36")).level2
+    assert v.level2.wind is not None
+
+
+def test_base_cycle_and_missing_base_are_errors(tmp_path):
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    a.write_text("base: b.yaml\n", encoding="utf-8")
+    b.write_text("base: a.yaml\n", encoding="utf-8")
+    err, msg = _error_of(a)
+    assert err.field == "base" and "refers back" in msg
+    c = tmp_path / "c.yaml"
+    c.write_text("base: nowhere.yaml\n", encoding="utf-8")
+    err, msg = _error_of(c)
+    assert err.field == "base" and "nowhere.yaml" in msg
