@@ -1,0 +1,55 @@
+"""Reading a run's MCAP back without ROS: the mcap reader with mcap-ros2-support's CDR decoder.
+
+Arrays are in sim time [s] and SI, as the messages define them."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from typing import Any
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+NS = 1_000_000_000
+
+
+class BagError(ValueError):
+    """A bag that cannot be used: unreadable, or missing a topic the caller needs (named)."""
+
+
+def iter_decoded(path: str | Path, topics: Iterable[str] | None = None) -> Iterator[tuple[str, float, Any]]:
+    """(topic, log time [s], decoded message) in log-time order."""
+    p = Path(path)
+    try:
+        fh = open(p, "rb")
+    except OSError as exc:
+        raise BagError(f"{p}: cannot open the bag ({exc.strerror})") from exc
+    with fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, channel, message, decoded in reader.iter_decoded_messages(
+                topics=list(topics) if topics is not None else None, log_time_order=True):
+            yield channel.topic, message.log_time / NS, decoded
+
+
+def read_topics(path: str | Path, topics: Iterable[str], *, required: Iterable[str] = ()) -> dict[str, list[tuple[float, Any]]]:
+    """Every message of ``topics``; a topic in ``required`` without messages is a :class:`BagError`."""
+    wanted = list(topics)
+    out: dict[str, list[tuple[float, Any]]] = {t: [] for t in wanted}
+    for topic, t, msg in iter_decoded(path, wanted):
+        out[topic].append((t, msg))
+    empty = [t for t in required if not out.get(t)]
+    if empty:
+        raise BagError(f"{path}: no messages on {', '.join(empty)} (the bag lacks topics this needs)")
+    return out
+
+
+def topic_counts(path: str | Path) -> dict[str, int]:
+    """Message count per topic from the summary statistics (0 for channels without messages)."""
+    with open(path, "rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        if summary is None or summary.statistics is None:
+            raise BagError(f"{path}: the bag has no summary (was the recorder killed? see ./dp bag repair)")
+        counts = summary.statistics.channel_message_counts
+        return {ch.topic: counts.get(cid, 0) for cid, ch in summary.channels.items()}

@@ -1,0 +1,85 @@
+"""The DP controller: observer estimate → control force (MIMO PID, Eq. 5.17), the DP status with
+the live DNV footprint indicators, and the operator services (reference, mode, run summary)."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import numpy as np
+
+from dp_msgs.msg import DpStatus
+
+from . import conversions as cv
+from .lockstep import NS, TickInputs
+from .node_common import DpNode, message_class, run_node
+from .sections import ControllerRunner
+
+MODE_NAMES = {DpStatus.MODE_OFF: "off", DpStatus.MODE_DP: "dp", DpStatus.MODE_MANUAL: "manual",
+              DpStatus.MODE_EMERGENCY_STOP: "emergency_stop"}
+
+
+class ControllerNode(DpNode):
+    node_key = "controller"
+
+    def __init__(self, args) -> None:
+        super().__init__(args)
+        self.core = ControllerRunner(self.scenario, self.graph.step_s)
+        self.mode = DpStatus.MODE_DP
+        self.inputs = TickInputs(self.step_ns, self.lockstep, {})
+        self.force_pub = self.pub("control_force")
+        self.status_pub = self.pub("dp_status")
+        self.sub("observer", self.on_observer)
+        s = self.graph.services
+        self.create_service(message_class(s["set_reference"].type), s["set_reference"].name,
+                            self.on_set_reference)
+        self.create_service(message_class(s["set_mode"].type), s["set_mode"].name, self.on_set_mode)
+        self.create_service(message_class(s["run_summary"].type), s["run_summary"].name, self.on_run_summary)
+
+    def on_observer(self, msg) -> None:
+        for t, est, _ in self.inputs.add_trigger(cv.stamp_ns(msg), msg):
+            eta_hat, nu_hat, _, _ = cv.arrays_of_observer(est)
+            if self.mode == DpStatus.MODE_DP:
+                tau = self.core.step(eta_hat, nu_hat)
+            else:
+                tau = np.zeros(3)
+                self.core.hold()
+            ind = self.core.indicators(t / NS, eta_hat)
+            self.force_pub.publish(cv.wrench_msg(t, tau))
+            self.status_pub.publish(cv.status_msg(
+                t, self.mode, self.core.alarms(ind), self.core.reference, ind.radius_m, ind.radius_max_m,
+                ind.heading_error_rad, ind.heading_error_max_rad, ind.rms_radius_m, ind.rms_heading_error_rad,
+                t / NS, ind.within_limits))
+            self.answer(t)
+
+    def on_set_reference(self, request, response):
+        ref = np.array([request.x_m, request.y_m, request.yaw_rad], dtype=float)
+        if not np.all(np.isfinite(ref)):
+            response.accepted, response.message = False, f"reference {ref.tolist()} is not finite"
+            return response
+        self.core.set_reference(ref)
+        response.accepted = True
+        response.message = f"reference x={ref[0]:.3f} m, y={ref[1]:.3f} m, heading={math.degrees(ref[2]):.1f} deg"
+        return response
+
+    def on_set_mode(self, request, response):
+        if request.mode not in MODE_NAMES:
+            response.accepted, response.message = False, f"unknown mode {request.mode} (have {MODE_NAMES})"
+            return response
+        self.mode = request.mode
+        response.accepted, response.message = True, f"mode {MODE_NAMES[self.mode]}"
+        return response
+
+    def on_run_summary(self, request, response):
+        response.ok = True
+        response.summary_json = json.dumps(self.core.summary())
+        return response
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node(ControllerNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,274 @@
+"""The test stand's thrust allocation: fixed azimuth angles, lumped tunnels, pseudo-inverse (Eqs. 7.1–7.3).
+
+Before each run the azimuths are set to fixed angles β (Table 7.2: 315°/252° or 40°/320°) and only
+the thrust magnitudes are controlled. The tunnels are treated as one lumped actuator whose thrust
+is split between them by weights. With one unknown per azimuth and one per lumped group the
+balance τ = L(β) T (Eq. 7.1) has, for the MSV, three unknowns for three DOF, solved by
+T = L⁺ τ with L⁺ = Lᵀ(L Lᵀ)⁻¹ (Eq. 7.3; for a square L it is L⁻¹)::
+
+    L(β) column of an actuator at (x, y) thrusting along β:  [cos β, sin β, x sin β − y cos β]
+    column of a lumped group with weights w_j:               Σ_j w_j [cos β_j, sin β_j, x_j sin β_j − y_j cos β_j]
+
+Eq. (7.2) as printed has zeros for the tunnels in the Fy row; a tunnel thrusts along +y, so the
+entry is sin 90° = 1 (a misprint: with zeros the tunnels would make a moment without a side force).
+
+Signs: a tunnel's thrust is signed along +y (port). An azimuth that cannot reverse and is asked for
+negative thrust, or any unit asked for more than its ``max_thrust_n``: the dissertation does not
+say what the stand's software did. Here the unknowns are bounded (non-reversing: T ≥ 0; capacity
+if given) and, only when the pseudo-inverse answer violates a bound, the bounded least-squares
+problem min ‖L T − τ‖ is solved instead (scipy ``lsq_linear``); the result reports
+``feasible = False`` and the residual. Failed thrusters are left out (a lumped group's weights are
+renormalised over its working members).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import lsq_linear, nnls
+
+from static_tool.fields import FieldReader
+from static_tool.vessel import Vessel
+
+from .yaml_fields import frozen, per_thruster
+
+Array = NDArray[np.float64]
+
+#: Table 7.2: fixed thrust angles of the port / starboard azimuth [deg] in tests 21–25 and 27–30.
+STAND_ANGLES_DEG = {"tests_21_25": (315.0, 252.0), "tests_27_30": (40.0, 320.0)}
+
+
+def _axis_angle(vessel: Vessel, i: int) -> float | None:
+    """Fixed thrust direction of a non-rotating unit [rad]: tunnel +y, shaft line +x; None if it rotates."""
+    t = vessel.thrusters[i]
+    if t.rotates:
+        return None
+    return math.pi / 2 if t.type == "tunnel" else 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class FixedAngleParams:
+    """Per thruster (vessel order): thrust angle β [rad], lumped group index (−1 = own unknown),
+    weight within its group, and the bounds of its signed thrust [N] (lower −inf/0, upper +inf)."""
+
+    angles_rad: Array
+    group: tuple[int, ...]
+    weights: Array
+    min_thrust_n: Array
+    max_thrust_n: Array
+
+    def __post_init__(self) -> None:
+        for name in ("angles_rad", "weights", "min_thrust_n", "max_thrust_n"):
+            object.__setattr__(self, name, frozen(getattr(self, name)))
+
+    @classmethod
+    def for_vessel(cls, vessel: Vessel, azimuth_angles_rad: Sequence[float] | dict[str, float], *,
+                   lumped: Sequence[Sequence[str]] | None = None, weights: dict[str, float] | None = None,
+                   max_thrust_n: dict[str, float] | None = None) -> FixedAngleParams:
+        """Parameters for ``vessel``: angles of its rotating units (in vessel order or by name).
+
+        ``lumped`` lists groups of thruster names solved as one unknown (default: all tunnels,
+        the stand's choice); ``weights`` their split (default equal; normalised per group);
+        ``max_thrust_n`` optional capacities by name. A non-reversing unit gets T ≥ 0.
+        """
+        names = [t.name for t in vessel.thrusters]
+        rot = [i for i, t in enumerate(vessel.thrusters) if t.rotates]
+        if isinstance(azimuth_angles_rad, dict):
+            angle_of = dict(azimuth_angles_rad)
+        else:
+            angle_of = {names[i]: float(a) for i, a in zip(rot, azimuth_angles_rad)}
+        angles = np.zeros(len(names))
+        for i, name in enumerate(names):
+            fixed = _axis_angle(vessel, i)
+            if fixed is None:
+                if name not in angle_of:
+                    raise ValueError(f"no fixed angle given for rotating thruster {name}")
+                angles[i] = float(angle_of[name])
+            else:
+                angles[i] = fixed
+        groups = [list(g) for g in lumped] if lumped is not None else \
+            [[t.name for t in vessel.thrusters if t.type == "tunnel"]]
+        group = [-1] * len(names)
+        w = np.ones(len(names))
+        for gi, members in enumerate(g for g in groups if g):
+            for name in members:
+                group[names.index(name)] = gi
+            raw = np.array([(weights or {}).get(n, 1.0) for n in members], dtype=float)
+            for n, v in zip(members, raw / raw.sum()):
+                w[names.index(n)] = v
+        lo = np.array([-math.inf if t.reverse and not t.rotates else 0.0 for t in vessel.thrusters])
+        hi = np.array([(max_thrust_n or {}).get(n, math.inf) for n in names], dtype=float)
+        lo = np.where(np.isfinite(hi) & (lo < 0), -hi, lo)
+        return cls(angles, tuple(group), w, lo, hi)
+
+    @classmethod
+    def from_mapping(cls, raw: object, source: str, path: str, vessel: Vessel) -> FixedAngleParams:
+        """Read the stand allocation section::
+
+            angles_deg: {Thr1: 315, Thr2: 252}     # every rotating thruster (thrust angle, CCW from +x)
+            lumped: [[Thr3, Thr4]]                  # default: all tunnels in one group
+            weights: {Thr3: 0.5, Thr4: 0.5}         # split within a group (default equal)
+            max_thrust_n: {Thr1: 5.0, ...}          # optional capacities [N] (default none)
+
+        Raises
+        ------
+        InputError
+            Naming ``source``, the field and the value.
+        """
+        r = FieldReader(source)
+        obj = r.mapping(raw if raw is not None else {}, path)
+        r.check_keys(obj, path, {"angles_deg", "lumped", "weights", "max_thrust_n"})
+        names = [t.name for t in vessel.thrusters]
+        rot = [t.name for t in vessel.thrusters if t.rotates]
+        if rot and "angles_deg" not in obj:
+            raise r.fail(f"{path}.angles_deg", "<missing>", f"give the fixed angle of {', '.join(rot)}")
+        if rot:
+            r.mapping(obj["angles_deg"], f"{path}.angles_deg")
+        ang = per_thruster(r, obj, "angles_deg", path, rot) if rot else np.zeros(0)
+        lumped = None
+        if "lumped" in obj:
+            lumped = []
+            for gi, g in enumerate(r.items(obj, "lumped", path, required=True)):
+                where = f"{path}.lumped[{gi}]"
+                if not isinstance(g, list) or not g:
+                    raise r.fail(where, g, "expected a list of thruster names")
+                for n in g:
+                    if n not in names:
+                        raise r.fail(where, n, f"no thruster of that name (have: {', '.join(names)})")
+                    if n in rot:
+                        raise r.fail(where, n, "a rotating thruster has its own fixed angle and cannot be lumped")
+                lumped.append([str(n) for n in g])
+        weights = None
+        if "weights" in obj:
+            w = per_thruster(r, obj, "weights", path, names, default=1.0, positive=True)
+            weights = dict(zip(names, w.tolist()))
+        caps = None
+        if "max_thrust_n" in obj:
+            c = per_thruster(r, obj, "max_thrust_n", path, names, default=math.inf, positive=True, allow_inf=True)
+            caps = dict(zip(names, c.tolist()))
+        return cls.for_vessel(vessel, {n: math.radians(a) for n, a in zip(rot, ang)}, lumped=lumped,
+                              weights=weights, max_thrust_n=caps)
+
+
+@dataclass(frozen=True, eq=False)
+class FixedAngleResult:
+    """Per thruster (vessel order): signed thrust T along its fixed direction β [N] (negative only
+    for reversible units), |T| [N], β [rad] (the azimuth's fixed setting; +y for a tunnel), and
+    tx = T cos β, ty = T sin β [N] (body frame); ``tau_allocated`` = L T, ``residual`` = allocated − demand [N, N, N·m];
+    ``bounded`` marks units held at a bound by the bounded least-squares fallback; ``feasible`` is True when the demand is met."""
+
+    thrust_signed_n: Array
+    thrust_n: Array
+    beta_rad: Array
+    tx_n: Array
+    ty_n: Array
+    tau_demand: Array
+    tau_allocated: Array
+    residual: Array
+    feasible: bool
+    bounded: tuple[bool, ...]
+    solve_time_s: float
+    method: str = "fixed-angle pseudo-inverse (Eqs. 7.1-7.3)"
+
+
+class FixedAngleAllocator:
+    """Eqs. (7.1)–(7.3) for a vessel at its own scale (positions from the vessel file)."""
+
+    def __init__(self, vessel: Vessel, params: FixedAngleParams) -> None:
+        self.vessel = vessel
+        self.params = params
+        self.n = len(vessel.thrusters)
+        self._x = np.array([t.x_m for t in vessel.thrusters])
+        self._y = np.array([t.y_m for t in vessel.thrusters])
+        self._cache: dict[tuple[bool, ...] | None, tuple] = {}
+
+    def columns(self, failed: Sequence[bool] | None = None) -> tuple[Array, Array, list[list[int]]]:
+        """(L (3, k), member weights (n,), thrusters of each unknown): Eq. (7.2) with the lumping."""
+        p = self.params
+        dead = np.zeros(self.n, dtype=bool) if failed is None else np.asarray(failed, dtype=bool).reshape(self.n)
+        b = p.angles_rad
+        per = np.stack([np.cos(b), np.sin(b), self._x * np.sin(b) - self._y * np.cos(b)])
+        unknowns: list[list[int]] = []
+        seen: dict[int, int] = {}
+        for i in range(self.n):
+            if dead[i]:
+                continue
+            g = p.group[i]
+            if g < 0:
+                unknowns.append([i])
+            elif g in seen:
+                unknowns[seen[g]].append(i)
+            else:
+                seen[g] = len(unknowns)
+                unknowns.append([i])
+        w = np.where(dead, 0.0, p.weights)
+        for members in unknowns:
+            w[members] = w[members] / w[members].sum()
+        L = np.stack([per[:, m] @ w[m] for m in unknowns], axis=1) if unknowns else np.zeros((3, 0))
+        return L, w, unknowns
+
+    def _prepared(self, failed: Sequence[bool] | None) -> tuple:
+        """Per failure mask (cached): L, weights, unknowns, pinv(L), bounds of the unknowns, and the
+        k = S z map for the non-negative least-squares fallback (None when bounds need BVLS)."""
+        key = None if failed is None else tuple(bool(f) for f in failed)
+        if key not in self._cache:
+            L, w, unknowns = self.columns(failed)
+            p = self.params
+            # a lumped unknown's bounds are the tightest of its members' bounds divided by their weights
+            lo = np.array([max(p.min_thrust_n[i] / w[i] for i in m) for m in unknowns])
+            hi = np.array([min(p.max_thrust_n[i] / w[i] for i in m) for m in unknowns])
+            split = None
+            if np.all(np.isinf(hi) & (hi > 0)) and np.all((lo == 0.0) | np.isneginf(lo)):
+                cols = []
+                for j in range(len(unknowns)):
+                    e = np.zeros(len(unknowns))
+                    e[j] = 1.0
+                    cols.append(e)
+                    if np.isneginf(lo[j]):
+                        cols.append(-e)
+                split = np.stack(cols, axis=1) if cols else np.zeros((0, 0))
+            L_pinv = np.linalg.pinv(L) if len(unknowns) else np.zeros((0, 3))
+            self._cache[key] = (L, w, unknowns, L_pinv, lo, hi, split)
+        return self._cache[key]
+
+    def allocate(self, demand: ArrayLike, failed: Sequence[bool] | None = None) -> FixedAngleResult:
+        """Thrust per thruster for the body-frame ``demand`` (Fx [N], Fy [N], Mz [N·m]); never raises
+        on an unreachable demand (bounded least squares, ``feasible = False``)."""
+        t0 = time.perf_counter()
+        tau = np.asarray(demand, dtype=float).reshape(3)
+        L, w, unknowns, L_pinv, lo, hi, split = self._prepared(failed)
+        finite = bool(np.all(np.isfinite(tau)))
+        k = np.zeros(len(unknowns))
+        bounded_solve = False
+        if finite and len(unknowns):
+            k = L_pinv @ tau
+            if np.any(k < lo - 1e-12) or np.any(k > hi + 1e-12):
+                if split is not None:
+                    # bounds only 0 or -inf below and none above (the usual case): non-negative
+                    # least squares on k = k+ - k- for the free unknowns, much cheaper than BVLS
+                    z, _ = nnls(L @ split, tau)
+                    k = split @ z
+                else:
+                    k = lsq_linear(L, tau, bounds=(lo, hi), method="bvls").x
+                bounded_solve = True
+        signed = np.zeros(self.n)
+        for kj, members in zip(k, unknowns):
+            signed[members] = kj * w[members]
+        b = self.params.angles_rad
+        tx, ty = signed * np.cos(b), signed * np.sin(b)
+        allocated = L @ k if len(unknowns) else np.zeros(3)
+        residual = allocated - tau if finite else np.full(3, math.nan)
+        scale = max(1.0, float(np.max(np.abs(tau)))) if finite else 1.0
+        at_bound = bounded_solve & (np.isclose(k, lo, rtol=1e-9, atol=1e-12) | np.isclose(k, hi, rtol=1e-9, atol=1e-12))
+        per_thr = [False] * self.n
+        for flag, members in zip(at_bound, unknowns):
+            for i in members:
+                per_thr[i] = bool(flag)
+        feasible = finite and bool(np.max(np.abs(residual)) <= 1e-9 * scale)
+        return FixedAngleResult(signed, np.abs(signed), b.copy(), tx, ty, tau, allocated, residual, feasible,
+                                tuple(per_thr), time.perf_counter() - t0)

@@ -1,0 +1,390 @@
+"""Nonlinear passive observer with wave filter (dissertation §5.2, Eqs. 5.1–5.16; Fossen 2021 Ch. 13).
+
+Canonical form of Fossen (2021, §13.x "passive observer"), with one sign convention: the damping
+matrix ``D`` is positive (semi)definite and the damping force is ``-D ν``::
+
+    ỹ   = y - η̂ - η̂_w                          measured minus estimated pose (Eq. 5.1), ψ wrapped
+    ξ̇̂   = η̂_w + K11 ỹ                          wave filter, integral state (Eq. 5.4)
+    η̇̂_w = -ω0² ξ̂ - 2 λ ω0 η̂_w + K12 ỹ        wave filter, wave-frequency pose (Eq. 5.2)
+    η̇̂   = R(ψ) ν̂ + K2 ỹ                        (Eq. 5.13)
+    ḃ̂   = -T⁻¹ b̂ + K3 ỹ                         bias in the tank frame (Eq. 5.11)
+    M ν̇̂ = -D ν̂ + Rᵀ(ψ) b̂ + τ + Rᵀ(ψ) K4 ỹ      (Eq. 5.8)
+
+The dissertation prints Eq. (5.8) as ``M⁻¹(D + …)`` with D holding the (negative) hydrodynamic
+derivatives X_u, Y_v, …; here D = −[[X_u, 0, 0], [0, Y_v, Y_r], [0, N_v, N_r]] is positive and a
+damping matrix whose symmetric part is not positive semidefinite is refused. Eq. (5.9)'s
+nonlinear damping is not in the observer (Fossen's passivity proof is for the linear model).
+
+Wave-filter gains (Fossen 2021, the notch/low-pass design; per DOF i)::
+
+    K11_i = -2 (ζ_n,i - λ_i) ω_c,i / ω0_i      K12_i = 2 ω0_i (ζ_n,i - λ_i)      K2_i = ω_c,i
+
+so that η̂/y = ω_c (s² + 2λω0 s + ω0²) / ((s² + 2ζ_n ω0 s + ω0²)(s + ω_c)) without the ν loop: a
+notch at ω0 of depth λ/ζ_n and a low-pass at ω_c. The dissertation prints K11 = -λ ω_c/ω0 (Eq. 5.6)
+and K12 = 2ω0(1 - λ) (Eq. 5.7), i.e. ζ_n = 1 in K12; its K11 does not give that notch, so Fossen's
+K11 is used. ``R(ψ)`` uses the measured heading (Fossen), the estimated one when dead-reckoning.
+
+Discretisation: the measurement y and τ are held over the step and the (then linear, ψ frozen)
+system is integrated by the implicit trapezoidal rule (Tustin). Eqs. (5.3), (5.5), (5.10) are the
+explicit form of the same rule; the implicit one is stable for any dt (A-stable), so a 10 Hz
+update with ω_c·dt ≈ 0.6 and an undamped-looking wave filter while dead-reckoning stay bounded.
+An invalid or NaN measurement is not injected (K = 0 for
+that step: dead reckoning on the model) and is reported in the output; a NaN never enters the
+state. With ``enabled = false`` (test 27, "no observer") the measurement passes through and ν̂ is a
+low-pass-filtered finite difference.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from static_tool.fields import FieldReader
+
+from .yaml_fields import R_tank_from_body, frozen, matrix3, vector, wrap_pi
+
+Array = NDArray[np.float64]
+
+#: M = M_RB + M_A of the 1:36 MSV [kg, kg, kg·m²]: m 239.1, I_z 132.0 (Table 3.1) plus the Aqwa
+#: added mass A11 13, A22 157, A26 = A62 24, A66 72 (Table 3.4; msv_1to36.md). ASSUMPTION: x_g = 0
+#: (no m·x_g coupling in M_RB; the thesis does not print the centre of gravity).
+MSV_1TO36_MASS = np.array([[239.1 + 13.0, 0.0, 0.0], [0.0, 239.1 + 157.0, 24.0], [0.0, 24.0, 132.0 + 72.0]])
+#: Linear damping D (canonical positive sign) of the 1:36 MSV, CFD column of msv_1to36.md in SI
+#: (r in rad/s, our reading of the thesis' deg/s units): X_u −1.457, Y_v −1.333, Y_r 1.891,
+#: N_v −4.502, N_r −3.495 → D = −[[X_u, 0, 0], [0, Y_v, Y_r], [0, N_v, N_r]].
+MSV_1TO36_DAMPING = np.array([[1.457, 0.0, 0.0], [0.0, 1.333, -1.891], [0.0, 4.502, 3.495]])
+
+# Defaults: the prototype simulator's observer input (msv_1to36.md, "Parameters the prototype
+# simulator used"), the only set given in SI at model scale. The thesis' Eq. (5.15) K4 =
+# diag(0.1, 0.1, 0.01) is Fossen's textbook (non-dimensional) example: with the model's 252 kg it
+# would give a velocity-estimate time constant of about a minute.
+DEFAULT_WAVE_DAMPING = 0.3         # λ [-] (prototype; the thesis calls 0.1 typical)
+DEFAULT_WAVE_PEAK_RAD_S = 5.0      # ω0 [rad/s] (prototype)
+DEFAULT_NOTCH_DAMPING = 1.0        # ζ_n [-] (Fossen 2021)
+DEFAULT_CUTOFF_RATIO = 1.23        # ω_c / ω0 (Eq. 5.7 text; Fossen 2021)
+DEFAULT_K3 = (700.0, 1100.0, 1100.0)   # [N/(m·s), N/(m·s), N·m/(rad·s)] (prototype)
+DEFAULT_K4 = (2000.0, 2000.0, 2000.0)  # [N/m, N/m, N·m/rad] (prototype)
+DEFAULT_BIAS_TIME_S = 1000.0       # T [s] (Eq. 5.13 text and prototype)
+DEFAULT_BYPASS_VELOCITY_TIME_S = 0.5   # low-pass of the finite-difference velocity with the observer off
+
+_XI, _WAVE, _ETA, _BIAS, _NU = (slice(3 * k, 3 * k + 3) for k in range(5))
+_N = 15
+
+
+def wave_filter_gains(wave_damping: ArrayLike, wave_peak_rad_s: ArrayLike, cutoff_rad_s: ArrayLike,
+                      notch_damping: ArrayLike = DEFAULT_NOTCH_DAMPING) -> tuple[Array, Array, Array]:
+    """(K11, K12, K2) diagonals of Fossen's (2021) wave-filter/notch design, per DOF.
+
+    Parameters
+    ----------
+    wave_damping
+        λ, damping ratio of the 2nd-order wave model [-].
+    wave_peak_rad_s
+        ω0, wave model peak frequency [rad/s].
+    cutoff_rad_s
+        ω_c > ω0, low-pass cut-off [rad/s] (typically 1.23 ω0).
+    notch_damping
+        ζ_n > λ, damping of the notch's zeros-to-poles pair [-] (typically 1).
+    """
+    lam = np.broadcast_to(np.asarray(wave_damping, dtype=float), (3,))
+    w0 = np.broadcast_to(np.asarray(wave_peak_rad_s, dtype=float), (3,))
+    wc = np.broadcast_to(np.asarray(cutoff_rad_s, dtype=float), (3,))
+    zeta = np.broadcast_to(np.asarray(notch_damping, dtype=float), (3,))
+    return -2.0 * (zeta - lam) * wc / w0, 2.0 * w0 * (zeta - lam), wc.copy()
+
+
+@dataclass(frozen=True, eq=False)
+class ObserverParams:
+    """Parameters of the passive observer; see the module docstring for the equations.
+
+    Vectors are per DOF (x, y, ψ) of the tank frame; gains are the diagonals of Fossen's K matrices.
+    Units: K2 [1/s]; K3 [N/(m·s)] (x, y) and [N·m/(rad·s)] (ψ); K4 [N/m], [N·m/rad]; M [kg, kg·m²];
+    D [kg/s, kg·m/s, kg·m²/s]; frequencies [rad/s]; time constants [s].
+    """
+
+    mass: Array
+    damping: Array
+    wave_damping: Array
+    wave_peak_rad_s: Array
+    K11: Array
+    K12: Array
+    K2: Array
+    K3: Array
+    K4: Array
+    bias_time_s: Array
+    enabled: bool = True
+    bypass_velocity_time_s: float = DEFAULT_BYPASS_VELOCITY_TIME_S
+    mass_inv: Array = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "damping", "wave_damping", "wave_peak_rad_s", "K11", "K12", "K2", "K3", "K4",
+                     "bias_time_s"):
+            object.__setattr__(self, name, frozen(getattr(self, name)))
+        object.__setattr__(self, "mass_inv", frozen(np.linalg.inv(self.mass)))
+
+    @classmethod
+    def design(cls, *, mass: ArrayLike = MSV_1TO36_MASS, damping: ArrayLike = MSV_1TO36_DAMPING,
+               wave_damping: ArrayLike = DEFAULT_WAVE_DAMPING, wave_peak_rad_s: ArrayLike = DEFAULT_WAVE_PEAK_RAD_S,
+               notch_damping: ArrayLike = DEFAULT_NOTCH_DAMPING, cutoff_ratio: float = DEFAULT_CUTOFF_RATIO,
+               K3: ArrayLike = DEFAULT_K3, K4: ArrayLike = DEFAULT_K4, bias_time_s: ArrayLike = DEFAULT_BIAS_TIME_S,
+               enabled: bool = True,
+               bypass_velocity_time_s: float = DEFAULT_BYPASS_VELOCITY_TIME_S) -> ObserverParams:
+        """Parameters with the wave-filter gains computed from λ, ω0, ω_c = ``cutoff_ratio``·ω0 and ζ_n."""
+        w0 = np.broadcast_to(np.asarray(wave_peak_rad_s, dtype=float), (3,))
+        k11, k12, k2 = wave_filter_gains(wave_damping, w0, cutoff_ratio * w0, notch_damping)
+        return cls(np.asarray(mass, dtype=float), np.asarray(damping, dtype=float),
+                   np.broadcast_to(np.asarray(wave_damping, dtype=float), (3,)), w0, k11, k12, k2,
+                   np.broadcast_to(np.asarray(K3, dtype=float), (3,)), np.broadcast_to(np.asarray(K4, dtype=float), (3,)),
+                   np.broadcast_to(np.asarray(bias_time_s, dtype=float), (3,)), enabled, bypass_velocity_time_s)
+
+    @classmethod
+    def from_mapping(cls, raw: object, source: str, path: str = "observer", *, mass: ArrayLike | None = None,
+                     damping: ArrayLike | None = None) -> ObserverParams:
+        """Read an ``observer:`` section. All fields are optional::
+
+            enabled: true                 # false = pass-through (test 27, "no observer")
+            mass_matrix: [[..], [..], [..]]   # M = M_RB + M_A; default ``mass`` or the 1:36 MSV
+            damping_matrix: [[..], ...]   # D, positive (-D ν is the damping force)
+            wave_damping: 0.3             # λ (one number or [x, y, ψ])
+            wave_peak_rad_s: 5.0          # ω0
+            notch_damping: 1.0            # ζ_n
+            cutoff_ratio: 1.23            # ω_c / ω0
+            K11: [..], K12: [..], K2: [..]   # override the computed wave-filter gains
+            K3: [700, 1100, 1100]
+            K4: 2000
+            bias_time_constant_s: 1000
+            bypass_velocity_time_s: 0.5
+
+        Raises
+        ------
+        InputError
+            Naming ``source``, the field and the value, e.g. for a damping matrix with the
+            dissertation's negative sign or a notch damping not above λ.
+        """
+        r = FieldReader(source)
+        obj = r.mapping(raw if raw is not None else {}, path)
+        r.check_keys(obj, path, {"enabled", "mass_matrix", "damping_matrix", "wave_damping", "wave_peak_rad_s",
+                                 "notch_damping", "cutoff_ratio", "K11", "K12", "K2", "K3", "K4",
+                                 "bias_time_constant_s", "bypass_velocity_time_s"})
+        m = matrix3(r, obj, "mass_matrix", path, default=np.asarray(MSV_1TO36_MASS if mass is None else mass))
+        d = matrix3(r, obj, "damping_matrix", path, default=np.asarray(MSV_1TO36_DAMPING if damping is None else damping))
+        where_m = f"{path}.mass_matrix" if "mass_matrix" in obj else f"{path}.mass_matrix (default)"
+        if not np.allclose(m, m.T, rtol=1e-9, atol=1e-12) or np.min(np.linalg.eigvalsh(0.5 * (m + m.T))) <= 0.0:
+            raise r.fail(where_m, m.tolist(), "must be symmetric positive definite")
+        where_d = f"{path}.damping_matrix" if "damping_matrix" in obj else f"{path}.damping_matrix (default)"
+        if np.min(np.linalg.eigvalsh(0.5 * (d + d.T))) < 0.0:
+            raise r.fail(where_d, d.tolist(), "must be dissipative (symmetric part positive semidefinite): the damping "
+                         "force is -D nu, so D holds -X_u, -Y_v, ... (the dissertation prints the negative derivatives)")
+        lam = vector(r, obj, "wave_damping", path, 3, default=DEFAULT_WAVE_DAMPING, positive=True)
+        w0 = vector(r, obj, "wave_peak_rad_s", path, 3, default=DEFAULT_WAVE_PEAK_RAD_S, positive=True)
+        zeta = vector(r, obj, "notch_damping", path, 3, default=DEFAULT_NOTCH_DAMPING, positive=True)
+        for i in range(3):
+            if zeta[i] <= lam[i]:
+                raise r.fail(f"{path}.notch_damping", zeta.tolist(), f"must exceed wave_damping ({lam.tolist()}) "
+                             "for a notch (Fossen 2021)")
+        ratio = r.number(obj, "cutoff_ratio", path, default=DEFAULT_CUTOFF_RATIO, positive=True)
+        if ratio <= 1.0:
+            raise r.fail(f"{path}.cutoff_ratio", ratio, "must be > 1 (omega_c above omega_0, Fossen 2021)")
+        k11, k12, k2 = wave_filter_gains(lam, w0, ratio * w0, zeta)
+        return cls(
+            mass=m,
+            damping=d,
+            wave_damping=lam,
+            wave_peak_rad_s=w0,
+            K11=vector(r, obj, "K11", path, 3, default=k11),
+            K12=vector(r, obj, "K12", path, 3, default=k12),
+            K2=vector(r, obj, "K2", path, 3, default=k2, minimum=0.0),
+            K3=vector(r, obj, "K3", path, 3, default=DEFAULT_K3, minimum=0.0),
+            K4=vector(r, obj, "K4", path, 3, default=DEFAULT_K4, minimum=0.0),
+            bias_time_s=vector(r, obj, "bias_time_constant_s", path, 3, default=DEFAULT_BIAS_TIME_S, positive=True),
+            enabled=r.flag(obj, "enabled", path, default=True),
+            bypass_velocity_time_s=r.number(obj, "bypass_velocity_time_s", path,
+                                            default=DEFAULT_BYPASS_VELOCITY_TIME_S, positive=True),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class ObserverInput:
+    """One measurement: pose in the tank frame (x [m], y [m], ψ [rad]), its validity, and the body
+    force τ (Fx [N], Fy [N], Mz [N·m]) applied (allocated) over the step that ends with it."""
+
+    eta_tank: Array
+    tau_body: Array
+    valid: bool = True
+
+
+@dataclass(frozen=True, eq=False)
+class ObserverState:
+    """Estimator state; ``initialised`` is False until the first valid measurement.
+
+    ``xi`` is the wave filter's integral state ξ̂, ``eta_w`` the wave-frequency pose η̂_w [m, m, rad],
+    ``eta`` the low-frequency pose η̂ (ψ in (-π, π]), ``bias`` b̂ in the tank frame [N, N, N·m], ``nu``
+    the body velocity ν̂ [m/s, m/s, rad/s]. ``last_eta`` and ``velocity_tank`` serve the bypass mode.
+    """
+
+    xi: Array
+    eta_w: Array
+    eta: Array
+    bias: Array
+    nu: Array
+    initialised: bool = False
+    time_since_measurement_s: float = 0.0
+    last_eta: Array | None = None
+    velocity_tank: Array | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("xi", "eta_w", "eta", "bias", "nu", "last_eta", "velocity_tank"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, frozen(getattr(self, name)))
+
+    @classmethod
+    def initial(cls) -> ObserverState:
+        z = np.zeros(3)
+        return cls(z, z, z, z, z)
+
+    def vector(self) -> Array:
+        """[ξ̂, η̂_w, η̂, b̂, ν̂] (15,)."""
+        return np.concatenate([self.xi, self.eta_w, self.eta, self.bias, self.nu])
+
+
+@dataclass(frozen=True, eq=False)
+class ObserverOutput:
+    """Estimates after a step: η̂ (tank, [m, m, rad]), ν̂ (body), b̂ (tank, [N, N, N·m]), η̂_w.
+
+    ``measurement_used`` is False when the measurement was invalid/NaN and the observer
+    dead-reckoned; ``tau_valid`` False when τ had a NaN and zero was used instead; ``innovation``
+    is ỹ (zero when dead-reckoning).
+    """
+
+    eta_hat_tank: Array
+    nu_hat_body: Array
+    bias_hat_tank: Array
+    eta_w_hat_tank: Array
+    measurement_used: bool
+    dead_reckoning: bool
+    initialised: bool
+    tau_valid: bool
+    innovation_tank: Array
+    time_since_measurement_s: float
+
+
+def _output(s: ObserverState, used: bool, tau_ok: bool, innovation: Array) -> ObserverOutput:
+    return ObserverOutput(s.eta.copy(), s.nu.copy(), s.bias.copy(), s.eta_w.copy(), used, not used, s.initialised,
+                          tau_ok, innovation, s.time_since_measurement_s)
+
+
+def continuous_system(params: ObserverParams, psi: float, inject: bool) -> tuple[Array, Array]:
+    """(A (15, 15), B (15, 6)) of the observer with ψ frozen: ẋ = A x + B [y; τ], x = [ξ̂, η̂_w, η̂, b̂, ν̂].
+
+    ``inject`` False drops every K·ỹ term (dead reckoning).
+    """
+    A = np.zeros((_N, _N))
+    B = np.zeros((_N, 6))
+    R = R_tank_from_body(psi)
+    Minv = params.mass_inv
+    w0 = params.wave_peak_rad_s
+    A[_XI, _WAVE] = np.eye(3)
+    A[_WAVE, _XI] = -np.diag(w0**2)
+    A[_WAVE, _WAVE] = -np.diag(2.0 * params.wave_damping * w0)
+    A[_ETA, _NU] = R
+    A[_BIAS, _BIAS] = -np.diag(1.0 / params.bias_time_s)
+    A[_NU, _NU] = -Minv @ params.damping
+    A[_NU, _BIAS] = Minv @ R.T
+    B[_NU, 3:] = Minv
+    if inject:
+        for rows, gain in ((_XI, np.diag(params.K11)), (_WAVE, np.diag(params.K12)), (_ETA, np.diag(params.K2)),
+                           (_BIAS, np.diag(params.K3)), (_NU, Minv @ R.T @ np.diag(params.K4))):
+            A[rows, _ETA] -= gain
+            A[rows, _WAVE] -= gain
+            B[rows, :3] += gain
+    return A, B
+
+
+def _discrete(params: ObserverParams, psi: float, dt: float, inject: bool) -> tuple[Array, Array]:
+    """(Φ, Γ) of the implicit trapezoidal rule over ``dt`` with the input held:
+    x⁺ = x + dt/2·(A x + A x⁺) + dt·B u, i.e. Φ = (I − A dt/2)⁻¹(I + A dt/2), Γ = (I − A dt/2)⁻¹ B dt."""
+    A, B = continuous_system(params, psi, inject)
+    half = 0.5 * dt * A
+    sol = np.asarray(np.linalg.solve(np.eye(_N) - half, np.hstack([np.eye(_N) + half, dt * B])), dtype=float)
+    return sol[:, :_N], sol[:, _N:]
+
+
+def _check_dt(dt: float) -> None:
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"observer step dt = {dt!r} s must be finite and > 0")
+
+
+def step(state: ObserverState, measurement: ObserverInput, dt: float,
+         params: ObserverParams) -> tuple[ObserverOutput, ObserverState]:
+    """Advance the observer by ``dt`` [s] to the time of ``measurement``.
+
+    Returns (estimates, new state); ``state`` is not changed. See the module docstring for the
+    equations (dissertation Eqs. 5.1–5.16 in Fossen's 2021 canonical form).
+    """
+    _check_dt(dt)
+    y = np.asarray(measurement.eta_tank, dtype=float).reshape(3)
+    tau = np.asarray(measurement.tau_body, dtype=float).reshape(3)
+    tau_ok = bool(np.all(np.isfinite(tau)))
+    if not tau_ok:
+        tau = np.zeros(3)
+    valid = bool(measurement.valid) and bool(np.all(np.isfinite(y)))
+    if not params.enabled:
+        return _bypass(state, y, valid, tau_ok, dt, params)
+    if not state.initialised:
+        if not valid:
+            return _output(state, False, tau_ok, np.zeros(3)), state
+        z = np.zeros(3)
+        eta0 = np.array([y[0], y[1], float(wrap_pi(y[2]))])
+        new = ObserverState(z, z, eta0, z, z, initialised=True)
+        return _output(new, True, tau_ok, z), new
+    x = state.vector()
+    psi_total = float(state.eta[2] + state.eta_w[2])
+    if valid:
+        # unwrap the measured heading next to the estimate, so ỹ_ψ is the short way round
+        y = np.array([y[0], y[1], psi_total + float(wrap_pi(y[2] - psi_total))])
+        phi, gamma = _discrete(params, float(y[2]), dt, inject=True)
+        innovation = y - x[_ETA] - x[_WAVE]
+    else:
+        y = np.zeros(3)
+        phi, gamma = _discrete(params, psi_total, dt, inject=False)
+        innovation = np.zeros(3)
+    x_new = phi @ x + gamma @ np.concatenate([y, tau])
+    if not np.all(np.isfinite(x_new)):  # cannot happen with finite inputs; never let it into the state
+        raise FloatingPointError(f"observer state became non-finite: {x_new.tolist()}")
+    eta = x_new[_ETA].copy()
+    eta[2] = float(wrap_pi(eta[2]))
+    new = ObserverState(x_new[_XI], x_new[_WAVE], eta, x_new[_BIAS], x_new[_NU], initialised=True,
+                        time_since_measurement_s=0.0 if valid else state.time_since_measurement_s + dt)
+    return _output(new, valid, tau_ok, innovation), new
+
+
+def _bypass(state: ObserverState, y: Array, valid: bool, tau_ok: bool, dt: float,
+            params: ObserverParams) -> tuple[ObserverOutput, ObserverState]:
+    """Observer off: η̂ = measurement, ν̂ = Rᵀ(ψ)·(first-order low-passed finite difference of η).
+
+    Over a dropout η̂ is dead-reckoned with the last velocity; the first difference after it spans
+    the whole gap.
+    """
+    z = np.zeros(3)
+    v = z if state.velocity_tank is None else state.velocity_tank
+    if not valid:
+        if not state.initialised:
+            return _output(state, False, tau_ok, z), state
+        eta = state.eta + v * dt
+        eta[2] = float(wrap_pi(eta[2]))
+        new = ObserverState(z, z, eta, z, state.nu, True, state.time_since_measurement_s + dt, state.last_eta, v)
+        return _output(new, False, tau_ok, z), new
+    eta = np.array([y[0], y[1], float(wrap_pi(y[2]))])
+    if state.last_eta is not None:
+        gap = state.time_since_measurement_s + dt
+        diff = eta - state.last_eta
+        diff[2] = float(wrap_pi(diff[2]))
+        alpha = 1.0 - math.exp(-dt / params.bypass_velocity_time_s)
+        v = v + alpha * (diff / gap - v)
+    nu = R_tank_from_body(float(eta[2])).T @ v
+    new = ObserverState(z, z, eta, z, nu, True, 0.0, eta, v)
+    return _output(new, True, tau_ok, z), new
+

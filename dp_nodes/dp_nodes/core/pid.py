@@ -1,0 +1,196 @@
+"""MIMO PID DP controller (dissertation §5.3.1, Eq. 5.17) with anti-windup and reference smoothing.
+
+Canonical form (Fossen 2021 Ch. 12), one sign convention, all gains positive::
+
+    e   = η̂ − η_ref                    tank frame, heading error wrapped onto (−π, π]
+    z   = ∫ e dt                        tank frame
+    τ   = −Rᵀ(ψ̂) (Kp e + Ki z) − Kd ν̂   body frame [N, N, N·m]
+
+The dissertation prints Eq. (5.17) with Δη = η_ref − η̂ and "+ K_D ν̂", i.e. the minus signs folded
+into the error and into a negative K_D; the law is the same.
+
+Anti-windup: conditional integration against a per-axis force saturation in the body frame (a
+configured limit, or per call the allocator's reported capacity). On a saturated body axis the
+integrator is not advanced in the direction that drives that axis further into saturation, and
+the integral force Rᵀ Ki z is clamped to the saturation on every axis. Reference changes: the
+reference in use moves towards the commanded one at most ``reference_rate`` per axis (heading the
+short way round); with the default (no limit) a step is taken at once. Kd acts on ν̂, not on ė, so
+a reference step gives no derivative kick.
+
+Prototype gains (msv_1to36.md: "PID gains per axis (X, Y, ψ) [80, 70, 0.3], [80, 100, 0.3],
+[80, 100, 0.1]"). Our reading: one bracket per axis, ordered [Kp, Kd, Ki]. The literal order
+[Kp, Ki, Kd] fails Routh–Hurwitz for the 1:36 model (M s³ + (d + Kd) s² + Kp s + Ki needs
+(d + Kd) Kp > M Ki: 1.8·80 = 141 ≪ 252·70 = 17 640 in surge); [Kp, Kd, Ki] gives damping ratios
+0.25 / 0.28 / 0.41, undamped periods 11 / 14 / 10 s and integral times 270 / 270 / 800 s, a
+plausible model-scale DP tuning. Units: Kp [N/m, N/m, N·m/rad], Kd [N·s/m, N·s/m, N·m·s/rad],
+Ki [N/(m·s), N/(m·s), N·m/(rad·s)].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from static_tool.fields import FieldReader
+
+from .yaml_fields import R_tank_from_body, frozen, scalar, vector, wrap_pi
+
+Array = NDArray[np.float64]
+
+PROTOTYPE_KP = (80.0, 80.0, 80.0)
+PROTOTYPE_KD = (70.0, 100.0, 100.0)
+PROTOTYPE_KI = (0.3, 0.3, 0.1)
+
+
+@dataclass(frozen=True, eq=False)
+class PidParams:
+    """Gains (diagonals, tank axes x, y, ψ for Kp and Ki, body axes for Kd), the body-frame force
+    saturation ``tau_max_body`` [N, N, N·m] (inf = none) and the reference rate limit
+    ``reference_rate`` [m/s, m/s, rad/s] (inf = none)."""
+
+    Kp: Array
+    Ki: Array
+    Kd: Array
+    tau_max_body: Array = field(default_factory=lambda: np.full(3, math.inf))
+    reference_rate: Array = field(default_factory=lambda: np.full(3, math.inf))
+
+    def __post_init__(self) -> None:
+        for name in ("Kp", "Ki", "Kd", "tau_max_body", "reference_rate"):
+            a = np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (3,))
+            if np.any(np.isnan(a)) or np.any(a < 0.0):
+                raise ValueError(f"PID {name} = {a.tolist()} must be >= 0 (one sign convention: see pid.py)")
+            object.__setattr__(self, name, frozen(a))
+
+    @classmethod
+    def prototype(cls, **overrides: ArrayLike) -> PidParams:
+        """The prototype simulator's gains in our [Kp, Kd, Ki] reading (module docstring)."""
+        base: dict[str, ArrayLike] = dict(Kp=PROTOTYPE_KP, Ki=PROTOTYPE_KI, Kd=PROTOTYPE_KD)
+        base.update(overrides)
+        return cls(**base)  # type: ignore[arg-type]
+
+    @classmethod
+    def from_mapping(cls, raw: object, source: str, path: str = "controller") -> PidParams:
+        """Read a ``controller:`` section (every field optional, defaults = prototype)::
+
+            kp: [80, 80, 80]        # N/m, N/m, N·m/rad (one number or [x, y, ψ])
+            ki: [0.3, 0.3, 0.1]     # N/(m·s), N/(m·s), N·m/(rad·s)
+            kd: [70, 100, 100]      # N·s/m, N·s/m, N·m·s/rad
+            tau_max: [.inf, .inf, .inf]      # body-frame saturation for the anti-windup [N, N, N·m]
+            reference_rate_m_s: .inf         # reference smoothing, x and y
+            reference_rate_deg_s: .inf       # reference smoothing, heading
+
+        Raises
+        ------
+        InputError
+            Naming ``source``, the field and the value (negative gain, wrong length, …).
+        """
+        r = FieldReader(source)
+        obj = r.mapping(raw if raw is not None else {}, path)
+        r.check_keys(obj, path, {"kp", "ki", "kd", "tau_max", "reference_rate_m_s", "reference_rate_deg_s"})
+        rate_xy = scalar(r, obj, "reference_rate_m_s", path, default=math.inf, positive=True, allow_inf=True)
+        rate_psi = scalar(r, obj, "reference_rate_deg_s", path, default=math.inf, positive=True, allow_inf=True)
+        return cls(
+            Kp=vector(r, obj, "kp", path, 3, default=PROTOTYPE_KP, minimum=0.0),
+            Ki=vector(r, obj, "ki", path, 3, default=PROTOTYPE_KI, minimum=0.0),
+            Kd=vector(r, obj, "kd", path, 3, default=PROTOTYPE_KD, minimum=0.0),
+            tau_max_body=vector(r, obj, "tau_max", path, 3, default=math.inf, positive=True, allow_inf=True),
+            reference_rate=np.array([rate_xy, rate_xy, math.radians(rate_psi)]),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class PidState:
+    """Integral of the tank-frame error ``integral`` [m·s, m·s, rad·s] and the reference in use
+    (None before the first step: the first commanded reference is taken as it is)."""
+
+    integral: Array
+    eta_ref_tank: Array | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "integral", frozen(self.integral))
+        if self.eta_ref_tank is not None:
+            object.__setattr__(self, "eta_ref_tank", frozen(self.eta_ref_tank))
+
+    @classmethod
+    def initial(cls) -> PidState:
+        return cls(np.zeros(3))
+
+
+@dataclass(frozen=True, eq=False)
+class PidInput:
+    """Estimated pose (tank) and velocity (body), the commanded reference (tank), and optionally
+    this tick's body-frame force saturation [N, N, N·m] (e.g. from the allocator); None uses
+    :attr:`PidParams.tau_max_body`."""
+
+    eta_hat_tank: Array
+    nu_hat_body: Array
+    eta_ref_tank: Array
+    tau_max_body: Array | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class PidOutput:
+    """Saturated body force ``tau_body`` [N, N, N·m], the law's value before saturation, the error
+    e (tank), the reference used (after rate limiting), the per-axis saturation flags and the
+    integral force −Rᵀ Ki z (body)."""
+
+    tau_body: Array
+    tau_unsaturated_body: Array
+    error_tank: Array
+    eta_ref_tank: Array
+    saturated: tuple[bool, bool, bool]
+    integral_force_body: Array
+
+
+def _smoothed_reference(previous: Array | None, target: Array, rate: Array, dt: float) -> Array:
+    if previous is None:
+        out = target.copy()
+    else:
+        delta = target - previous
+        delta[2] = float(wrap_pi(delta[2]))
+        out = previous + np.clip(delta, -rate * dt, rate * dt)
+    out[2] = float(wrap_pi(out[2]))
+    return out
+
+
+def step(state: PidState, measurement: PidInput, dt: float, params: PidParams) -> tuple[PidOutput, PidState]:
+    """One controller tick of ``dt`` [s]: Eq. (5.17) in canonical form (module docstring).
+
+    Returns (output, new state); ``state`` is not changed.
+    """
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"PID step dt = {dt!r} s must be finite and > 0")
+    eta = np.asarray(measurement.eta_hat_tank, dtype=float).reshape(3)
+    nu = np.asarray(measurement.nu_hat_body, dtype=float).reshape(3)
+    target = np.asarray(measurement.eta_ref_tank, dtype=float).reshape(3)
+    limit = params.tau_max_body if measurement.tau_max_body is None else \
+        np.abs(np.asarray(measurement.tau_max_body, dtype=float).reshape(3))
+    ref = _smoothed_reference(state.eta_ref_tank, target, params.reference_rate, dt)
+    e = eta - ref
+    e[2] = float(wrap_pi(e[2]))
+    Rt = R_tank_from_body(float(eta[2])).T
+    Ki = params.Ki
+    ki_inv = np.divide(1.0, Ki, out=np.zeros(3), where=Ki > 0.0)
+
+    def law(z: Array) -> tuple[Array, Array]:
+        integral_force = -Rt @ (Ki * z)
+        return -Rt @ (params.Kp * e) + integral_force - params.Kd * nu, integral_force
+
+    tau_trial, _ = law(state.integral + e * dt)
+    # conditional integration: drop the body-frame part of this step's integral increment that
+    # pushes an already saturated axis further out
+    d_force = -Rt @ (Ki * e * dt)
+    winding = (np.abs(tau_trial) > limit) & (np.sign(d_force) == np.sign(tau_trial))
+    d_force = np.where(winding, 0.0, d_force)
+    z = state.integral + ki_inv * (-(Rt.T @ d_force))
+    # and never more integral force than the saturation on any body axis
+    f_int = np.clip(-Rt @ (Ki * z), -limit, limit)
+    z = np.where(Ki > 0.0, ki_inv * (-(Rt.T @ f_int)), 0.0)
+    tau_raw, f_int = law(z)
+    tau = np.clip(tau_raw, -limit, limit)
+    sat = np.abs(tau_raw) > limit
+    out = PidOutput(tau, tau_raw, e, ref, (bool(sat[0]), bool(sat[1]), bool(sat[2])), f_int)
+    return out, PidState(z, ref)

@@ -1,0 +1,38 @@
+# The node graph of the stand: every topic's name, type, publisher, rate and QoS in one place.
+# Rates are in sim-time Hz and must divide the plant's step rate (1 / plant.dt_s) exactly, so that
+# a lockstep run publishes exactly rate * duration messages per topic. ``subscribers`` lists the
+# nodes that must be matched before the plant starts the clock.
+plant:
+  dt_s: 0.05            # RK4 step of the simulator (dissertation §3.2.2)
+# One lockstep step = one control tick. Sim time moves on only when the step is answered: by the
+# set-points of the tick (the end of the chain qualisys -> observer -> controller -> allocator ->
+# bridge, so each of them has answered with its output) and by the nodes listed in answer_from on
+# the ack topic. The recorder answers a tick only once it holds every topic's messages up to it,
+# i.e. once every node's output of the tick has been delivered.
+lockstep:
+  step_s: 0.1
+  ack_topic: /lockstep/ack
+  answer_from: [recorder]
+  answer_timeout_s: 10.0   # a node that does not answer a step within this wall time is reported
+qos:
+  # reliable, volatile, deep enough that a recorder never loses a sample in a lockstep run
+  data: {reliability: reliable, durability: volatile, depth: 200}
+  clock: {reliability: reliable, durability: volatile, depth: 10}
+topics:
+  clock:               {name: /clock,               type: rosgraph_msgs/msg/Clock,       publisher: plant,   rate_hz: 20, qos: clock, subscribers: [recorder]}
+  truth:               {name: /sim/truth,           type: dp_msgs/msg/PlantTruth,        publisher: plant,   rate_hz: 20, subscribers: [qualisys, recorder]}
+  environment:         {name: /sim/environment,     type: dp_msgs/msg/Environment,       publisher: plant,   rate_hz: 10, subscribers: [recorder]}
+  plant_actuators:     {name: /sim/actuators,       type: dp_msgs/msg/ActuatorFeedback,  publisher: plant,   rate_hz: 10, subscribers: [actuator_bridge, recorder]}
+  pose:                {name: /qualisys/pose,       type: dp_msgs/msg/MocapPose,         publisher: qualisys, rate_hz: 10, subscribers: [observer, recorder]}
+  observer:            {name: /observer/state,      type: dp_msgs/msg/ObserverState,     publisher: observer, rate_hz: 10, subscribers: [controller, recorder]}
+  control_force:       {name: /control/force,       type: geometry_msgs/msg/WrenchStamped, publisher: controller, rate_hz: 10, subscribers: [allocator, recorder]}
+  dp_status:           {name: /control/status,      type: dp_msgs/msg/DpStatus,          publisher: controller, rate_hz: 10, subscribers: [recorder]}
+  allocation:          {name: /allocation/result,   type: dp_msgs/msg/AllocationResult,  publisher: allocator, rate_hz: 10, subscribers: [actuator_bridge, observer, recorder]}
+  setpoints:           {name: /acs/setpoints,       type: dp_msgs/msg/ActuatorSetpoints, publisher: actuator_bridge, rate_hz: 10, subscribers: [plant, recorder]}
+  feedback:            {name: /acs/feedback,        type: dp_msgs/msg/ActuatorFeedback,  publisher: actuator_bridge, rate_hz: 10, subscribers: [recorder]}
+services:
+  set_reference: {name: /control/set_reference, type: dp_msgs/srv/SetReference, server: controller}
+  set_mode:      {name: /control/set_mode,      type: dp_msgs/srv/SetMode,      server: controller}
+  run_summary:   {name: /control/run_summary,   type: dp_msgs/srv/RunSummary,   server: controller}
+# Processes the runner starts, in start order (the plant last: it starts the clock).
+nodes: [recorder, qualisys, observer, controller, allocator, actuator_bridge, plant]

@@ -1,0 +1,96 @@
+"""The closed loop of the node graph in one process, without DDS: the same runners, in the same
+order and with the same data dependencies as the lockstep graph (the observer reads the previous
+tick's allocation, the bridge the plant's actuator state of this tick, the plant integrates the
+next tick with this tick's set-points). Used by the speed benchmark and to check the graph
+against an independent execution of the same models.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .mocap_model import sample_frame
+from .scenario import Scenario
+from .sections import AllocatorRunner, BridgeRunner, ControllerRunner, ObserverRunner, PlantRunner
+
+Array = NDArray[np.float64]
+HISTORY_S = 2.0
+
+
+@dataclass
+class LoopRecord:
+    """Per control tick: time [s], measured pose (NaN in a dropout), estimate, control force,
+    allocated force, set-points; per plant step: time and true pose."""
+
+    t: list[float] = field(default_factory=list)
+    pose: list[Array] = field(default_factory=list)
+    valid: list[bool] = field(default_factory=list)
+    eta_hat: list[Array] = field(default_factory=list)
+    tau_control: list[Array] = field(default_factory=list)
+    tau_allocated: list[Array] = field(default_factory=list)
+    thrust_n: list[Array] = field(default_factory=list)
+    power_w: list[Array] = field(default_factory=list)
+    rpm_cmd: list[Array] = field(default_factory=list)
+    azimuth_cmd: list[Array] = field(default_factory=list)
+    t_truth: list[float] = field(default_factory=list)
+    eta_truth: list[Array] = field(default_factory=list)
+
+    def arrays(self) -> dict[str, Array]:
+        return {k: np.asarray(v) for k, v in self.__dict__.items()}
+
+
+def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 0.1, *, record: bool = True) -> LoopRecord:
+    """Run ``scenario`` for its duration; returns what the graph's topics would carry."""
+    substeps = round(tick_s / plant_dt_s)
+    plant = PlantRunner(scenario, plant_dt_s)
+    obs = ObserverRunner(scenario, tick_s)
+    ctrl = ControllerRunner(scenario, tick_s)
+    alloc = AllocatorRunner(scenario, tick_s)
+    bridge = BridgeRunner(scenario)
+    rng = np.random.default_rng([scenario.seed, 1])
+    keep = int(HISTORY_S / plant_dt_s) + 2
+    times: deque[float] = deque(maxlen=keep)
+    etas: deque[Array] = deque(maxlen=keep)
+    rec = LoopRecord()
+    n_ticks = int(round(scenario.duration_s / tick_s)) + 1
+    tau_prev = None
+    k_plant = 0
+    for k in range(n_ticks):
+        t = k * tick_s
+        times.append(k_plant * plant_dt_s)
+        etas.append(plant.eta())
+        frame = sample_frame(np.array(times), np.array(etas), t, scenario.qualisys, rng)
+        eta_hat, nu_hat, _, _ = obs.step(frame.eta, frame.valid, tau_prev)
+        tau = ctrl.step(eta_hat, nu_hat)
+        ctrl.indicators(t, eta_hat)
+        a = alloc.step(tau)
+        rpm, az = bridge.setpoints(a.tx_n, a.ty_n)
+        tau_prev = a.tau_allocated
+        if record:
+            rec.t.append(t)
+            rec.pose.append(frame.eta)
+            rec.valid.append(frame.valid)
+            rec.eta_hat.append(eta_hat)
+            rec.tau_control.append(tau)
+            rec.tau_allocated.append(np.asarray(a.tau_allocated, dtype=float))
+            rec.thrust_n.append(np.hypot(a.tx_n, a.ty_n))
+            rec.power_w.append(np.asarray(a.power_w, dtype=float))
+            rec.rpm_cmd.append(rpm)
+            rec.azimuth_cmd.append(az)
+        if k == n_ticks - 1:
+            break
+        for j in range(substeps):
+            plant.step(rpm, az)
+            k_plant += 1
+            eta = plant.eta()
+            if j < substeps - 1:
+                times.append(k_plant * plant_dt_s)
+                etas.append(eta)
+            if record:
+                rec.t_truth.append(k_plant * plant_dt_s)
+                rec.eta_truth.append(eta)
+    return rec

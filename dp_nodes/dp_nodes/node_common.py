@@ -1,0 +1,142 @@
+"""What every dp_nodes process shares: argument parsing, the graph's topics and QoS, the lockstep
+answer, sim time, and a main() that turns any failure into a clear message and exit code 2."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import resource
+import sys
+import traceback
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .conversions import ack_msg
+from .graph import GRAPH_FILE, GraphConfig, QosSpec, load_graph
+from .lockstep import NS
+from .scenario import Scenario, load_scenario
+
+
+def qos_profile(spec: QosSpec) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=spec.depth,
+        reliability=ReliabilityPolicy.RELIABLE if spec.reliability == "reliable" else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.durability == "transient_local" else DurabilityPolicy.VOLATILE,
+    )
+
+
+def message_class(type_name: str) -> type:
+    """``pkg/msg/Type`` → the generated class (rclpy has no lookup by name without rosidl_runtime_py)."""
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description="a dp-stand node")
+    p.add_argument("--scenario", required=True, type=Path, help="scenario YAML")
+    p.add_argument("--graph", type=Path, default=GRAPH_FILE, help="graph configuration YAML")
+    p.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    p.add_argument("--out", type=Path, default=None, help="run directory (recorder, plant)")
+    p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario field, e.g. allocation.method=qp")
+    args = rclpy.utilities.remove_ros_args(sys.argv if argv is None else argv)[1:]
+    return p.parse_args(args)
+
+
+class DpNode(Node):
+    """A node of the stand's graph. Subclasses create their publishers/subscriptions by topic key."""
+
+    node_key = "node"
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        # Time is sim time, taken from the stamps of the messages that trigger each callback (the
+        # plant's /clock and truth stamps, propagated down the chain), never from a wall clock; so
+        # the nodes need neither the /clock subscription of use_sim_time nor parameter services,
+        # and without them rclpy's executor has far fewer entities to wait on per message.
+        super().__init__(self.node_key, start_parameter_services=False, enable_rosout=False)
+        self.args = args
+        self.lockstep = args.mode == "lockstep"
+        self.graph: GraphConfig = load_graph(args.graph)
+        self.scenario: Scenario = load_scenario(args.scenario, overrides=args.set, duration_s=args.duration)
+        self.step_ns = round(self.graph.step_s * NS)
+        self._ack = None
+        if self.node_key in self.graph.answer_from:
+            self._ack = self.create_publisher(message_class("dp_msgs/msg/StepAck"), self.graph.ack_topic,
+                                              qos_profile(self.graph.topics["clock"].qos),
+                                              event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+    def pub(self, key: str) -> Any:
+        t = self.graph.topic(key)
+        if t.publisher != self.node_key:
+            raise RuntimeError(f"graph.yaml: topic {key} is published by {t.publisher}, not {self.node_key}")
+        return self.create_publisher(message_class(t.type), t.name, qos_profile(t.qos),
+                                     event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+    def sub(self, key: str, callback: Callable[..., None], *, raw: bool = False) -> Any:
+        return self.sub_topic(self.graph.topic(key).name, self.graph.topic(key).type, callback,
+                              qos_profile(self.graph.topic(key).qos), raw=raw)
+
+    def sub_topic(self, name: str, type_name: str, callback: Callable[..., None], qos: QoSProfile, *,
+                  raw: bool = False) -> Any:
+        # No QoS-event handlers: every graph topic's QoS comes from one config, and each handler is
+        # one more entity the executor waits on for every message.
+        return self.create_subscription(message_class(type_name), name, callback, qos, raw=raw,
+                                        event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+
+    def answer(self, t_ns: int) -> None:
+        """Done with the lockstep step at ``t_ns``: tell the plant, if it waits for this node
+        (graph.yaml ``lockstep.answer_from``; the others answer with their output)."""
+        if self._ack is not None:
+            self._ack.publish(ack_msg(self.node_key, round(t_ns / self.step_ns), t_ns))
+
+
+def run_node(factory: Callable[[argparse.Namespace], Node], argv: list[str] | None = None) -> int:
+    """Entry point shared by every node: exit 0 on SIGINT/SIGTERM, 2 on any error (named)."""
+    args = parse_args(argv)
+    rclpy.init(args=sys.argv if argv is None else argv)
+    node = None
+    code = 0
+    try:
+        node = factory(args)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        profile_dir = os.environ.get("DP_PROFILE_DIR")  # developer aid: a cProfile dump per node
+        if profile_dir:
+            import cProfile
+
+            prof = cProfile.Profile()
+            try:
+                prof.runcall(executor.spin)
+            finally:
+                prof.dump_stats(os.path.join(profile_dir, f"{node.get_name()}.prof"))
+        else:
+            executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    except Exception as exc:  # a node that dies says why, in one line first
+        name = getattr(factory, "node_key", getattr(node, "node_key", "node"))
+        print(f"dp node {name}: {type(exc).__name__}: {exc}", file=sys.stderr)
+        traceback.print_exc(file=sys.stderr)
+        code = 2
+    finally:
+        use = resource.getrusage(resource.RUSAGE_SELF)
+        print(f"dp node {getattr(factory, 'node_key', 'node')}: cpu user {use.ru_utime:.2f} s, system {use.ru_stime:.2f} s",
+              file=sys.stderr)
+        if node is not None:
+            closer = getattr(node, "close", None)
+            if callable(closer):
+                closer()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,104 @@
+"""The recorder: every topic of the graph → one MCAP file in the rosbag2 format.
+
+Profile ``ros2``, channels ``cdr`` with ``offered_qos_profiles``, schemas ``ros2msg`` as rosbag2
+writes them (:mod:`dp_nodes.bag_schema`). Messages are stored as the raw CDR bytes received (no
+re-serialisation); ``log_time`` is the message's own sim-time stamp, read from the CDR header, so
+a lockstep run gives the same bag every time; ``publish_time`` is the sender's wall-clock time.
+In lockstep it answers tick k only when every topic has delivered all its messages up to t_k, so
+the plant can never outrun it. The run metadata goes into the MCAP metadata record ``dp_run``.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+import sys
+from pathlib import Path
+
+from mcap.writer import CompressionType, Writer
+
+from .bag_schema import schema_text
+from .lockstep import NS, all_present
+from .node_common import DpNode, qos_profile, run_node
+from .run_metadata import run_metadata
+
+LIBRARY = "dp-stand recorder"
+_TIME = struct.Struct("<iI")  # builtin_interfaces/Time, the first field of every recorded type (after the CDR header)
+
+
+def qos_yaml(spec) -> str:
+    """rosbag2 (v9) ``offered_qos_profiles`` string for one publisher of ``spec``."""
+    inf = "    sec: 9223372036\n    nsec: 854775807\n"
+    return ("- history: keep_last\n"
+            f"  depth: {spec.depth}\n"
+            f"  reliability: {spec.reliability}\n"
+            f"  durability: {spec.durability}\n"
+            f"  deadline:\n{inf}  lifespan:\n{inf}  liveliness: automatic\n"
+            f"  liveliness_lease_duration:\n{inf}  avoid_ros_namespace_conventions: false")
+
+
+class RecorderNode(DpNode):
+    node_key = "recorder"
+
+    def __init__(self, args) -> None:
+        super().__init__(args)
+        out = Path(args.out or "out/run")
+        self.bag_dir = out / "bag"
+        self.bag_dir.mkdir(parents=True, exist_ok=True)
+        self.path = self.bag_dir / "bag_0.mcap"
+        self.stream = open(self.path, "wb")
+        self.writer = Writer(self.stream, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
+        self.writer.start(profile="ros2", library=LIBRARY)
+        self.counts: dict[str, int] = {}
+        self.first_ns: dict[str, int] = {}
+        self.last_ns: dict[str, int] = {}
+        self.rates = {k: t.rate_hz for k, t in self.graph.topics.items()}
+        self.pending: set[int] = set()
+        schemas: dict[str, int] = {}
+        self.channels: dict[str, int] = {}
+        for key, t in self.graph.topics.items():
+            if t.type not in schemas:
+                schemas[t.type] = self.writer.register_schema(t.type, "ros2msg", schema_text(t.type).encode())
+            self.channels[key] = self.writer.register_channel(
+                t.name, "cdr", schemas[t.type], metadata={"offered_qos_profiles": qos_yaml(t.qos)})
+            self.sub_topic(t.name, t.type, lambda data, info, key=key: self.on_message(key, data, info),
+                           qos_profile(t.qos), raw=True)
+        self.writer.add_metadata("dp_run", run_metadata(self.scenario, args))
+        self.closed = False
+
+    def on_message(self, key: str, data: bytes, info: dict) -> None:
+        sec, nsec = _TIME.unpack_from(data, 4)
+        t = sec * NS + nsec
+        self.writer.add_message(self.channels[key], log_time=t, data=data,
+                                publish_time=int(info.get("source_timestamp", t)), sequence=0)
+        self.counts[key] = self.counts.get(key, 0) + 1
+        self.first_ns.setdefault(key, t)
+        self.last_ns[key] = t
+        if self.lockstep and t % self.step_ns == 0:
+            self.pending.add(t)
+        self.try_answer()
+
+    def try_answer(self) -> None:
+        for t in sorted(self.pending):
+            if not all_present(self.counts, self.rates, 0, t):
+                break
+            self.pending.discard(t)
+            self.answer(t)
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        self.closed = True
+        self.writer.finish()
+        self.stream.close()
+        summary = {k: {"count": self.counts.get(k, 0), "first_s": self.first_ns.get(k, 0) / NS,
+                       "last_s": self.last_ns.get(k, 0) / NS} for k in self.graph.topics}
+        (self.bag_dir.parent / "recorder.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node(RecorderNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

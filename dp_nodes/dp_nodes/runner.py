@@ -1,0 +1,178 @@
+"""The headless runner: ``python -m dp_nodes.runner SCENARIO`` starts each node of the graph as its
+own process, supervises them, stops what it started and writes ``summary.json``.
+
+Exit codes: 0 station kept, 1 station keeping failed (DNV limits exceeded), 2 error (bad input,
+a node died, the graph did not connect). Nothing starts before the whole scenario is validated.
+Every child gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and the run's ``ROS_DOMAIN_ID``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from static_tool.errors import InputError
+
+from .graph import GRAPH_FILE, load_graph
+from .ros_env import child_env
+from .scenario import load_scenario, resolve_scenario
+
+POLL_S = 0.05
+STOP_GRACE_S = 3.0
+
+
+@dataclass
+class Child:
+    name: str
+    proc: subprocess.Popen
+    log: Path
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="dp run", description="run a scenario through the node graph")
+    p.add_argument("scenario", help="scenario YAML, or a shipped scenario name (test21 … test30)")
+    p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s, sim time]")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--lockstep", dest="mode", action="store_const", const="lockstep",
+                      help="advance sim time only when every node has answered the step (default)")
+    mode.add_argument("--realtime", dest="mode", action="store_const", const="realtime",
+                      help="free-run at wall-clock speed")
+    p.set_defaults(mode="lockstep")
+    p.add_argument("--out", type=Path, default=None, help="run directory (default out/runs/<scenario>)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario field, e.g. --set allocation.method=qp")
+    p.add_argument("--graph", type=Path, default=GRAPH_FILE, help=argparse.SUPPRESS)
+    p.add_argument("--quiet", action="store_true", help="print only the summary line")
+    return p.parse_args(argv)
+
+
+def stop(children: list[Child]) -> None:
+    """SIGINT, then SIGTERM, then SIGKILL, by PID, only to the processes this runner started.
+    The recorder is stopped last so that it sees everything the others sent."""
+    order = sorted(children, key=lambda c: c.name == "recorder")
+    for group in ([c for c in order if c.name != "recorder"], [c for c in order if c.name == "recorder"]):
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            alive = [c for c in group if c.proc.poll() is None]
+            if not alive:
+                break
+            for c in alive:
+                c.proc.send_signal(sig)
+            deadline = time.monotonic() + STOP_GRACE_S
+            while time.monotonic() < deadline and any(c.proc.poll() is None for c in alive):
+                time.sleep(0.02)
+
+
+def tail(path: Path, n: int = 6) -> str:
+    try:
+        lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        return ""
+    return "\n".join("    " + line for line in lines[-n:])
+
+
+class Interrupted(Exception):
+    """The runner itself got SIGINT/SIGTERM: stop everything it started, then exit 2."""
+
+
+def _interrupt(signum: int, _frame: object) -> None:
+    raise Interrupted(signal.Signals(signum).name)
+
+
+def run(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    signal.signal(signal.SIGTERM, _interrupt)
+    signal.signal(signal.SIGINT, _interrupt)
+    try:
+        scenario_path = resolve_scenario(args.scenario)
+        scenario = load_scenario(scenario_path, overrides=args.set, duration_s=args.duration)
+        graph = load_graph(args.graph)
+    except InputError as exc:
+        print(f"dp run: {exc}", file=sys.stderr)
+        return 2
+    out = (args.out or Path("out") / "runs" / scenario_path.stem).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    logs = out / "logs"
+    logs.mkdir(exist_ok=True)
+    env = child_env(dict(os.environ))
+    # small matrices everywhere: BLAS threads would only compete with the other nodes for the cores
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    env.setdefault("OMP_NUM_THREADS", "1")
+    common = ["--scenario", str(scenario_path.resolve()), "--graph", str(Path(args.graph).resolve()),
+              "--mode", args.mode, "--out", str(out)]
+    for item in args.set:
+        common += ["--set", item]
+    if args.duration is not None:
+        common += ["--duration", repr(args.duration)]
+    children: list[Child] = []
+    t0 = time.monotonic()
+    try:
+        for name in graph.nodes:
+            log = logs / f"{name}.log"
+            with open(log, "wb") as fh:
+                proc = subprocess.Popen([sys.executable, "-m", f"dp_nodes.{name}_node", *common],
+                                        stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+            children.append(Child(name, proc, log))
+        # who is who, for the operator (and the tests that kill a node on purpose)
+        (out / "pids.json").write_text(json.dumps({c.name: c.proc.pid for c in children}), encoding="utf-8")
+        if not args.quiet:
+            print(f"dp run: {scenario.name}: {len(children)} nodes started ({args.mode}, ROS_DOMAIN_ID "
+                  f"{env.get('ROS_DOMAIN_ID')}), {scenario.duration_s:.0f} s of sim time", file=sys.stderr)
+        plant = next(c for c in children if c.name == "plant")
+        # a generous wall-time budget: connection plus the run at 1x in real time, or lockstep
+        budget = 90.0 + (scenario.duration_s * 1.5 if args.mode == "realtime" else scenario.duration_s * 2.0)
+        while True:
+            time.sleep(POLL_S)
+            dead = [c for c in children if c is not plant and c.proc.poll() is not None]
+            if dead:
+                c = dead[0]
+                print(f"dp run: node '{c.name}' (pid {c.proc.pid}) stopped with exit code {c.proc.returncode} "
+                      f"during the run; its log {c.log}:\n{tail(c.log)}", file=sys.stderr)
+                return 2
+            rc = plant.proc.poll()
+            if rc is not None:
+                if rc != 0:
+                    print(f"dp run: node 'plant' (pid {plant.proc.pid}) stopped with exit code {rc}; its log "
+                          f"{plant.log}:\n{tail(plant.log)}", file=sys.stderr)
+                    return 2
+                break
+            if time.monotonic() - t0 > budget:
+                print(f"dp run: the run did not finish within {budget:.0f} s of wall time", file=sys.stderr)
+                return 2
+        wall = time.monotonic() - t0
+        stop(children)
+        rec = next(c for c in children if c.name == "recorder")
+        if rec.proc.returncode != 0:
+            print(f"dp run: the recorder stopped with exit code {rec.proc.returncode}; its log {rec.log}:\n"
+                  f"{tail(rec.log)}", file=sys.stderr)
+            return 2
+        from .summary import summarise  # reads the bag; no ROS needed
+
+        summary = summarise(out / "bag" / "bag_0.mcap", scenario, graph)
+        summary["wall_time_s"] = wall
+        summary["mode"] = args.mode
+        (out / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
+        print(summary["text"])
+        print(f"dp run: bag {out / 'bag' / 'bag_0.mcap'}, summary {out / 'summary.json'}")
+        return 0 if summary["kept"] else 1
+    except Interrupted as exc:
+        print(f"dp run: interrupted ({exc}); stopping the nodes", file=sys.stderr)
+        return 2
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not cut the clean-up short
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        stop(children)
+
+
+def main() -> None:
+    sys.exit(run())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,175 @@
+"""The scenario file: one run of the stand (vessel, sea state, pose, controller, allocation, limits).
+
+Read and validated completely by :func:`load_scenario` before any process starts: every error names
+the file, the field and the value. Pure Python (no rclpy). Angles are degrees in the file and
+radians inside; positions and headings are in the tank frame (x along the tank, y to port of it
+seen from the carriage, z up, ψ counter-clockwise from +x).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+
+from static_tool.errors import InputError
+from static_tool.fields import FieldReader, read_yaml
+from static_tool.vessel import BUILTIN_VESSELS, Vessel, builtin_vessel_path, load_vessel
+
+Array = NDArray[np.float64]
+SCENARIO_DIR = Path(__file__).with_name("scenarios")
+_TOP = {"name", "description", "vessel", "duration_s", "seed", "initial", "reference", "environment", "qualisys",
+        "observer", "controller", "allocation", "failed_thrusters", "evaluation"}
+
+
+@dataclass(frozen=True)
+class QualisysParams:
+    """The motion-capture model: 10 Hz frames of the truth with seeded white noise, a latency
+    (the frame shows the vessel ``latency_s`` before it is published) and random dropouts (a frame
+    without the rigid body: published with ``valid = false`` and NaN pose, as QTM reports it)."""
+
+    position_noise_m: float = 0.0005
+    heading_noise_rad: float = math.radians(0.05)
+    latency_s: float = 0.0
+    dropout_probability: float = 0.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    source: str
+    vessel_path: Path
+    vessel: Vessel
+    duration_s: float
+    seed: int
+    initial_eta: Array
+    reference_eta: Array
+    environment: Any      # sim_plant.environment.EnvironmentSpec
+    qualisys: QualisysParams
+    observer: Any         # dp_nodes.core observer parameters
+    controller: Any       # dp_nodes.core PID parameters
+    allocation: Any       # dp_nodes.core allocation settings
+    failed_thrusters: tuple[str, ...]
+    evaluation: Any       # dp_nodes.core.indicators.IndicatorParams (reference, limits, window)
+    raw: dict[str, Any]
+
+    @property
+    def thruster_names(self) -> tuple[str, ...]:
+        return tuple(t.name for t in self.vessel.thrusters)
+
+
+def resolve_scenario(name_or_path: str | Path) -> Path:
+    """A path, or the name of a shipped scenario (``test21`` … ``test30``)."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        return p
+    builtin = SCENARIO_DIR / f"{name_or_path}.yaml"
+    if builtin.is_file():
+        return builtin
+    have = ", ".join(sorted(f.stem for f in SCENARIO_DIR.glob("*.yaml")))
+    raise InputError("argument", "SCENARIO", str(name_or_path), f"no such file or shipped scenario (have {have})")
+
+
+def apply_overrides(raw: dict[str, Any], overrides: Sequence[str], source: str) -> dict[str, Any]:
+    """``key.sub=value`` assignments (value parsed as YAML) on a copy of the scenario mapping."""
+    out = copy.deepcopy(raw)
+    for item in overrides:
+        if "=" not in item:
+            raise InputError("argument", "--set", item, "expected KEY=VALUE, e.g. allocation.method=qp")
+        key, text = item.split("=", 1)
+        parts = key.strip().split(".")
+        node = out
+        for part in parts[:-1]:
+            if not isinstance(node.get(part), dict):
+                node[part] = {}
+            node = node[part]
+        node[parts[-1]] = yaml.safe_load(text)
+    return out
+
+
+def _vessel_path(r: FieldReader, value: object, base: Path) -> Path:
+    if not isinstance(value, str) or not value:
+        raise r.fail("vessel", value, "expected a vessel file path or a shipped vessel name")
+    if value in BUILTIN_VESSELS or (builtin_vessel_path_dir() / f"{value}.yaml").is_file():
+        return builtin_vessel_path_dir() / f"{value}.yaml"
+    p = Path(value)
+    p = p if p.is_absolute() else base / p
+    if not p.is_file():
+        raise r.fail("vessel", value, f"file not found ({p})")
+    return p
+
+
+def builtin_vessel_path_dir() -> Path:
+    return builtin_vessel_path("msv_1to36").parent
+
+
+def _pose(r: FieldReader, raw: object, path: str, default: Array | None = None) -> Array:
+    if raw is None and default is not None:
+        return default.copy()
+    m = r.mapping(raw, path)
+    r.check_keys(m, path, {"x_m", "y_m", "heading_deg"})
+    return np.array([r.number(m, "x_m", path, default=0.0), r.number(m, "y_m", path, default=0.0),
+                     math.radians(r.number(m, "heading_deg", path))])
+
+
+def _qualisys(r: FieldReader, raw: object) -> QualisysParams:
+    m = r.mapping(raw if raw is not None else {}, "qualisys")
+    r.check_keys(m, "qualisys", {"position_noise_m", "heading_noise_deg", "latency_s", "dropout_probability"})
+    d = QualisysParams()
+    p = r.number(m, "dropout_probability", "qualisys", default=d.dropout_probability, minimum=0.0)
+    if p >= 1.0:
+        raise r.fail("qualisys.dropout_probability", p, "must be < 1")
+    return QualisysParams(
+        r.number(m, "position_noise_m", "qualisys", default=d.position_noise_m, minimum=0.0),
+        math.radians(r.number(m, "heading_noise_deg", "qualisys", default=math.degrees(d.heading_noise_rad), minimum=0.0)),
+        r.number(m, "latency_s", "qualisys", default=d.latency_s, minimum=0.0), p)
+
+
+def load_scenario(path: str | Path, *, overrides: Sequence[str] = (), duration_s: float | None = None) -> Scenario:
+    """Read and validate a scenario; raises :class:`InputError` naming file, field and value."""
+    from . import sections  # the sections owned by sim_plant and the control cores
+
+    p = resolve_scenario(path)
+    raw0, source = read_yaml(p)
+    r = FieldReader(source)
+    top = apply_overrides(r.mapping(raw0, "<top>"), overrides, source)
+    if duration_s is not None:
+        top["duration_s"] = duration_s
+    r.check_keys(top, "", _TOP)
+    vessel_path = _vessel_path(r, top.get("vessel"), p.parent)
+    vessel = load_vessel(vessel_path)
+    names = [t.name for t in vessel.thrusters]
+    failed = r.items(top, "failed_thrusters", "", required=False)
+    for i, n in enumerate(failed):
+        if n not in names:
+            raise r.fail(f"failed_thrusters[{i}]", n, f"no thruster of that name in {vessel_path.name} (have {', '.join(names)})")
+    seed = r.number(top, "seed", "", default=0.0, minimum=0.0)
+    if seed != int(seed):
+        raise r.fail("seed", seed, "must be a whole number")
+    initial = _pose(r, top.get("initial"), "initial")
+    reference = _pose(r, top.get("reference"), "reference", default=initial)
+    return Scenario(
+        name=r.text(top, "name", ""),
+        source=source,
+        vessel_path=vessel_path,
+        vessel=vessel,
+        duration_s=r.number(top, "duration_s", "", positive=True),
+        seed=int(seed),
+        initial_eta=initial,
+        reference_eta=reference,
+        environment=sections.environment(top.get("environment", {}), source),
+        qualisys=_qualisys(r, top.get("qualisys")),
+        observer=sections.observer(top.get("observer", {}), source, vessel_path),
+        controller=sections.controller(top.get("controller", {}), source),
+        allocation=sections.allocation(top.get("allocation", {}), source, vessel),
+        failed_thrusters=tuple(failed),
+        evaluation=sections.evaluation(top.get("evaluation"), source, vessel, reference),
+        raw=top,
+    )

@@ -1,0 +1,276 @@
+"""The scenario sections owned by sim_plant and the control cores, and the small stateful runners
+the nodes hold: each wraps one core's explicit ``step(state, input, dt, params)`` so that the node
+only converts messages. No rclpy here: the in-process loop and the tests use the same runners.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sim_plant.environment import EnvironmentSpec, environment_from_mapping
+from sim_plant.model import PlantModel, load_plant_model
+from sim_plant.simulator import Plant
+from sim_plant.thrusters import rpm_for_thrust
+from static_tool.fields import FieldReader
+from static_tool.thrust import power_kw
+from static_tool.vessel import Vessel
+
+from .core import indicators as ind
+from .core import observer as obs
+from .core import pid
+from .core.dynamic_allocation import AllocatorState, DynamicAllocationParams, DynamicAllocator, capacities_n
+from .core.fixed_angle import FixedAngleAllocator, FixedAngleParams
+
+Array = NDArray[np.float64]
+METHODS = ("qp", "fixed_angle")
+#: ThrusterFeedback status bits (dp_msgs/ThrusterFeedback)
+STATUS_READY, STATUS_RUNNING, FAULT_DEAD = 1, 2, 2048
+#: Thrust below this share of capacity keeps the azimuth where it is [-] (no slewing for nothing)
+HOLD_AZIMUTH_BELOW = 1e-4
+
+
+# -- sections ---------------------------------------------------------------------------------
+_MODELS: dict[Path, PlantModel] = {}
+
+
+def plant_model(vessel_path: Path) -> PlantModel:
+    """The vessel file's plant model (read and validated once per process)."""
+    key = Path(vessel_path).resolve()
+    if key not in _MODELS:
+        _MODELS[key] = load_plant_model(key)
+    return _MODELS[key]
+
+
+def environment(raw: object, source: str) -> EnvironmentSpec:
+    return environment_from_mapping(raw, source, "environment")
+
+
+def observer(raw: object, source: str, vessel_path: Path) -> obs.ObserverParams:
+    """The ``observer:`` section; M and D default to the plant model's (one source of numbers)."""
+    m = plant_model(vessel_path)
+    return obs.ObserverParams.from_mapping(raw, source, "observer", mass=m.mass_matrix,
+                                           damping=m.damping.linear_matrix())
+
+
+def controller(raw: object, source: str) -> pid.PidParams:
+    return pid.PidParams.from_mapping(raw, source, "controller")
+
+
+@dataclass(frozen=True)
+class AllocationSettings:
+    """``allocation:``: ``method`` qp (the simulator's, Eqs. 5.22–5.24) or fixed_angle (the stand's,
+    Eqs. 7.1–7.3), with each method's own sub-section."""
+
+    method: str
+    qp: DynamicAllocationParams
+    fixed_angle: FixedAngleParams | None
+
+
+def allocation(raw: object, source: str, vessel: Vessel) -> AllocationSettings:
+    r = FieldReader(source)
+    m = r.mapping(raw if raw is not None else {}, "allocation")
+    r.check_keys(m, "allocation", {"method", "qp", "fixed_angle"})
+    method = r.choice(m, "method", "allocation", METHODS, default="qp")
+    fixed = None
+    if method == "fixed_angle" or "fixed_angle" in m:
+        fixed = FixedAngleParams.from_mapping(m.get("fixed_angle"), source, "allocation.fixed_angle", vessel)
+    return AllocationSettings(method, DynamicAllocationParams.from_mapping(m.get("qp"), source, "allocation.qp", vessel),
+                              fixed)
+
+
+def evaluation(raw: object, source: str, vessel: Vessel, reference: Array) -> ind.IndicatorParams:
+    total_w = 1000.0 * sum(t.brake_power_kw for t in vessel.thrusters)
+    return ind.IndicatorParams.from_mapping(raw, source, "evaluation", reference, max_total_power_w=total_w)
+
+
+# -- runners ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PlantView:
+    """The plant output as the plant node publishes it."""
+
+    eta: Array
+    nu: Array
+    nu_dot: Array
+    loads: dict[str, Array]
+    tau_thrusters: Array
+    rpm: Array
+    azimuth_rad: Array
+    status: list[int]
+    wave_elevation_m: float
+    current_speed_m_s: float
+    current_direction_rad: float
+    wind_speed_m_s: float
+    wind_direction_rad: float
+    carriage_speed_m_s: float
+    load_ramp: float
+
+
+class PlantRunner:
+    """sim_plant's :class:`Plant` for a scenario."""
+
+    def __init__(self, scenario: Any, dt_s: float, *, mode: str = "commanded") -> None:
+        self.model = plant_model(scenario.vessel_path)
+        self.plant = Plant(self.model, scenario.environment, dt_s=dt_s, eta0=scenario.initial_eta, mode=mode,
+                           failed=scenario.failed_thrusters)
+        self._out = self.plant.output()
+
+    def initial_command(self) -> tuple[Array, Array]:
+        return np.asarray(self._out.rpm, dtype=float).copy(), np.asarray(self._out.azimuth_rad, dtype=float).copy()
+
+    def step(self, rpm: Array, azimuth_rad: Array) -> None:
+        self.plant.advance(rpm, azimuth_rad)
+
+    def eta(self) -> Array:
+        """The pose now (tank frame), without building the full output."""
+        return np.array(self.plant.state.eta, dtype=float)
+
+    def output(self) -> PlantView:
+        o = self._out = self.plant.output()
+        status = [FAULT_DEAD if f else (STATUS_READY | (STATUS_RUNNING if abs(n) > 0.0 else 0))
+                  for f, n in zip(o.failed, o.rpm)]
+        return PlantView(o.eta, o.nu, o.nu_dot, o.loads, o.tau_thrusters, o.rpm, o.azimuth_rad, status,
+                         o.wave_elevation_m, o.current_speed_m_s, o.current_direction_rad, o.wind_speed_m_s,
+                         o.wind_direction_rad, o.carriage_speed_m_s, o.load_ramp)
+
+
+def make_plant(scenario: Any, dt_s: float) -> PlantRunner:
+    return PlantRunner(scenario, dt_s)
+
+
+class ObserverRunner:
+    """The passive observer at the control tick."""
+
+    def __init__(self, scenario: Any, dt_s: float) -> None:
+        self.params: obs.ObserverParams = scenario.observer
+        self.dt = dt_s
+        self.state = obs.ObserverState.initial()
+
+    def step(self, eta: Array, usable: bool, tau: Any) -> tuple[Array, Array, Array, Array]:
+        tau_body = np.zeros(3) if tau is None else np.asarray(tau, dtype=float).reshape(3)
+        eta_in = eta if usable else np.full(3, np.nan)
+        out, self.state = obs.step(self.state, obs.ObserverInput(eta_in, tau_body, usable), self.dt, self.params)
+        return out.eta_hat_tank, out.nu_hat_body, out.bias_hat_tank, out.eta_w_hat_tank
+
+
+class ControllerRunner:
+    """PID at the control tick, the reference, and the live DNV indicators."""
+
+    def __init__(self, scenario: Any, dt_s: float) -> None:
+        self.params: pid.PidParams = scenario.controller
+        self.dt = dt_s
+        self.state = pid.PidState.initial()
+        self.reference = np.asarray(scenario.reference_eta, dtype=float).copy()
+        self.eval_params: ind.IndicatorParams = scenario.evaluation
+        self.ind_state = ind.IndicatorState.initial()
+        self.last: ind.Indicators | None = None
+
+    def step(self, eta_hat: Array, nu_hat: Array) -> Array:
+        out, self.state = pid.step(self.state, pid.PidInput(eta_hat, nu_hat, self.reference), self.dt, self.params)
+        return np.asarray(out.tau_body, dtype=float)
+
+    def hold(self) -> None:
+        """Not in DP: forget the integral so that DP starts again without a kick."""
+        self.state = pid.PidState.initial()
+
+    def set_reference(self, ref: Array) -> None:
+        self.reference = np.asarray(ref, dtype=float).copy()
+        self.eval_params = ind.IndicatorParams(self.reference, self.eval_params.radius_limit_m,
+                                               self.eval_params.heading_limit_rad, self.eval_params.start_s,
+                                               self.eval_params.max_total_power_w)
+
+    def indicators(self, t_s: float, eta: Array) -> ind.Indicators:
+        self.last, self.ind_state = ind.accumulate(self.ind_state, t_s, eta, self.eval_params)
+        return self.last
+
+    def alarms(self, i: ind.Indicators) -> list[str]:
+        out = []
+        if i.radius_m > self.eval_params.radius_limit_m:
+            out.append(f"position: {i.radius_m:.3f} m from the reference (limit {self.eval_params.radius_limit_m} m)")
+        if abs(i.heading_error_rad) > self.eval_params.heading_limit_rad:
+            out.append(f"heading: {math.degrees(i.heading_error_rad):.1f} deg off "
+                       f"(limit {math.degrees(self.eval_params.heading_limit_rad):.1f} deg)")
+        return out
+
+    def summary(self) -> dict[str, float | bool]:
+        i = self.last
+        if i is None:
+            return {"samples": 0}
+        return {"samples": i.n_samples, "radius_max_m": i.radius_max_m,
+                "heading_error_max_deg": math.degrees(i.heading_error_max_rad), "rms_radius_m": i.rms_radius_m,
+                "rms_heading_error_deg": math.degrees(i.rms_heading_error_rad), "within_limits": i.within_limits}
+
+
+@dataclass(frozen=True)
+class TickAllocation:
+    """One tick's allocation as the allocator node publishes it (vessel order; N, W, rad)."""
+
+    method: str
+    tx_n: Array
+    ty_n: Array
+    power_w: Array
+    utilisation: Array
+    tau_demand: Array
+    tau_allocated: Array
+    feasible: bool
+    balance_error: float
+    solve_time_s: float
+
+
+class AllocatorRunner:
+    """The scenario's allocation method at the control tick (with its state for the rate limits)."""
+
+    def __init__(self, scenario: Any, dt_s: float) -> None:
+        self.settings: AllocationSettings = scenario.allocation
+        self.vessel: Vessel = scenario.vessel
+        self.dt = dt_s
+        names = [t.name for t in self.vessel.thrusters]
+        self.failed = [n in scenario.failed_thrusters for n in names]
+        self.capacity = capacities_n(self.vessel)
+        self.brake_kw = np.array([t.brake_power_kw for t in self.vessel.thrusters])
+        if self.settings.method == "qp":
+            self.qp = DynamicAllocator(self.vessel, self.settings.qp)
+            self.qp.warm_up(self.failed)
+            self.state = AllocatorState.zero(len(names))
+        else:
+            assert self.settings.fixed_angle is not None
+            self.fixed = FixedAngleAllocator(self.vessel, self.settings.fixed_angle)
+
+    def step(self, tau: Array) -> TickAllocation:
+        if self.settings.method == "qp":
+            a, self.state = self.qp.step(self.state, tau, self.dt, failed=self.failed)
+            return TickAllocation(a.method, a.tx_n, a.ty_n, a.power_w, a.utilisation, a.tau_demand, a.tau_allocated,
+                                  a.feasible, a.balance_error, a.solve_time_s)
+        f = self.fixed.allocate(tau, self.failed)
+        util = f.thrust_n / self.capacity
+        power = 1000.0 * power_kw(self.brake_kw, util)
+        scale = max(1.0, float(np.max(np.abs(f.tau_demand))))
+        return TickAllocation(f.method, f.tx_n, f.ty_n, power, util, f.tau_demand, f.tau_allocated, f.feasible,
+                              float(np.linalg.norm(f.residual)) / scale, f.solve_time_s)
+
+
+class BridgeRunner:
+    """Thrust vectors → rpm and azimuth set-points through the thruster model (T = a·n|n|)."""
+
+    def __init__(self, scenario: Any) -> None:
+        self.params = plant_model(scenario.vessel_path).thrusters
+        self.capacity = capacities_n(scenario.vessel)
+        self.azimuth = np.asarray(self.params.fixed_azimuth_rad, dtype=float).copy()
+
+    def setpoints(self, tx: Array, ty: Array) -> tuple[Array, Array]:
+        p = self.params
+        mag = np.hypot(tx, ty)
+        turn = p.azimuthing & (mag > HOLD_AZIMUTH_BELOW * self.capacity)
+        self.azimuth = np.where(turn, np.arctan2(ty, tx), self.azimuth)
+        along_fixed = tx * np.cos(p.fixed_azimuth_rad) + ty * np.sin(p.fixed_azimuth_rad)
+        thrust = np.where(p.azimuthing, mag, along_fixed)
+        return rpm_for_thrust(thrust, p, saturate=True), self.azimuth.copy()
+
+    @staticmethod
+    def status(plant_status: list[int]) -> list[int]:
+        return list(plant_status)

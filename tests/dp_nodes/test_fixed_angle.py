@@ -1,0 +1,106 @@
+"""The stand's fixed-angle allocation, Eqs. (7.1)–(7.3)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dp_nodes.core.fixed_angle import STAND_ANGLES_DEG, FixedAngleAllocator, FixedAngleParams
+from static_tool import builtin_vessel_path, load_vessel
+from static_tool.errors import InputError
+
+VESSEL = load_vessel(builtin_vessel_path("msv_1to36"))
+X1, Y1 = -1.37083, 0.19444   # Thr1 (port azimuth), msv_1to36.yaml
+X3, X4 = 1.07333, 1.18028    # the bow tunnels
+
+
+def allocator(angles_deg: tuple[float, float], **kw) -> FixedAngleAllocator:
+    return FixedAngleAllocator(VESSEL, FixedAngleParams.for_vessel(VESSEL, [math.radians(a) for a in angles_deg], **kw))
+
+
+@pytest.mark.parametrize("angles", list(STAND_ANGLES_DEG.values()))
+def test_reproduces_a_solvable_demand_exactly(angles: tuple[float, float]) -> None:
+    """Any demand made by non-negative azimuth thrusts and any tunnel thrust is met exactly and the
+    thrusts are recovered (L is square and invertible for the stand's angles)."""
+    a = allocator(angles)
+    b = np.radians(angles)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        t1, t2 = rng.uniform(0.0, 3.0, 2)
+        t34 = rng.uniform(-3.0, 3.0)
+        demand = np.array([
+            t1 * math.cos(b[0]) + t2 * math.cos(b[1]),
+            t1 * math.sin(b[0]) + t2 * math.sin(b[1]) + t34,
+            X1 * (t1 * math.sin(b[0]) + t2 * math.sin(b[1])) - Y1 * (t1 * math.cos(b[0]) - t2 * math.cos(b[1]))
+            + 0.5 * t34 * (X3 + X4),
+        ])
+        res = a.allocate(demand)
+        assert res.feasible
+        assert np.allclose(res.tau_allocated, demand, atol=1e-12)
+        assert np.allclose(res.thrust_signed_n, [t1, t2, t34 / 2, t34 / 2], atol=1e-12)
+        assert np.allclose(res.tx_n, res.thrust_signed_n * np.cos(res.beta_rad))
+
+
+def test_hand_computed_case() -> None:
+    """Both azimuths ahead (β = 0), tunnels lumped 50/50 (moment arm (x3 + x4)/2 = 1.126805 m),
+    demand (2 N, 1 N, 1 N·m):
+      Fy: T34 = 1 → T3 = T4 = 0.5;  Fx: T1 + T2 = 2;
+      Mz: −y1 T1 − y2 T2 + 1.126805 T34 = 1 → T1 − T2 = 0.126805 / 0.19444 = 0.6521549063…
+      → T1 = 1.3260774532, T2 = 0.6739225468."""
+    res = allocator((0.0, 0.0)).allocate([2.0, 1.0, 1.0])
+    assert res.feasible
+    assert res.thrust_signed_n == pytest.approx([1.3260774532, 0.6739225468, 0.5, 0.5], abs=1e-9)
+    assert res.beta_rad.tolist() == pytest.approx([0.0, 0.0, math.pi / 2, math.pi / 2])
+
+
+def test_weights_split_the_lumped_tunnels() -> None:
+    res = allocator((0.0, 0.0), weights={"Thr3": 3.0, "Thr4": 1.0}).allocate([2.0, 1.0, 1.0])
+    assert res.feasible
+    assert res.thrust_signed_n[2] == pytest.approx(0.75) and res.thrust_signed_n[3] == pytest.approx(0.25)
+    assert np.allclose(res.residual, 0.0, atol=1e-12)
+
+
+def test_non_reversing_azimuth_is_held_at_zero_and_the_rest_is_least_squares() -> None:
+    """Demand (2, 1, 0.5) with both azimuths ahead needs T2 = −0.612 N: an azimuth that cannot
+    reverse is held at 0 and the other two unknowns solve the 3×2 system in least squares."""
+    a = allocator((0.0, 0.0))
+    demand = np.array([2.0, 1.0, 0.5])
+    res = a.allocate(demand)
+    assert not res.feasible
+    assert res.thrust_signed_n[1] == 0.0 and res.bounded[1] and not res.bounded[0]
+    L, _, _ = a.columns()
+    k, *_ = np.linalg.lstsq(L[:, [0, 2]], demand, rcond=None)
+    assert res.thrust_signed_n[0] == pytest.approx(k[0], abs=1e-9)
+    assert res.thrust_signed_n[2] + res.thrust_signed_n[3] == pytest.approx(k[1], abs=1e-9)
+    assert np.allclose(res.residual, L[:, [0, 2]] @ k - demand, atol=1e-9)
+
+
+def test_capacity_limit_and_failed_tunnel() -> None:
+    a = allocator((0.0, 0.0), max_thrust_n={"Thr1": 1.0})
+    res = a.allocate([2.0, 1.0, 1.0])
+    assert not res.feasible and res.thrust_signed_n[0] == pytest.approx(1.0) and res.bounded[0]
+    # Thr4 failed: Thr3 carries the lumped thrust alone, with its own moment arm
+    res = allocator((0.0, 0.0)).allocate([2.0, 1.0, 1.0], failed=[False, False, False, True])
+    assert res.feasible and res.thrust_signed_n[3] == 0.0 and res.thrust_signed_n[2] == pytest.approx(1.0)
+    assert res.thrust_signed_n[0] - res.thrust_signed_n[1] == pytest.approx((X3 - 1.0) / Y1, abs=1e-9)
+
+
+def test_never_raises_on_a_non_finite_demand() -> None:
+    res = allocator((315.0, 252.0)).allocate([math.nan, 0.0, 0.0])
+    assert not res.feasible and np.all(res.thrust_n == 0.0)
+
+
+def test_from_mapping() -> None:
+    p = FixedAngleParams.from_mapping({"angles_deg": {"Thr1": 40, "Thr2": 320}, "weights": {"Thr3": 2, "Thr4": 2}},
+                                      "test27.yaml", "allocation", VESSEL)
+    assert np.degrees(p.angles_rad[:2]).tolist() == pytest.approx([40.0, 320.0])
+    assert p.weights[2:].tolist() == [0.5, 0.5] and p.group[2] == p.group[3] >= 0
+    with pytest.raises(InputError) as exc:
+        FixedAngleParams.from_mapping({"angles_deg": {"Thr1": 40}}, "test27.yaml", "allocation", VESSEL)
+    assert exc.value.field == "allocation.angles_deg.Thr2"
+    with pytest.raises(InputError) as exc:
+        FixedAngleParams.from_mapping({"angles_deg": {"Thr1": 40, "Thr2": 320}, "lumped": [["Thr1", "Thr3"]]},
+                                      "test27.yaml", "allocation", VESSEL)
+    assert exc.value.field == "allocation.lumped[0]"

@@ -1,0 +1,159 @@
+"""MIMO PID: zero steady-state error, the prototype-gain reading, anti-windup, heading wrap, reference rate."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from dp_nodes.core import pid
+from dp_nodes.core.observer import MSV_1TO36_DAMPING, MSV_1TO36_MASS
+from dp_nodes.core.yaml_fields import R_tank_from_body, wrap_pi
+from static_tool.errors import InputError
+
+DT = 0.1
+MINV = np.linalg.inv(MSV_1TO36_MASS)
+
+
+def closed_loop(params: pid.PidParams, ref: np.ndarray, x0: np.ndarray, duration: float,
+                disturbance_tank=lambda t: np.zeros(3)):
+    """The 1:36 model as a linear mass-damper (M ν̇ = −D ν + Rᵀ b + τ, η̇ = R ν) under the PID with
+    perfect state feedback; RK4, two steps per control tick. Returns (times, states, outputs)."""
+    def f(x: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
+        R = R_tank_from_body(x[2])
+        return np.concatenate([R @ x[3:], MINV @ (-MSV_1TO36_DAMPING @ x[3:] + R.T @ disturbance_tank(t) + tau)])
+
+    x = x0.astype(float).copy()
+    state = pid.PidState.initial()
+    ts, xs, outs = [], [], []
+    h = DT / 2
+    for k in range(int(round(duration / DT))):
+        t = k * DT
+        out, state = pid.step(state, pid.PidInput(x[:3], x[3:], ref), DT, params)
+        for j in range(2):
+            tj = t + j * h
+            k1 = f(x, out.tau_body, tj)
+            k2 = f(x + h / 2 * k1, out.tau_body, tj + h / 2)
+            k3 = f(x + h / 2 * k2, out.tau_body, tj + h / 2)
+            k4 = f(x + h * k3, out.tau_body, tj + h)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        ts.append(t + DT)
+        xs.append(x.copy())
+        outs.append(out)
+    return np.array(ts), np.array(xs), outs
+
+
+def pose_error(xs: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    e = xs[:, :3] - ref
+    e[:, 2] = wrap_pi(e[:, 2])
+    return e
+
+
+def test_zero_steady_state_error_under_a_constant_disturbance() -> None:
+    """With integral action the pose converges to the reference although a constant tank-frame
+    force pushes the vessel, and the control force ends up cancelling it: τ = −Rᵀ b."""
+    params = pid.PidParams(Kp=[80.0, 80.0, 80.0], Ki=[8.0, 8.0, 8.0], Kd=[150.0, 150.0, 150.0])
+    b = np.array([0.25, -0.4, 0.08])
+    ref = np.array([0.5, -0.2, math.pi / 2])
+    _, xs, outs = closed_loop(params, ref, np.array([0.4, -0.1, math.pi / 2 + 0.05, 0, 0, 0]), 400.0,
+                              lambda t: b)
+    e = pose_error(xs, ref)
+    assert np.max(np.abs(e[-50:])) < 1e-4
+    assert np.allclose(outs[-1].tau_body, -R_tank_from_body(xs[-1, 2]).T @ b, atol=1e-3)
+    # a P-D controller alone leaves the offset b/Kp
+    params_pd = pid.PidParams(Kp=[80.0, 80.0, 80.0], Ki=[0.0, 0.0, 0.0], Kd=[150.0, 150.0, 150.0])
+    _, xs_pd, _ = closed_loop(params_pd, ref, np.array([0.5, -0.2, math.pi / 2, 0, 0, 0]), 200.0, lambda t: b)
+    assert np.allclose(pose_error(xs_pd, ref)[-1], b / 80.0, rtol=0.02)
+
+
+def test_prototype_gains_read_as_kp_kd_ki_are_stable_and_the_literal_order_is_not() -> None:
+    """Our reading of msv_1to36.md's [80, 70, 0.3], [80, 100, 0.3], [80, 100, 0.1] per axis as
+    [Kp, Kd, Ki] stabilises the 1:36 model; the literal [Kp, Ki, Kd] order does not (Routh)."""
+    ref = np.zeros(3)
+    x0 = np.array([0.05, -0.05, 0.03, 0, 0, 0])
+    _, xs, _ = closed_loop(pid.PidParams.prototype(), ref, x0, 300.0)
+    e = np.abs(pose_error(xs, ref))
+    assert np.all(e[-1] < 0.02 * np.abs(x0[:3]))
+    literal = pid.PidParams(Kp=[80.0, 80.0, 80.0], Ki=[70.0, 100.0, 100.0], Kd=[0.3, 0.3, 0.1])
+    _, xs_lit, _ = closed_loop(literal, ref, x0, 60.0)
+    assert np.max(np.abs(pose_error(xs_lit, ref)[-1])) > 10 * np.max(np.abs(x0[:3]))
+
+
+def test_anti_windup_bounds_the_integrator_while_saturated() -> None:
+    """A disturbance twice the force limit: the integral force never exceeds the limit on any
+    axis and stops growing; once the disturbance is gone the vessel comes back without the long
+    overshoot a wound-up integrator gives."""
+    limit = np.array([1.0, 1.0, 0.5])
+    params = pid.PidParams(Kp=[80.0, 80.0, 80.0], Ki=[8.0, 8.0, 8.0], Kd=[150.0, 150.0, 150.0], tau_max_body=limit)
+    ref = np.zeros(3)
+
+    def dist(t: float) -> np.ndarray:
+        return np.array([2.0, 0.0, 0.0]) if t < 100.0 else np.zeros(3)
+
+    ts, xs, outs = closed_loop(params, ref, np.zeros(6), 250.0, dist)
+    f_int = np.array([o.integral_force_body for o in outs])
+    assert np.all(np.abs(f_int) <= limit + 1e-12)
+    assert np.all(np.abs([o.tau_body for o in outs]) <= limit + 1e-12)
+    sat = [o for t, o in zip(ts, outs) if 20.0 < t < 100.0]
+    assert all(o.saturated[0] for o in sat)
+    assert abs(sat[-1].integral_force_body[0] - sat[0].integral_force_body[0]) < 1e-9
+    # after release: the overshoot to −x is bounded by what the clamped integral (≤ 1 N) can cause
+    overshoot = -np.min(xs[ts > 100.0, 0])
+    assert overshoot < 1.0 / 80.0 + 0.01
+
+
+def test_heading_error_is_taken_the_short_way_round() -> None:
+    params = pid.PidParams(Kp=[80.0, 80.0, 50.0], Ki=[0.0, 0.0, 0.0], Kd=[0.0, 0.0, 0.0])
+    inp = pid.PidInput(np.array([0.0, 0.0, -math.pi + 0.05]), np.zeros(3), np.array([0.0, 0.0, math.pi - 0.05]))
+    out, _ = pid.step(pid.PidState.initial(), inp, DT, params)
+    assert out.error_tank[2] == pytest.approx(0.1, abs=1e-12)
+    assert out.tau_body[2] == pytest.approx(-50.0 * 0.1, abs=1e-9)
+    # and in closed loop across ±π
+    ref = np.array([0.0, 0.0, math.pi - 0.02])
+    _, xs, _ = closed_loop(pid.PidParams(Kp=[80.0] * 3, Ki=[2.0] * 3, Kd=[150.0] * 3), ref,
+                           np.array([0.0, 0.0, -math.pi + 0.03, 0, 0, 0]), 120.0)
+    e = pose_error(xs, ref)
+    assert np.max(np.abs(e[:, 2])) < 0.06  # never went the long way (2π − 0.05)
+    assert abs(e[-1, 2]) < 1e-3
+
+
+def test_force_is_rotated_into_the_body_frame() -> None:
+    """An x error in the tank frame at ψ = 90° is a sway (−y body) force for a vessel facing +y."""
+    params = pid.PidParams(Kp=[10.0, 10.0, 10.0], Ki=[0.0] * 3, Kd=[0.0] * 3)
+    out, _ = pid.step(pid.PidState.initial(),
+                      pid.PidInput(np.array([0.1, 0.0, math.pi / 2]), np.zeros(3), np.array([0.0, 0.0, math.pi / 2])),
+                      DT, params)
+    assert np.allclose(out.tau_body, [0.0, 1.0, 0.0], atol=1e-12)
+
+
+def test_reference_rate_limit_and_first_reference() -> None:
+    params = pid.PidParams(Kp=[1.0] * 3, Ki=[0.0] * 3, Kd=[0.0] * 3, reference_rate=[0.05, 0.05, math.radians(2.0)])
+    s = pid.PidState.initial()
+    eta = np.array([0.0, 0.0, math.pi - 0.01])
+    out, s = pid.step(s, pid.PidInput(eta, np.zeros(3), eta), DT, params)
+    assert np.allclose(out.eta_ref_tank, eta)  # the first reference is taken as it is
+    target = np.array([1.0, 0.0, -math.pi + 0.09])
+    refs = []
+    for _ in range(30):
+        out, s = pid.step(s, pid.PidInput(eta, np.zeros(3), target), DT, params)
+        refs.append(out.eta_ref_tank)
+    refs = np.array(refs)
+    assert np.allclose(np.diff(refs[:, 0]), 0.005)
+    dpsi = wrap_pi(np.diff(refs[:, 2]))
+    assert np.all(dpsi >= 0) and np.all(dpsi <= math.radians(2.0) * DT + 1e-12)  # +0.1 rad through ±π
+    assert refs[-1][2] == pytest.approx(target[2], abs=1e-12)
+
+
+def test_from_mapping() -> None:
+    raw = yaml.safe_load("kp: 50\nki: [1, 2, 3]\ntau_max: [3.0, 3.0, .inf]\nreference_rate_deg_s: 2.0\n")
+    p = pid.PidParams.from_mapping(raw, "scenario.yaml")
+    assert p.Kp.tolist() == [50.0] * 3 and p.Ki.tolist() == [1.0, 2.0, 3.0]
+    assert p.Kd.tolist() == list(pid.PROTOTYPE_KD)
+    assert p.tau_max_body[2] == math.inf and p.reference_rate[2] == pytest.approx(math.radians(2.0))
+    with pytest.raises(InputError) as exc:
+        pid.PidParams.from_mapping({"kd": [70, -1, 100]}, "scenario.yaml")
+    assert exc.value.field == "controller.kd[1]" and exc.value.value == -1
+    with pytest.raises(InputError):
+        pid.PidParams.from_mapping({"kp_x": 1}, "scenario.yaml")

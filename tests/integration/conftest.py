@@ -1,0 +1,44 @@
+"""Integration tests: the node graph through the runner, every node its own process.
+
+Each test gets its own ROS_DOMAIN_ID (LOCALHOST discovery always), so runs cannot cross-talk."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "dp_nodes"))
+_DOMAINS = itertools.count(20 + os.getpid() % 40)
+
+
+def runner_env() -> dict[str, str]:
+    from dp_nodes.ros_env import child_env
+
+    env = child_env(dict(os.environ), domain_id=next(_DOMAINS))
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    return env
+
+
+@pytest.fixture
+def graph_env():
+    """A runner environment with a fresh ROS_DOMAIN_ID."""
+    return runner_env()
+
+
+@pytest.fixture
+def run_graph(tmp_path):
+    """run_graph(scenario, *args, out=...) -> (CompletedProcess, out dir)."""
+
+    def run(scenario: str, *args: str, out: Path | None = None, timeout: float = 600.0):
+        out = out or tmp_path / "run"
+        proc = subprocess.run([sys.executable, "-m", "dp_nodes.runner", scenario, "--out", str(out), *args],
+                              capture_output=True, text=True, env=runner_env(), timeout=timeout, cwd=REPO)
+        return proc, out
+
+    return run

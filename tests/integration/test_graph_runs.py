@@ -1,0 +1,157 @@
+"""The node graph through the runner: station keeping, reproducibility, rates, failures."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from dp_nodes.graph import load_graph
+from dp_nodes.lockstep import NS
+
+pytestmark = pytest.mark.slow
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _messages(bag):
+    out: dict[str, list[tuple[int, bytes]]] = {}
+    with open(bag, "rb") as f:
+        for _, ch, m in make_reader(f).iter_messages(log_time_order=True):
+            out.setdefault(ch.topic, []).append((m.log_time, m.data))
+    return out
+
+
+def test_test21_current_is_kept_within_dnv_limits_with_pid_and_qp(run_graph):
+    """Stand test 21 (current 0.03 m/s, beam) with the simulator's QP allocation: within 0.14 m / 3°."""
+    proc, out = run_graph("test21", "--set", "allocation.method=qp")
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["kept"] and s["measured"]["samples"] >= 1600
+    assert s["measured"]["r_max_m"] <= 0.14 and s["measured"]["dpsi_max_deg"] <= 3.0
+    # the loop really worked against the current: the mean thrust balances the ~0.17 N current load
+    assert 0.1 < s["t_total_n"] < 2.0
+    assert "KEPT" in proc.stdout
+
+
+def test_two_lockstep_runs_give_identical_bags_and_every_topic_has_its_rate(run_graph, tmp_path):
+    """Bit-identical payloads on every topic (the allocation's wall-clock solve time aside), and
+    exactly rate × duration + 1 messages per topic, stamped on the rate's grid."""
+    runs = []
+    for name in ("a", "b"):
+        proc, out = run_graph("test29", "--duration", "12", out=tmp_path / name)
+        assert proc.returncode in (0, 1), proc.stderr
+        runs.append(_messages(out / "bag" / "bag_0.mcap"))
+    a, b = runs
+    graph = load_graph()
+    assert set(a) == set(b) == {t.name for t in graph.topics.values()}
+    for spec in graph.topics.values():
+        msgs = a[spec.name]
+        assert len(msgs) == round(12 * spec.rate_hz) + 1, spec.name
+        period = round(NS / spec.rate_hz)
+        assert [t for t, _ in msgs] == [k * period for k in range(len(msgs))], spec.name
+        if spec.key != "allocation":
+            assert msgs == b[spec.name], spec.name
+    # AllocationResult carries the wall-clock solve time: compare everything else, decoded
+    fields = ("method", "thrusters", "tau_demand", "tau_allocated", "feasible", "balance_error", "total_power_w")
+
+    def decoded(bag):
+        with open(bag, "rb") as f:
+            r = make_reader(f, decoder_factories=[DecoderFactory()])
+            return [tuple(repr(getattr(m, k)) for k in fields)
+                    for _, _, _, m in r.iter_decoded_messages(topics=["/allocation/result"])]
+
+    assert decoded(tmp_path / "a" / "bag" / "bag_0.mcap") == decoded(tmp_path / "b" / "bag" / "bag_0.mcap")
+
+
+def test_a_node_killed_mid_run_makes_the_runner_exit_2_naming_it(tmp_path, graph_env):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.runner", "test25", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=graph_env, cwd=REPO)
+    try:
+        deadline = time.monotonic() + 60
+        plant_log = out / "logs" / "plant.log"
+        while time.monotonic() < deadline:
+            if plant_log.exists() and "starting the clock" in plant_log.read_text():
+                break
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.05)
+        else:
+            pytest.fail("the graph did not start")
+        time.sleep(0.5)
+        pids = json.loads((out / "pids.json").read_text())
+        t_kill = time.monotonic()
+        os.kill(pids["observer"], signal.SIGKILL)
+        _, err = proc.communicate(timeout=10)
+        elapsed = time.monotonic() - t_kill
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            proc.wait(timeout=20)
+    assert proc.returncode == 2
+    assert elapsed < 2.0, elapsed
+    assert "'observer'" in err and "-9" in err
+    # and nothing the runner started is left behind
+    for name, pid in pids.items():
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            continue
+        pytest.fail(f"{name} (pid {pid}) still runs")
+
+
+def test_a_malformed_scenario_fails_before_anything_starts(tmp_path, run_graph):
+    bad = tmp_path / "bad.yaml"
+    text = (REPO / "dp_nodes" / "dp_nodes" / "scenarios" / "test21.yaml").read_text()
+    bad.write_text(text.replace("position_noise_m: 0.0005", "position_noise_m: -0.5"))
+    proc, out = run_graph(str(bad))
+    assert proc.returncode == 2
+    assert "qualisys.position_noise_m" in proc.stderr and "-0.5" in proc.stderr and str(bad) in proc.stderr
+    assert not (out / "logs").exists() and not (out / "pids.json").exists()
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_realtime_mode_runs_at_wall_clock_speed(run_graph):
+    t0 = time.monotonic()
+    proc, out = run_graph("test21", "--realtime", "--duration", "3")
+    wall = time.monotonic() - t0
+    assert proc.returncode in (0, 1), proc.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["mode"] == "realtime"
+    assert wall > 3.0
+    # free-running: the plant published all its steps, the chain kept up with most ticks
+    assert s["topics"]["/sim/truth"]["messages"] == 61
+    assert s["topics"]["/acs/setpoints"]["messages"] >= 25
+    assert math.isfinite(s["measured"]["r_max_m"]) or s["measured"]["samples"] == 0
+
+
+def test_the_graph_computes_exactly_what_the_same_loop_computes_in_one_process(run_graph):
+    """Seven processes over DDS in lockstep and dp_nodes.inprocess (same cores, no DDS) agree to the
+    bit: the graph adds transport, never a different order of evaluation or a lost message."""
+    from dp_nodes.inprocess import run_inprocess
+    from dp_nodes.scenario import load_scenario
+
+    proc, out = run_graph("test29", "--duration", "8")
+    assert proc.returncode in (0, 1), proc.stderr
+    with open(out / "bag" / "bag_0.mcap", "rb") as f:
+        r = make_reader(f, decoder_factories=[DecoderFactory()])
+        got: dict[str, list] = {}
+        for _, ch, _, m in r.iter_decoded_messages(topics=["/qualisys/pose", "/control/force", "/acs/setpoints"]):
+            got.setdefault(ch.topic, []).append(m)
+    rec = run_inprocess(load_scenario("test29", duration_s=8.0)).arrays()
+    pose = [[m.x_m, m.y_m, m.yaw_rad] for m in got["/qualisys/pose"]]
+    force = [[m.wrench.force.x, m.wrench.force.y, m.wrench.torque.z] for m in got["/control/force"]]
+    rpm = [[t.rpm for t in m.thrusters] for m in got["/acs/setpoints"]]
+    import numpy as np
+
+    assert np.array_equal(np.array(pose), rec["pose"], equal_nan=True)
+    assert np.array_equal(np.array(force), rec["tau_control"])
+    assert np.array_equal(np.array(rpm), rec["rpm_cmd"])
