@@ -45,8 +45,8 @@ class ControllerNode(DpNode):
             else:
                 tau = np.zeros(3)
                 self.core.hold()
+            self.force_pub.publish(cv.wrench_msg(t, tau))  # first: the allocator waits for it
             ind = self.core.indicators(t / NS, eta_hat)
-            self.force_pub.publish(cv.wrench_msg(t, tau))
             self.status_pub.publish(cv.status_msg(
                 t, self.mode, self.core.alarms(ind), self.core.reference, ind.radius_m, ind.radius_max_m,
                 ind.heading_error_rad, ind.heading_error_max_rad, ind.rms_radius_m, ind.rms_heading_error_rad,

@@ -52,6 +52,7 @@ class GraphConfig:
     step_s: float
     ack_topic: str
     answer_from: tuple[str, ...]
+    answer_lag_steps: int
     answer_timeout_s: float
     topics: dict[str, TopicSpec]
     services: dict[str, ServiceSpec]
@@ -138,6 +139,9 @@ def load_graph(path: str | Path = GRAPH_FILE) -> GraphConfig:
     for i, n in enumerate(answer_from):
         if n not in nodes or n == "plant":
             raise r.fail(f"lockstep.answer_from[{i}]", n, "must name a node of the graph other than the plant")
-    return GraphConfig(dt, step, r.text(ls, "ack_topic", "lockstep"), tuple(answer_from),
+    lag = r.number(ls, "answer_lag_steps", "lockstep", default=0.0, minimum=0.0)
+    if lag != int(lag):
+        raise r.fail("lockstep.answer_lag_steps", lag, "must be a whole number")
+    return GraphConfig(dt, step, r.text(ls, "ack_topic", "lockstep"), tuple(answer_from), int(lag),
                        r.number(ls, "answer_timeout_s", "lockstep", positive=True), topics, services,
                        tuple(nodes), source)

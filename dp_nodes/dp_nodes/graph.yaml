@@ -13,6 +13,9 @@ lockstep:
   step_s: 0.1
   ack_topic: /lockstep/ack
   answer_from: [recorder]
+  # The answers may lag this many steps behind the clock (the chain's set-points never do): the
+  # recorder then files tick k while tick k+1 runs. The last step is always waited for in full.
+  answer_lag_steps: 1
   answer_timeout_s: 10.0   # a node that does not answer a step within this wall time is reported
 qos:
   # reliable, volatile, deep enough that a recorder never loses a sample in a lockstep run

@@ -89,10 +89,13 @@ class PlantNode(DpNode):
     def try_advance(self) -> None:
         if not (self.lockstep and self.started):
             return
-        while not self.book.missing(self.step_k) and self.t_ns in self.setpoints:
+        while self.t_ns in self.setpoints:
+            last = self.t_ns >= self.end_ns
+            if self.book.missing(self.step_k if last else self.step_k - self.graph.answer_lag_steps):
+                return
             self.t_progress = time.monotonic()
             self.command = self.setpoints.pop(self.t_ns)
-            if self.t_ns >= self.end_ns:
+            if last:
                 self.finish()
             for _ in range(self.graph.substeps):
                 self.advance()
@@ -142,7 +145,7 @@ class PlantNode(DpNode):
                 self.rt_timer = self.create_timer(self.graph.plant_dt_s, self.realtime_step, clock=self.steady)
             return
         if self.lockstep and now - self.t_progress > self.graph.answer_timeout_s:
-            missing = self.book.missing(self.step_k)
+            missing = self.book.missing(self.step_k - (0 if self.t_ns >= self.end_ns else self.graph.answer_lag_steps))
             late = ", ".join(missing) if missing else f"actuator setpoints for t = {self.t_ns / NS:.2f} s"
             print(f"plant: no answer for step {self.step_k} within {self.graph.answer_timeout_s} s from: {late}",
                   file=sys.stderr)

@@ -11,6 +11,7 @@ the plant can never outrun it. The run metadata goes into the MCAP metadata reco
 from __future__ import annotations
 
 import json
+import os
 import struct
 import sys
 from pathlib import Path
@@ -23,6 +24,7 @@ from .node_common import DpNode, qos_profile, run_node
 from .run_metadata import run_metadata
 
 LIBRARY = "dp-stand recorder"
+RECORDER_NICENESS = 10
 _TIME = struct.Struct("<iI")  # builtin_interfaces/Time, the first field of every recorded type (after the CDR header)
 
 
@@ -42,6 +44,10 @@ class RecorderNode(DpNode):
 
     def __init__(self, args) -> None:
         super().__init__(args)
+        if not self.lockstep:
+            # in real time the recorder must not compete with the control chain for the CPUs: it
+            # only has to keep up on average (its reliable queues are deep), the chain has deadlines
+            os.nice(RECORDER_NICENESS)
         out = Path(args.out or "out/run")
         self.bag_dir = out / "bag"
         self.bag_dir.mkdir(parents=True, exist_ok=True)
