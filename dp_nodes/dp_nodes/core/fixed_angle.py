@@ -264,11 +264,14 @@ class FixedAngleAllocator:
         allocated = L @ k if len(unknowns) else np.zeros(3)
         residual = allocated - tau if finite else np.full(3, math.nan)
         scale = max(1.0, float(np.max(np.abs(tau)))) if finite else 1.0
-        at_bound = bounded_solve & (np.isclose(k, lo, rtol=1e-9, atol=1e-12) | np.isclose(k, hi, rtol=1e-9, atol=1e-12))
         per_thr = [False] * self.n
-        for flag, members in zip(at_bound, unknowns):
-            for i in members:
-                per_thr[i] = bool(flag)
+        if bounded_solve:
+            with np.errstate(invalid="ignore"):  # an infinite bound is never "at the bound"
+                at_bound = ((np.isfinite(lo) & (np.abs(k - lo) <= 1e-12 + 1e-9 * np.abs(lo)))
+                            | (np.isfinite(hi) & (np.abs(k - hi) <= 1e-12 + 1e-9 * np.abs(hi))))
+            for flag, members in zip(at_bound, unknowns):
+                for i in members:
+                    per_thr[i] = bool(flag)
         feasible = finite and bool(np.max(np.abs(residual)) <= 1e-9 * scale)
         return FixedAngleResult(signed, np.abs(signed), b.copy(), tx, ty, tau, allocated, residual, feasible,
                                 tuple(per_thr), time.perf_counter() - t0)

@@ -36,6 +36,7 @@ low-pass-filtered finite difference.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -276,30 +277,47 @@ def _output(s: ObserverState, used: bool, tau_ok: bool, innovation: Array) -> Ob
                           tau_ok, innovation, s.time_since_measurement_s)
 
 
-def continuous_system(params: ObserverParams, psi: float, inject: bool) -> tuple[Array, Array]:
-    """(A (15, 15), B (15, 6)) of the observer with ψ frozen: ẋ = A x + B [y; τ], x = [ξ̂, η̂_w, η̂, b̂, ν̂].
-
-    ``inject`` False drops every K·ỹ term (dead reckoning).
-    """
+@functools.lru_cache(maxsize=16)
+def _heading_free_part(params: ObserverParams, inject: bool) -> tuple[Array, Array, Array]:
+    """(A₀, B₀, K4) of :func:`continuous_system`: everything that does not depend on ψ (cached per
+    parameter set; the ψ blocks are filled in per step)."""
     A = np.zeros((_N, _N))
     B = np.zeros((_N, 6))
-    R = R_tank_from_body(psi)
     Minv = params.mass_inv
     w0 = params.wave_peak_rad_s
     A[_XI, _WAVE] = np.eye(3)
     A[_WAVE, _XI] = -np.diag(w0**2)
     A[_WAVE, _WAVE] = -np.diag(2.0 * params.wave_damping * w0)
-    A[_ETA, _NU] = R
     A[_BIAS, _BIAS] = -np.diag(1.0 / params.bias_time_s)
     A[_NU, _NU] = -Minv @ params.damping
-    A[_NU, _BIAS] = Minv @ R.T
     B[_NU, 3:] = Minv
     if inject:
         for rows, gain in ((_XI, np.diag(params.K11)), (_WAVE, np.diag(params.K12)), (_ETA, np.diag(params.K2)),
-                           (_BIAS, np.diag(params.K3)), (_NU, Minv @ R.T @ np.diag(params.K4))):
+                           (_BIAS, np.diag(params.K3))):
             A[rows, _ETA] -= gain
             A[rows, _WAVE] -= gain
             B[rows, :3] += gain
+    A.flags.writeable = False
+    B.flags.writeable = False
+    return A, B, np.diag(params.K4) if inject else np.zeros((3, 3))
+
+
+def continuous_system(params: ObserverParams, psi: float, inject: bool) -> tuple[Array, Array]:
+    """(A (15, 15), B (15, 6)) of the observer with ψ frozen: ẋ = A x + B [y; τ], x = [ξ̂, η̂_w, η̂, b̂, ν̂].
+
+    ``inject`` False drops every K·ỹ term (dead reckoning).
+    """
+    A0, B0, K4 = _heading_free_part(params, inject)
+    A, B = A0.copy(), B0.copy()
+    R = R_tank_from_body(psi)
+    MinvRT = params.mass_inv @ R.T
+    A[_ETA, _NU] = R
+    A[_NU, _BIAS] = MinvRT
+    if inject:
+        gain = MinvRT @ K4
+        A[_NU, _ETA] -= gain
+        A[_NU, _WAVE] -= gain
+        B[_NU, :3] += gain
     return A, B
 
 
