@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from .lockstep import NS
 from .mocap_model import sample_frame
 from .scenario import Scenario
 from .sections import AllocatorRunner, BridgeRunner, ControllerRunner, ObserverRunner, PlantRunner
@@ -46,6 +47,8 @@ class LoopRecord:
 def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 0.1, *, record: bool = True) -> LoopRecord:
     """Run ``scenario`` for its duration; returns what the graph's topics would carry."""
     substeps = round(tick_s / plant_dt_s)
+    # times as the graph has them: integer nanoseconds of sim time divided once (the stamps)
+    dt_ns, tick_ns = round(plant_dt_s * NS), round(tick_s * NS)
     plant = PlantRunner(scenario, plant_dt_s)
     obs = ObserverRunner(scenario, tick_s)
     ctrl = ControllerRunner(scenario, tick_s)
@@ -60,8 +63,8 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
     tau_prev = None
     k_plant = 0
     for k in range(n_ticks):
-        t = k * tick_s
-        times.append(k_plant * plant_dt_s)
+        t = k * tick_ns / NS
+        times.append(k_plant * dt_ns / NS)
         etas.append(plant.eta())
         frame = sample_frame(np.array(times), np.array(etas), t, scenario.qualisys, rng)
         eta_hat, nu_hat, _, _ = obs.step(frame.eta, frame.valid, tau_prev)
@@ -88,9 +91,9 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
             k_plant += 1
             eta = plant.eta()
             if j < substeps - 1:
-                times.append(k_plant * plant_dt_s)
+                times.append(k_plant * dt_ns / NS)
                 etas.append(eta)
             if record:
-                rec.t_truth.append(k_plant * plant_dt_s)
+                rec.t_truth.append(k_plant * dt_ns / NS)
                 rec.eta_truth.append(eta)
     return rec

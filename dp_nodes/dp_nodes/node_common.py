@@ -24,6 +24,10 @@ from .graph import GRAPH_FILE, GraphConfig, QosSpec, load_graph
 from .lockstep import NS
 from .scenario import Scenario, load_scenario
 
+#: The nodes between a measurement and the actuator set-points it leads to.
+CONTROL_CHAIN = ("qualisys", "observer", "controller", "allocator", "actuator_bridge")
+REALTIME_PRIORITY = 20
+
 
 def qos_profile(spec: QosSpec) -> QoSProfile:
     return QoSProfile(
@@ -68,11 +72,22 @@ class DpNode(Node):
         self.graph: GraphConfig = load_graph(args.graph)
         self.scenario: Scenario = load_scenario(args.scenario, overrides=args.set, duration_s=args.duration)
         self.step_ns = round(self.graph.step_s * NS)
+        if not self.lockstep and self.node_key in CONTROL_CHAIN:
+            self._realtime_priority()
         self._ack = None
         if self.node_key in self.graph.answer_from:
             self._ack = self.create_publisher(message_class("dp_msgs/msg/StepAck"), self.graph.ack_topic,
                                               qos_profile(self.graph.topics["clock"].qos),
                                               event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+    def _realtime_priority(self) -> None:
+        """In real time the measurement → set-point chain has a deadline: run it at a fixed
+        real-time priority when the OS allows (SCHED_FIFO needs CAP_SYS_NICE; else a warning and
+        normal scheduling). The nodes block between messages, so they cannot starve the machine."""
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(REALTIME_PRIORITY))
+        except (PermissionError, OSError, AttributeError) as exc:
+            self.get_logger().warning(f"real-time priority not available ({exc}); latency may be higher")
 
     def pub(self, key: str) -> Any:
         t = self.graph.topic(key)

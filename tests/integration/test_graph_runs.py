@@ -11,12 +11,17 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from dp_nodes.graph import load_graph
+from dp_nodes.inprocess import run_inprocess
 from dp_nodes.lockstep import NS
+from dp_nodes.scenario import load_scenario
 
 pytestmark = pytest.mark.slow
 REPO = Path(__file__).resolve().parents[2]
@@ -70,6 +75,37 @@ def test_two_lockstep_runs_give_identical_bags_and_every_topic_has_its_rate(run_
                     for _, _, _, m in r.iter_decoded_messages(topics=["/allocation/result"])]
 
     assert decoded(tmp_path / "a" / "bag" / "bag_0.mcap") == decoded(tmp_path / "b" / "bag" / "bag_0.mcap")
+
+
+def test_the_bag_is_a_ros2_bag_for_an_independent_reader(run_graph):
+    """The recorder's MCAP opens with the rosbags reader (no ROS, no mcap library) as a ROS 2 bag:
+    profile ros2, cdr payloads, and ros2msg schemas complete enough to decode every message."""
+    proc, out = run_graph("test21", "--duration", "3")
+    assert proc.returncode in (0, 1), proc.stderr
+    bag = out / "bag" / "bag_0.mcap"
+    with open(bag, "rb") as f:
+        assert make_reader(f).get_header().profile == "ros2"
+    store = get_typestore(Stores.ROS2_JAZZY)
+    poses = []
+    with Reader(bag) as r:
+        types = {}
+        for c in r.connections:
+            assert c.msgdef.format.name == "MSG" and c.ext.serialization_format == "cdr"
+            if c.msgtype.startswith("dp_msgs/"):
+                types.update(get_types_from_msg(c.msgdef.data, c.msgtype))
+        store.register(types)
+        count = 0
+        for c, t, raw in r.messages():
+            m = store.deserialize_cdr(raw, c.msgtype)
+            count += 1
+            if c.topic == "/qualisys/pose":
+                poses.append((t, m.x_m, m.y_m, m.yaw_rad, m.valid))
+        assert count == r.message_count == sum(round(3 * s.rate_hz) + 1 for s in load_graph().topics.values())
+    with open(bag, "rb") as f:
+        ref = [(msg.log_time, d.x_m, d.y_m, d.yaw_rad, d.valid) for _, _, msg, d in
+               make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/qualisys/pose"])]
+    assert len(poses) == len(ref) == 31
+    assert np.array_equal(np.array(poses, dtype=float), np.array(ref, dtype=float), equal_nan=True)
 
 
 def test_a_node_killed_mid_run_makes_the_runner_exit_2_naming_it(tmp_path, graph_env):
@@ -135,10 +171,9 @@ def test_realtime_mode_runs_at_wall_clock_speed(run_graph):
 
 def test_the_graph_computes_exactly_what_the_same_loop_computes_in_one_process(run_graph):
     """Seven processes over DDS in lockstep and dp_nodes.inprocess (same cores, no DDS) agree to the
-    bit: the graph adds transport, never a different order of evaluation or a lost message."""
-    from dp_nodes.inprocess import run_inprocess
-    from dp_nodes.scenario import load_scenario
-
+    bit: the graph adds transport, never a different order of evaluation or a lost message.
+    (Both with one BLAS thread, see tests/conftest.py.)"""
+    assert os.environ.get("OPENBLAS_NUM_THREADS") == "1"
     proc, out = run_graph("test29", "--duration", "8")
     assert proc.returncode in (0, 1), proc.stderr
     with open(out / "bag" / "bag_0.mcap", "rb") as f:
@@ -150,8 +185,6 @@ def test_the_graph_computes_exactly_what_the_same_loop_computes_in_one_process(r
     pose = [[m.x_m, m.y_m, m.yaw_rad] for m in got["/qualisys/pose"]]
     force = [[m.wrench.force.x, m.wrench.force.y, m.wrench.torque.z] for m in got["/control/force"]]
     rpm = [[t.rpm for t in m.thrusters] for m in got["/acs/setpoints"]]
-    import numpy as np
-
     assert np.array_equal(np.array(pose), rec["pose"], equal_nan=True)
     assert np.array_equal(np.array(force), rec["tau_control"])
     assert np.array_equal(np.array(rpm), rec["rpm_cmd"])
