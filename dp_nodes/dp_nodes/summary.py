@@ -81,7 +81,7 @@ def summarise(bag: str | Path, scenario: Scenario, graph: GraphConfig) -> dict[s
         "seed": scenario.seed,
         "duration_s": scenario.duration_s,
         "evaluated_from_s": params.start_s,
-        "limits": {"radius_m": params.radius_limit_m, "heading_deg": math.degrees(params.heading_limit_rad)},
+        "limits": {"radius_m": params.radius_limit_m, "heading_deg": round(math.degrees(params.heading_limit_rad), 9)},
         "measured": s,
         "truth": _ind_dict(truth) if truth is not None else None,
         "mean_thrust_n": dict(zip(names, map(float, forces.mean_thrust_n))),
