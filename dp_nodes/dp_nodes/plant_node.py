@@ -56,8 +56,9 @@ class PlantNode(DpNode):
     def publish_state(self) -> None:
         o = self.sim.output()
         t = self.t_ns
-        self.pubs["clock"].publish(cv.clock_msg(t))
+        # the truth first: the motion capture, the head of the control chain, waits for it
         self.pubs["truth"].publish(cv.truth_msg(t, o.eta, o.nu, o.nu_dot, o.loads, o.tau_thrusters))
+        self.pubs["clock"].publish(cv.clock_msg(t))
         if t % self.env_period_ns == 0:
             self.pubs["environment"].publish(cv.environment_msg(
                 t, o.wave_elevation_m, o.current_speed_m_s, o.current_direction_rad, o.wind_speed_m_s,

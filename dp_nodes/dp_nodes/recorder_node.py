@@ -44,10 +44,10 @@ class RecorderNode(DpNode):
 
     def __init__(self, args) -> None:
         super().__init__(args)
-        if not self.lockstep:
-            # in real time the recorder must not compete with the control chain for the CPUs: it
-            # only has to keep up on average (its reliable queues are deep), the chain has deadlines
-            os.nice(RECORDER_NICENESS)
+        # The recorder must not compete with the control chain for the CPUs: it only has to keep up
+        # on average (its reliable queues are deep, and in lockstep it may answer a step late),
+        # while the chain is the critical path of every tick.
+        os.nice(RECORDER_NICENESS)
         out = Path(args.out or "out/run")
         self.bag_dir = out / "bag"
         self.bag_dir.mkdir(parents=True, exist_ok=True)

@@ -6,7 +6,7 @@ only converts messages. No rclpy here: the in-process loop and the tests use the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +19,7 @@ from sim_plant.simulator import Plant
 from sim_plant.thrusters import rpm_for_thrust
 from static_tool.fields import FieldReader
 from static_tool.thrust import power_kw
-from static_tool.vessel import Vessel
+from static_tool.vessel import Vessel, load_vessel
 
 from .core import indicators as ind
 from .core import observer as obs
@@ -70,18 +70,35 @@ class AllocationSettings:
     method: str
     qp: DynamicAllocationParams
     fixed_angle: FixedAngleParams | None
+    vessel: Vessel  # with the drives' bollard pulls (drive_limited_vessel)
 
 
-def allocation(raw: object, source: str, vessel: Vessel) -> AllocationSettings:
+def drive_limited_vessel(vessel: Vessel, vessel_path: Path) -> Vessel:
+    """The vessel with each thruster's bollard pull set to what its drive model can deliver,
+    a·n_max² forward and a_rev·n_min² astern (the plant's thrusters, sim_plant.thrusters), so that
+    the allocation never asks for more than the simulated (or real) drives give. DNV's nominal
+    thrust formula is for the static capability, not for these model-scale drives."""
+    p = plant_model(vessel_path).thrusters
+    fwd = p.thrust_coefficient_n_per_rpm2 * p.rpm_max**2
+    rev = p.reverse_thrust_coefficient_n_per_rpm2 * np.minimum(p.rpm_min, 0.0) ** 2
+    thrusters = tuple(replace(t, thrust_n=float(f), thrust_reverse_n=float(b)) for t, f, b in zip(vessel.thrusters, fwd, rev))
+    return replace(vessel, thrusters=thrusters)
+
+
+def allocation(raw: object, source: str, vessel_path: Path) -> AllocationSettings:
     r = FieldReader(source)
     m = r.mapping(raw if raw is not None else {}, "allocation")
     r.check_keys(m, "allocation", {"method", "qp", "fixed_angle"})
     method = r.choice(m, "method", "allocation", METHODS, default="qp")
+    vessel = drive_limited_vessel(load_vessel(vessel_path), vessel_path)
     fixed = None
     if method == "fixed_angle" or "fixed_angle" in m:
-        fixed = FixedAngleParams.from_mapping(m.get("fixed_angle"), source, "allocation.fixed_angle", vessel)
+        fa = dict(r.mapping(m.get("fixed_angle") or {}, "allocation.fixed_angle"))
+        # the drives' limits unless the scenario gives its own
+        fa.setdefault("max_thrust_n", {t.name: t.thrust_n for t in vessel.thrusters})
+        fixed = FixedAngleParams.from_mapping(fa, source, "allocation.fixed_angle", vessel)
     return AllocationSettings(method, DynamicAllocationParams.from_mapping(m.get("qp"), source, "allocation.qp", vessel),
-                              fixed)
+                              fixed, vessel)
 
 
 def evaluation(raw: object, source: str, vessel: Vessel, reference: Array) -> ind.IndicatorParams:
@@ -227,7 +244,7 @@ class AllocatorRunner:
 
     def __init__(self, scenario: Any, dt_s: float) -> None:
         self.settings: AllocationSettings = scenario.allocation
-        self.vessel: Vessel = scenario.vessel
+        self.vessel: Vessel = self.settings.vessel
         self.dt = dt_s
         names = [t.name for t in self.vessel.thrusters]
         self.failed = [n in scenario.failed_thrusters for n in names]
@@ -259,7 +276,7 @@ class BridgeRunner:
 
     def __init__(self, scenario: Any) -> None:
         self.params = plant_model(scenario.vessel_path).thrusters
-        self.capacity = capacities_n(scenario.vessel)
+        self.capacity = capacities_n(scenario.allocation.vessel)
         self.azimuth = np.asarray(self.params.fixed_azimuth_rad, dtype=float).copy()
 
     def setpoints(self, tx: Array, ty: Array) -> tuple[Array, Array]:

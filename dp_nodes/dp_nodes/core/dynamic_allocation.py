@@ -72,6 +72,9 @@ from static_tool.vessel import Vessel
 from .yaml_fields import frozen, per_thruster, scalar
 
 Array = NDArray[np.float64]
+#: static_tool's region level: 2 takes a thruster's measured ``thrust_n`` (e.g. the drive model's
+#: a·n_max² that the simulator's vessel gives it) where the file has one, else the DNV formula.
+REGION_LEVEL = 2
 TWO_PI = 2.0 * math.pi
 
 #: Prototype simulator (msv_1to36.md): azimuth slew 90°/s; rpm rate 6 rev/s² up to 1200 rpm, i.e.
@@ -169,7 +172,7 @@ class DynamicAllocationParams:
 def capacities_n(vessel: Vessel) -> Array:
     """Largest thrust of each unit at the vessel's own scale [N]: static_tool's nominal thrust
     (DNV §3.9.2 × β_misc, full scale) divided by the force scale."""
-    regions = build_regions(vessel.full_scale())
+    regions = build_regions(vessel.full_scale(), level=REGION_LEVEL)
     return np.array([max(r.forward_n, r.reverse_n) for r in regions]) / vessel.force_scale
 
 
@@ -495,7 +498,7 @@ class _Case:
     """Everything that depends on the set of failed thrusters (built once per set)."""
 
     def __init__(self, vessel_full: Vessel, dead: frozenset[int], params: DynamicAllocationParams) -> None:
-        self.regions: tuple[ThrustRegion, ...] = build_regions(vessel_full, dead)
+        self.regions: tuple[ThrustRegion, ...] = build_regions(vessel_full, dead, level=REGION_LEVEL)
         self.n = n = len(self.regions)
         self.dead = dead
         self.rotating = [r.thruster.rotates and not r.dead for r in self.regions]
