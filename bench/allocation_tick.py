@@ -21,19 +21,18 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import math  # noqa: E402
-import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from collections import Counter  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-import osqp  # noqa: E402
-import scipy  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "dp_nodes"))
+
+from machine import machine  # noqa: E402
 
 from dp_nodes.core.dynamic_allocation import (  # noqa: E402
     AllocatorState,
@@ -44,20 +43,6 @@ from static_tool import QpAllocator, builtin_vessel_path, load_vessel  # noqa: E
 
 DT = 0.1
 TICKS = 3000
-
-
-def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else math.nan
-    return (f"{cpu}; {os.cpu_count()} cores (pinned to 1); load average {load:.2f}; Python {platform.python_version()}, "
-            f"numpy {np.__version__}, scipy {scipy.__version__}, osqp {osqp.__version__}; {platform.platform()}")
 
 
 def rotating(n: int) -> np.ndarray:
@@ -108,7 +93,7 @@ def report(name: str, times: np.ndarray, combos: Counter[int] | None = None, met
 def main() -> int:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[-1]})
-    print(machine())
+    print(machine("pinned to 1"))
     vessel = load_vessel(builtin_vessel_path("msv_1to36"))
     params = DynamicAllocationParams.for_vessel(vessel)
     print(f"MSV 1:36, dt {DT} s, slew {math.degrees(params.slew_rad_s[0]):.0f} deg/s, thrust rate "

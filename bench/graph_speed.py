@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 import time
@@ -28,24 +27,14 @@ from mcap.reader import make_reader
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "dp_nodes"))
 
+from machine import machine  # noqa: E402
+
 from dp_nodes.inprocess import run_inprocess  # noqa: E402
 from dp_nodes.ros_env import child_env  # noqa: E402
 from dp_nodes.scenario import load_scenario  # noqa: E402
 
 PROTOTYPE_SPEED = 3.0 / 7.0
 RAMP_S = 20.0
-
-
-def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, load {os.getloadavg()[0]:.1f}"
 
 
 def run_graph(out: Path, duration_s: float, *extra: str) -> dict:
@@ -78,7 +67,7 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=REPO / "out" / "bench")
     args = p.parse_args()
     duration = RAMP_S + 60.0 * args.minutes
-    print("machine:", machine())
+    print("machine:", machine("7 node processes share them"))
 
     sc = load_scenario("test29", duration_s=duration)
     t0 = time.perf_counter()

@@ -21,7 +21,6 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import math  # noqa: E402
-import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -30,6 +29,8 @@ import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+
+from machine import machine  # noqa: E402
 
 from sim_plant.environment import environment_from_mapping  # noqa: E402
 from sim_plant.model import load_plant_model  # noqa: E402
@@ -70,18 +71,6 @@ def run(model, env, n: int, how: str) -> tuple[float, np.ndarray]:
     return time.perf_counter() - t0, out.eta
 
 
-def cpu_name() -> str:
-    """platform.processor(), or the model name Linux reports when that is empty."""
-    name = platform.processor()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return f"{line.split(':', 1)[1].strip()} ({name or platform.machine()})"
-    except OSError:
-        pass
-    return name or platform.machine()
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=30.0, help="exposure length, model scale [min]")
@@ -92,9 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     model = load_plant_model(VESSEL)
     env = environment_from_mapping(TEST25, "<bench: test 25>")
     t_load = time.perf_counter() - t
-    print(f"machine: {cpu_name()}, {platform.system()} {platform.release()}, "
-          f"Python {platform.python_version()}, one core (BLAS threads pinned to "
-          f"{os.environ['OPENBLAS_NUM_THREADS']}), numpy {np.__version__}")
+    print("machine:", machine(f"one used; BLAS threads {os.environ['OPENBLAS_NUM_THREADS']}"))
     print(f"vessel: {model.vessel.name}; effects: {', '.join(e.name for e in model.effects)}")
     print(f"sea: JONSWAP Hs 0.04 m, Tp 0.92 s, gamma 3.3, beam (test 25), "
           f"{env.waves.n_components if env.waves else 0} components; dt {DT} s, {n} steps = {args.minutes:g} min")

@@ -21,17 +21,16 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import math  # noqa: E402
-import platform  # noqa: E402
 import statistics  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-import osqp  # noqa: E402
-import scipy  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from machine import machine  # noqa: E402
 
 from static_tool import (  # noqa: E402
     CapabilityOptions,
@@ -45,19 +44,6 @@ from static_tool import (  # noqa: E402
 from static_tool.environment import dp_environment  # noqa: E402
 from static_tool.reference import sample_feasible_demands  # noqa: E402
 from static_tool.sweep import CaseEvaluator, load_model_for  # noqa: E402
-
-
-def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{cpu}; {os.cpu_count()} cores (pinned to 1); Python {platform.python_version()}, numpy {np.__version__}, "
-            f"scipy {scipy.__version__}, osqp {osqp.__version__}; {platform.platform()}")
 
 
 def dp_sweep(vessel_full, options: CapabilityOptions) -> list[int]:
@@ -87,7 +73,7 @@ def best_of(fn, repeat: int) -> tuple[float, float, object]:
 def main() -> None:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-    print("machine:", machine())
+    print("machine:", machine("pinned to 1"))
     rv = load_vessel(builtin_vessel_path("rescue_vessel"))
     full = rv.full_scale()
     opts = CapabilityOptions()

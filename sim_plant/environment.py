@@ -126,6 +126,13 @@ def _direction(r: FieldReader, obj: dict[str, Any], path: str) -> float:
     return math.radians(r.number(obj, "direction_deg", path, default=0.0))
 
 
+def _speed_direction(r: FieldReader, raw: object, path: str) -> tuple[float, float]:
+    """(speed [m/s], direction [rad]) of a ``{speed_m_s, direction_deg}`` mapping (current, wind)."""
+    m = r.mapping(raw, path)
+    r.check_keys(m, path, {"speed_m_s", "direction_deg"})
+    return r.number(m, "speed_m_s", path, minimum=0.0), _direction(r, m, path)
+
+
 def _waves(r: FieldReader, raw: object, path: str) -> WaveSpec | None:
     m = r.mapping(raw, path)
     r.check_keys(m, path, {"hs_m", "tp_s", "gamma", "direction_deg", "seed", "components", "omega_min_rad_s",
@@ -167,19 +174,10 @@ def environment_from_mapping(raw: object, source: str, path: str = "environment"
     r = FieldReader(source)
     m = r.mapping({} if raw is None else raw, path)
     r.check_keys(m, path, {"current", "waves", "wind", "ramp_time_s", "probe", "carriage_speed_m_s"})
-    current = CurrentSpec()
-    if m.get("current") is not None:
-        p = f"{path}.current"
-        c = r.mapping(m["current"], p)
-        r.check_keys(c, p, {"speed_m_s", "direction_deg"})
-        current = CurrentSpec(r.number(c, "speed_m_s", p, minimum=0.0), _direction(r, c, p))
+    current = CurrentSpec(*_speed_direction(r, m["current"], f"{path}.current")) if m.get("current") is not None \
+        else CurrentSpec()
     waves = _waves(r, m["waves"], f"{path}.waves") if m.get("waves") is not None else None
-    wind = WindSpec()
-    if m.get("wind") is not None:
-        p = f"{path}.wind"
-        w = r.mapping(m["wind"], p)
-        r.check_keys(w, p, {"speed_m_s", "direction_deg"})
-        wind = WindSpec(r.number(w, "speed_m_s", p, minimum=0.0), _direction(r, w, p))
+    wind = WindSpec(*_speed_direction(r, m["wind"], f"{path}.wind")) if m.get("wind") is not None else WindSpec()
     probe = (0.0, 0.0)
     if m.get("probe") is not None:
         p = f"{path}.probe"

@@ -64,7 +64,7 @@ class PlantNode(DpNode):
                 t, o.wave_elevation_m, o.current_speed_m_s, o.current_direction_rad, o.wind_speed_m_s,
                 o.wind_direction_rad, o.carriage_speed_m_s, o.load_ramp))
         if t % self.act_period_ns == 0:
-            self.pubs["plant_actuators"].publish(cv.feedback_msg(t, self.names, o.rpm, o.azimuth_rad, o.status))
+            self.pubs["plant_actuators"].publish(cv.feedback_msg(t, self.names, o.rpm, o.azimuth_rad, self.sim.status(o)))
 
     def advance(self) -> None:
         """One sim step with the current command, then publish the new state."""

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from sim_plant.environment import EnvironmentSpec, environment_from_mapping
 from sim_plant.model import PlantModel, load_plant_model
-from sim_plant.simulator import Plant
+from sim_plant.simulator import Plant, PlantOutput
 from sim_plant.thrusters import rpm_for_thrust
 from static_tool.fields import FieldReader
 from static_tool.thrust import power_kw
@@ -107,27 +107,6 @@ def evaluation(raw: object, source: str, vessel: Vessel, reference: Array) -> in
 
 
 # -- runners ----------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class PlantView:
-    """The plant output as the plant node publishes it."""
-
-    eta: Array
-    nu: Array
-    nu_dot: Array
-    loads: dict[str, Array]
-    tau_thrusters: Array
-    rpm: Array
-    azimuth_rad: Array
-    status: list[int]
-    wave_elevation_m: float
-    current_speed_m_s: float
-    current_direction_rad: float
-    wind_speed_m_s: float
-    wind_direction_rad: float
-    carriage_speed_m_s: float
-    load_ramp: float
-
-
 class PlantRunner:
     """sim_plant's :class:`Plant` for a scenario."""
 
@@ -135,10 +114,10 @@ class PlantRunner:
         self.model = plant_model(scenario.vessel_path)
         self.plant = Plant(self.model, scenario.environment, dt_s=dt_s, eta0=scenario.initial_eta, mode=mode,
                            failed=scenario.failed_thrusters)
-        self._out = self.plant.output()
 
     def initial_command(self) -> tuple[Array, Array]:
-        return np.asarray(self._out.rpm, dtype=float).copy(), np.asarray(self._out.azimuth_rad, dtype=float).copy()
+        out = self.plant.output()
+        return np.asarray(out.rpm, dtype=float).copy(), np.asarray(out.azimuth_rad, dtype=float).copy()
 
     def step(self, rpm: Array, azimuth_rad: Array) -> None:
         self.plant.advance(rpm, azimuth_rad)
@@ -147,13 +126,14 @@ class PlantRunner:
         """The pose now (tank frame), without building the full output."""
         return np.array(self.plant.state.eta, dtype=float)
 
-    def output(self) -> PlantView:
-        o = self._out = self.plant.output()
-        status = [FAULT_DEAD if f else (STATUS_READY | (STATUS_RUNNING if abs(n) > 0.0 else 0))
-                  for f, n in zip(o.failed, o.rpm)]
-        return PlantView(o.eta, o.nu, o.nu_dot, o.loads, o.tau_thrusters, o.rpm, o.azimuth_rad, status,
-                         o.wave_elevation_m, o.current_speed_m_s, o.current_direction_rad, o.wind_speed_m_s,
-                         o.wind_direction_rad, o.carriage_speed_m_s, o.load_ramp)
+    def output(self) -> PlantOutput:
+        return self.plant.output()
+
+    @staticmethod
+    def status(out: PlantOutput) -> list[int]:
+        """dp_msgs/ThrusterFeedback status bits of each drive."""
+        return [FAULT_DEAD if f else (STATUS_READY | (STATUS_RUNNING if abs(n) > 0.0 else 0))
+                for f, n in zip(out.failed, out.rpm)]
 
 
 def make_plant(scenario: Any, dt_s: float) -> PlantRunner:
