@@ -16,6 +16,7 @@ import struct
 import sys
 from pathlib import Path
 
+import yaml
 from mcap.writer import CompressionType, Writer
 
 from .bag_schema import schema_text
@@ -100,6 +101,31 @@ class RecorderNode(DpNode):
         summary = {k: {"count": self.counts.get(k, 0), "first_s": self.first_ns.get(k, 0) / NS,
                        "last_s": self.last_ns.get(k, 0) / NS} for k in self.graph.topics}
         (self.bag_dir.parent / "recorder.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
+        (self.bag_dir / "metadata.yaml").write_text(self.bag_metadata(), encoding="utf-8")
+
+    def bag_metadata(self) -> str:
+        """rosbag2's ``metadata.yaml`` (version 9) of the bag directory, so that the directory opens
+        as a bag too (rosbag2, rosbags); the single .mcap opens on its own as well."""
+        start = min(self.first_ns.values(), default=0)
+        end = max(self.last_ns.values(), default=0)
+        total = sum(self.counts.values())
+        topics = []
+        for key, t in self.graph.topics.items():
+            topics.append({
+                "topic_metadata": {"name": t.name, "type": t.type, "serialization_format": "cdr",
+                                   "offered_qos_profiles": yaml.safe_load(qos_yaml(t.qos)), "type_description_hash": ""},
+                "message_count": self.counts.get(key, 0)})
+        info = {
+            "version": 9, "storage_identifier": "mcap",
+            "duration": {"nanoseconds": end - start}, "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": total, "topics_with_message_count": topics,
+            "compression_format": "", "compression_mode": "",
+            "relative_file_paths": [self.path.name],
+            "files": [{"path": self.path.name, "starting_time": {"nanoseconds_since_epoch": start},
+                       "duration": {"nanoseconds": end - start}, "message_count": total}],
+            "custom_data": {}, "ros_distro": "jazzy",
+        }
+        return yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False)
 
 
 def main(argv: list[str] | None = None) -> int:

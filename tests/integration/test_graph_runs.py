@@ -78,8 +78,9 @@ def test_two_lockstep_runs_give_identical_bags_and_every_topic_has_its_rate(run_
 
 
 def test_the_bag_is_a_ros2_bag_for_an_independent_reader(run_graph):
-    """The recorder's MCAP opens with the rosbags reader (no ROS, no mcap library) as a ROS 2 bag:
-    profile ros2, cdr payloads, and ros2msg schemas complete enough to decode every message."""
+    """The recorder's MCAP opens with the rosbags reader (no ROS, no mcap library) as a ROS 2 bag,
+    both as the single file and as the bag directory: profile ros2, cdr payloads, and ros2msg
+    schemas complete enough to decode every message."""
     proc, out = run_graph("test21", "--duration", "3")
     assert proc.returncode in (0, 1), proc.stderr
     bag = out / "bag" / "bag_0.mcap"
@@ -104,6 +105,10 @@ def test_the_bag_is_a_ros2_bag_for_an_independent_reader(run_graph):
     with open(bag, "rb") as f:
         ref = [(msg.log_time, d.x_m, d.y_m, d.yaw_rad, d.valid) for _, _, msg, d in
                make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/qualisys/pose"])]
+    # and the bag directory, through the rosbag2 metadata.yaml the recorder writes beside the file
+    with Reader(bag.parent) as rd:
+        assert rd.message_count == count and {c.topic for c in rd.connections} == {t.name for t in load_graph().topics.values()}
+        assert sum(1 for _ in rd.messages()) == count
     assert len(poses) == len(ref) == 31
     assert np.array_equal(np.array(poses, dtype=float), np.array(ref, dtype=float), equal_nan=True)
 
