@@ -4,8 +4,11 @@ Profile ``ros2``, channels ``cdr`` with ``offered_qos_profiles``, schemas ``ros2
 writes them (:mod:`dp_nodes.bag_schema`). Messages are stored as the raw CDR bytes received (no
 re-serialisation); ``log_time`` is the message's own sim-time stamp, read from the CDR header, so
 a lockstep run gives the same bag every time; ``publish_time`` is the sender's wall-clock time.
-In lockstep it answers tick k only when every topic has delivered all its messages up to t_k, so
-the plant can never outrun it. The run metadata goes into the MCAP metadata record ``dp_run``.
+Every 2 s of sim time the current chunk is closed and flushed, so a recorder killed outright
+leaves a file readable up to then (``./dp bag repair`` writes its summary). In lockstep it
+answers tick k only when every topic has delivered all its messages up to t_k, so the plant can
+never outrun it. The run metadata goes into the MCAP metadata record ``dp_run``; rosbag2's
+``metadata.yaml`` is written beside the file at a clean stop.
 """
 
 from __future__ import annotations
@@ -16,9 +19,9 @@ import struct
 import sys
 from pathlib import Path
 
-import yaml
 from mcap.writer import CompressionType, Writer
 
+from .bag_files import TopicCount, rosbag2_metadata
 from .bag_schema import schema_text
 from .lockstep import NS, all_present
 from .node_common import DpNode, qos_profile, run_node
@@ -26,6 +29,7 @@ from .run_metadata import run_metadata
 
 LIBRARY = "dp-stand recorder"
 RECORDER_NICENESS = 10
+FLUSH_EVERY_NS = 2 * NS  # sim time between closed chunks (crash safety)
 _TIME = struct.Struct("<iI")  # builtin_interfaces/Time, the first field of every recorded type (after the CDR header)
 
 
@@ -61,6 +65,7 @@ class RecorderNode(DpNode):
         self.last_ns: dict[str, int] = {}
         self.rates = {k: t.rate_hz for k, t in self.graph.topics.items()}
         self.pending: set[int] = set()
+        self.last_flush_ns = 0
         schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}
         for key, t in self.graph.topics.items():
@@ -83,6 +88,10 @@ class RecorderNode(DpNode):
         self.last_ns[key] = t
         if self.lockstep and t % self.step_ns == 0:
             self.pending.add(t)
+        if key == "clock" and t - self.last_flush_ns >= FLUSH_EVERY_NS:
+            # close the chunk and hand it to the OS: a SIGKILL loses at most this much
+            self.writer.flush()
+            self.last_flush_ns = t
         self.try_answer()
 
     def try_answer(self) -> None:
@@ -101,31 +110,10 @@ class RecorderNode(DpNode):
         summary = {k: {"count": self.counts.get(k, 0), "first_s": self.first_ns.get(k, 0) / NS,
                        "last_s": self.last_ns.get(k, 0) / NS} for k in self.graph.topics}
         (self.bag_dir.parent / "recorder.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
-        (self.bag_dir / "metadata.yaml").write_text(self.bag_metadata(), encoding="utf-8")
-
-    def bag_metadata(self) -> str:
-        """rosbag2's ``metadata.yaml`` (version 9) of the bag directory, so that the directory opens
-        as a bag too (rosbag2, rosbags); the single .mcap opens on its own as well."""
-        start = min(self.first_ns.values(), default=0)
-        end = max(self.last_ns.values(), default=0)
-        total = sum(self.counts.values())
-        topics = []
-        for key, t in self.graph.topics.items():
-            topics.append({
-                "topic_metadata": {"name": t.name, "type": t.type, "serialization_format": "cdr",
-                                   "offered_qos_profiles": yaml.safe_load(qos_yaml(t.qos)), "type_description_hash": ""},
-                "message_count": self.counts.get(key, 0)})
-        info = {
-            "version": 9, "storage_identifier": "mcap",
-            "duration": {"nanoseconds": end - start}, "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": total, "topics_with_message_count": topics,
-            "compression_format": "", "compression_mode": "",
-            "relative_file_paths": [self.path.name],
-            "files": [{"path": self.path.name, "starting_time": {"nanoseconds_since_epoch": start},
-                       "duration": {"nanoseconds": end - start}, "message_count": total}],
-            "custom_data": {}, "ros_distro": "jazzy",
-        }
-        return yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False)
+        topics = [TopicCount(t.name, t.type, qos_yaml(t.qos), self.counts.get(k, 0)) for k, t in self.graph.topics.items()]
+        (self.bag_dir / "metadata.yaml").write_text(
+            rosbag2_metadata(self.path.name, topics, min(self.first_ns.values(), default=0),
+                             max(self.last_ns.values(), default=0)), encoding="utf-8")
 
 
 def main(argv: list[str] | None = None) -> int:
