@@ -12,7 +12,6 @@ latest side input it has and never waits.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -97,12 +96,6 @@ def expected_count(rate_hz: float, start_ns: int, t_ns: int) -> int:
     return math.floor((t_ns - start_ns) * rate_hz / NS + 1e-6) + 1
 
 
-def all_present(counts: dict[str, int], rates: dict[str, float], start_ns: int, t_ns: int,
-                keys: Iterable[str] | None = None, exclude: Callable[[str], bool] = lambda k: False) -> bool:
+def all_present(counts: dict[str, int], rates: dict[str, float], start_ns: int, t_ns: int) -> bool:
     """Has every topic delivered all its messages up to ``t_ns``? (the recorder's answer rule)"""
-    for key in keys or rates:
-        if exclude(key):
-            continue
-        if counts.get(key, 0) < expected_count(rates[key], start_ns, t_ns):
-            return False
-    return True
+    return all(counts.get(key, 0) >= expected_count(rate, start_ns, t_ns) for key, rate in rates.items())

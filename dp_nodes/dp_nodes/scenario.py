@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from static_tool.errors import InputError
 from static_tool.fields import FieldReader, read_yaml
-from static_tool.vessel import BUILTIN_VESSELS, Vessel, builtin_vessel_path, load_vessel
+from static_tool.vessel import Vessel, builtin_vessel_path, load_vessel
 
 Array = NDArray[np.float64]
 SCENARIO_DIR = Path(__file__).with_name("scenarios")
@@ -97,17 +97,14 @@ def apply_overrides(raw: dict[str, Any], overrides: Sequence[str], source: str) 
 def _vessel_path(r: FieldReader, value: object, base: Path) -> Path:
     if not isinstance(value, str) or not value:
         raise r.fail("vessel", value, "expected a vessel file path or a shipped vessel name")
-    if value in BUILTIN_VESSELS or (builtin_vessel_path_dir() / f"{value}.yaml").is_file():
-        return builtin_vessel_path_dir() / f"{value}.yaml"
+    shipped = builtin_vessel_path("msv_1to36").parent / f"{value}.yaml"  # a vessel of static_tool/vessels
+    if "/" not in value and shipped.is_file():
+        return shipped
     p = Path(value)
     p = p if p.is_absolute() else base / p
     if not p.is_file():
         raise r.fail("vessel", value, f"file not found ({p})")
     return p
-
-
-def builtin_vessel_path_dir() -> Path:
-    return builtin_vessel_path("msv_1to36").parent
 
 
 def _pose(r: FieldReader, raw: object, path: str, default: Array | None = None) -> Array:
