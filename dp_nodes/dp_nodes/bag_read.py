@@ -4,6 +4,7 @@ Arrays are in sim time [s] and SI, as the messages define them."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
@@ -53,3 +54,24 @@ def topic_counts(path: str | Path) -> dict[str, int]:
             raise BagError(f"{path}: the bag has no summary (was the recorder killed? see ./dp bag repair)")
         counts = summary.statistics.channel_message_counts
         return {ch.topic: counts.get(cid, 0) for cid, ch in summary.channels.items()}
+
+
+def bag_of(path: Path) -> Path:
+    """A bag file, or a run directory holding ``bag/bag_0.mcap``."""
+    if path.is_dir():
+        for cand in (path / "bag" / "bag_0.mcap", path / "bag_0.mcap"):
+            if cand.is_file():
+                return cand
+        raise BagError(f"{path}: no bag/bag_0.mcap in this run directory")
+    if not path.is_file():
+        raise BagError(f"{path}: no such bag")
+    return path
+
+
+def scenario_of_bag(bag: Path) -> dict:
+    """The scenario a run was made with, from its MCAP metadata record ``dp_run``."""
+    with open(bag, "rb") as f:
+        for record in make_reader(f).iter_metadata():
+            if record.name == "dp_run" and "scenario_yaml" in record.metadata:
+                return json.loads(record.metadata["scenario_yaml"])
+    raise BagError(f"{bag}: no dp_run metadata with the scenario (not a dp-stand run?)")

@@ -13,7 +13,11 @@ from pathlib import Path
 from static_tool.fields import FieldReader, read_yaml
 
 GRAPH_FILE = Path(__file__).with_name("graph.yaml")
-NODE_NAMES = ("recorder", "qualisys", "observer", "controller", "allocator", "actuator_bridge", "plant")
+#: Replay, use (a): the topics the control computer reads from the world, and the nodes that run
+#: against them (the replayer drives the clock in the plant's place).
+REPLAYED = ("clock", "pose", "plant_actuators")
+REPLAY_NODES = ("recorder", "observer", "controller", "allocator", "actuator_bridge", "replay")
+NODE_NAMES = ("recorder", "qualisys", "observer", "controller", "allocator", "actuator_bridge", "plant", "replay")
 
 
 @dataclass(frozen=True)

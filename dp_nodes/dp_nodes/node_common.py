@@ -52,6 +52,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario field, e.g. allocation.method=qp")
+    p.add_argument("--bag", type=Path, default=None, help="the bag to replay (replay node)")
+    p.add_argument("--record", nargs="*", default=None, metavar="TOPIC_KEY",
+                   help="graph topic keys to record (recorder; default: all)")
     args = rclpy.utilities.remove_ros_args(sys.argv if argv is None else argv)[1:]
     return p.parse_args(args)
 

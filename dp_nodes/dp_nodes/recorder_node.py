@@ -63,12 +63,17 @@ class RecorderNode(DpNode):
         self.counts: dict[str, int] = {}
         self.first_ns: dict[str, int] = {}
         self.last_ns: dict[str, int] = {}
-        self.rates = {k: t.rate_hz for k, t in self.graph.topics.items()}
+        keys = list(self.graph.topics) if args.record is None else list(args.record)
+        unknown = [k for k in keys if k not in self.graph.topics]
+        if unknown:
+            raise ValueError(f"recorder: no such graph topic(s) {', '.join(unknown)}")
+        self.topics = {k: self.graph.topics[k] for k in keys}
+        self.rates = {k: t.rate_hz for k, t in self.topics.items()}
         self.pending: set[int] = set()
         self.last_flush_ns = 0
         schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}
-        for key, t in self.graph.topics.items():
+        for key, t in self.topics.items():
             if t.type not in schemas:
                 schemas[t.type] = self.writer.register_schema(t.type, "ros2msg", schema_text(t.type).encode())
             self.channels[key] = self.writer.register_channel(
@@ -108,9 +113,9 @@ class RecorderNode(DpNode):
         self.writer.finish()
         self.stream.close()
         summary = {k: {"count": self.counts.get(k, 0), "first_s": self.first_ns.get(k, 0) / NS,
-                       "last_s": self.last_ns.get(k, 0) / NS} for k in self.graph.topics}
+                       "last_s": self.last_ns.get(k, 0) / NS} for k in self.topics}
         (self.bag_dir.parent / "recorder.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
-        topics = [TopicCount(t.name, t.type, qos_yaml(t.qos), self.counts.get(k, 0)) for k, t in self.graph.topics.items()]
+        topics = [TopicCount(t.name, t.type, qos_yaml(t.qos), self.counts.get(k, 0)) for k, t in self.topics.items()]
         (self.bag_dir / "metadata.yaml").write_text(
             rosbag2_metadata(self.path.name, topics, min(self.first_ns.values(), default=0),
                              max(self.last_ns.values(), default=0)), encoding="utf-8")

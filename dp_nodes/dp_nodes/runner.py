@@ -18,9 +18,12 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import yaml
+
 from static_tool.errors import InputError
 
-from .graph import GRAPH_FILE, load_graph
+from .bag_read import BagError, bag_of, scenario_of_bag
+from .graph import GRAPH_FILE, REPLAY_NODES, REPLAYED, load_graph
 from .ros_env import child_env
 from .scenario import load_scenario, resolve_scenario
 
@@ -37,7 +40,10 @@ class Child:
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="dp run", description="run a scenario through the node graph")
-    p.add_argument("scenario", help="scenario YAML, or a shipped scenario name (test21 … test30)")
+    p.add_argument("scenario", nargs="?", help="scenario YAML, or a shipped scenario name (test21 … test30)")
+    p.add_argument("--replay", type=Path, default=None, metavar="BAG",
+                   help="instead of the plant: replay this run's motion capture, clock and actuator state into "
+                        "observer -> controller -> allocator -> bridge (its scenario is taken from the bag)")
     p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s, sim time]")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--lockstep", dest="mode", action="store_const", const="lockstep",
@@ -89,15 +95,30 @@ def run(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)
     signal.signal(signal.SIGINT, _interrupt)
+    extra: dict[str, list[str]] = {}
     try:
-        scenario_path = resolve_scenario(args.scenario)
-        scenario = load_scenario(scenario_path, overrides=args.set, duration_s=args.duration)
         graph = load_graph(args.graph)
-    except InputError as exc:
+        nodes, driver = graph.nodes, "plant"
+        if args.replay is not None:
+            bag = bag_of(args.replay)
+            out = (args.out or Path("out") / "replays" / bag.parent.parent.name).resolve()
+            out.mkdir(parents=True, exist_ok=True)
+            scenario_path = out / "scenario.yaml"
+            scenario_path.write_text(yaml.safe_dump(scenario_of_bag(bag), sort_keys=False), encoding="utf-8")
+            nodes, driver = REPLAY_NODES, "replay"
+            keys = [k for k, t in graph.topics.items() if k in REPLAYED or t.publisher in REPLAY_NODES]
+            extra = {"replay": ["--bag", str(bag.resolve())], "recorder": ["--record", *keys]}
+        elif args.scenario is None:
+            raise InputError("argument", "SCENARIO", "<missing>", "give a scenario (or --replay BAG)")
+        else:
+            scenario_path = resolve_scenario(args.scenario)
+        scenario = load_scenario(scenario_path, overrides=args.set, duration_s=args.duration)
+    except (InputError, BagError) as exc:
         print(f"dp run: {exc}", file=sys.stderr)
         return 2
-    out = (args.out or Path("out") / "runs" / scenario_path.stem).resolve()
-    out.mkdir(parents=True, exist_ok=True)
+    if args.replay is None:
+        out = (args.out or Path("out") / "runs" / scenario_path.stem).resolve()
+        out.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
     env = child_env(dict(os.environ))
@@ -113,10 +134,10 @@ def run(argv: list[str] | None = None) -> int:
     children: list[Child] = []
     t0 = time.monotonic()
     try:
-        for name in graph.nodes:
+        for name in nodes:
             log = logs / f"{name}.log"
             with open(log, "wb") as fh:
-                proc = subprocess.Popen([sys.executable, "-m", f"dp_nodes.{name}_node", *common],
+                proc = subprocess.Popen([sys.executable, "-m", f"dp_nodes.{name}_node", *common, *extra.get(name, [])],
                                         stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True)
             children.append(Child(name, proc, log))
         # who is who, for the operator (and the tests that kill a node on purpose)
@@ -124,7 +145,7 @@ def run(argv: list[str] | None = None) -> int:
         if not args.quiet:
             print(f"dp run: {scenario.name}: {len(children)} nodes started ({args.mode}, ROS_DOMAIN_ID "
                   f"{env.get('ROS_DOMAIN_ID')}), {scenario.duration_s:.0f} s of sim time", file=sys.stderr)
-        plant = next(c for c in children if c.name == "plant")
+        plant = next(c for c in children if c.name == driver)
         # a generous wall-time budget: connection plus the run at 1x in real time, or lockstep
         budget = 90.0 + (scenario.duration_s * 1.5 if args.mode == "realtime" else scenario.duration_s * 2.0)
         while True:
@@ -138,7 +159,7 @@ def run(argv: list[str] | None = None) -> int:
             rc = plant.proc.poll()
             if rc is not None:
                 if rc != 0:
-                    print(f"dp run: node 'plant' (pid {plant.proc.pid}) stopped with exit code {rc}; its log "
+                    print(f"dp run: node '{driver}' (pid {plant.proc.pid}) stopped with exit code {rc}; its log "
                           f"{plant.log}:\n{tail(plant.log)}", file=sys.stderr)
                     return 2
                 break

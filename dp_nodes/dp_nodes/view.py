@@ -24,7 +24,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from .bag_read import BagError, read_topics
+from .bag_read import BagError, bag_of, read_topics
 
 TOPICS = {
     "pose": "/qualisys/pose", "truth": "/sim/truth", "observer": "/observer/state", "force": "/control/force",
@@ -32,16 +32,6 @@ TOPICS = {
     "env": "/sim/environment", "status": "/control/status",
 }
 APP_ID = "dp-stand"
-
-
-def bag_of(path: Path) -> Path:
-    """A bag file, or a run directory holding ``bag/bag_0.mcap``."""
-    if path.is_dir():
-        for cand in (path / "bag" / "bag_0.mcap", path / "bag_0.mcap"):
-            if cand.is_file():
-                return cand
-        raise BagError(f"{path}: no bag/bag_0.mcap in this run directory")
-    return path
 
 
 def _times(rows: Sequence[tuple[float, object]]) -> np.ndarray:

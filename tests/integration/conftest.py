@@ -35,9 +35,10 @@ def graph_env():
 def run_graph(tmp_path):
     """run_graph(scenario, *args, out=...) -> (CompletedProcess, out dir)."""
 
-    def run(scenario: str, *args: str, out: Path | None = None, timeout: float = 600.0):
+    def run(scenario: str | None, *args: str, out: Path | None = None, timeout: float = 600.0):
         out = out or tmp_path / "run"
-        proc = subprocess.run([sys.executable, "-m", "dp_nodes.runner", scenario, "--out", str(out), *args],
+        first = [] if scenario is None else [scenario]
+        proc = subprocess.run([sys.executable, "-m", "dp_nodes.runner", *first, "--out", str(out), *args],
                               capture_output=True, text=True, env=runner_env(), timeout=timeout, cwd=REPO)
         return proc, out
 

@@ -1,0 +1,51 @@
+"""Replay, use (a): the control computer on recorded data. The recorded motion capture, clock and
+actuator state of bags/test29 go back into observer -> controller -> allocator -> bridge in
+lockstep; with the recorded scenario the chain answers exactly what it answered in the run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from dp_nodes.lockstep import NS
+
+pytestmark = pytest.mark.slow
+BAG = Path(__file__).resolve().parents[2] / "bags" / "test29" / "bag" / "bag_0.mcap"
+CHAIN = ["/observer/state", "/control/force", "/control/status", "/acs/setpoints", "/acs/feedback"]
+
+
+def _raw(bag, topics, end_ns):
+    out: dict[str, list[tuple[int, bytes]]] = {}
+    with open(bag, "rb") as f:
+        for _, ch, m in make_reader(f).iter_messages(topics=topics, log_time_order=True, ending_at=end_ns):
+            out.setdefault(ch.topic, []).append((m.log_time, m.data))
+    return out
+
+
+def _allocations(bag, end_ns):
+    fields = ("method", "thrusters", "tau_demand", "tau_allocated", "feasible", "balance_error", "total_power_w")
+    with open(bag, "rb") as f:
+        r = make_reader(f, decoder_factories=[DecoderFactory()])
+        return [(msg.log_time, *(repr(getattr(m, k)) for k in fields)) for _, _, msg, m in
+                r.iter_decoded_messages(topics=["/allocation/result"], log_time_order=True, ending_at=end_ns)]
+
+
+def test_replaying_the_motion_capture_reproduces_the_recorded_controller_outputs_exactly(tmp_path, run_graph):
+    proc, out = run_graph(None, "--replay", str(BAG), "--duration", "10")
+    assert proc.returncode in (0, 1), proc.stderr
+    new = out / "bag" / "bag_0.mcap"
+    end = 10 * NS
+    before, after = _raw(BAG, CHAIN + ["/qualisys/pose"], end), _raw(new, CHAIN + ["/qualisys/pose"], end)
+    assert after["/qualisys/pose"] == before["/qualisys/pose"]  # the input went in as recorded
+    for topic in CHAIN:
+        assert len(after[topic]) == 101, topic
+        assert after[topic] == before[topic], topic
+    # the allocation's wall-clock solve time aside, it is the same too
+    assert _allocations(new, end) == _allocations(BAG, end)
+    # nothing of the plant was run or recorded
+    with open(new, "rb") as f:
+        topics = {c.topic for c in make_reader(f).get_summary().channels.values()}
+    assert "/sim/truth" not in topics and (out / "logs" / "replay.log").exists()
