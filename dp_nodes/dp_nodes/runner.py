@@ -29,6 +29,7 @@ from .scenario import load_scenario, resolve_scenario
 
 POLL_S = 0.05
 STOP_GRACE_S = 3.0
+FAILED_STOP_GRACE_S = 0.6
 
 
 @dataclass
@@ -59,18 +60,26 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
-def stop(children: list[Child]) -> None:
+def stop(children: list[Child], *, failed: bool = False) -> None:
     """SIGINT, then SIGTERM, then SIGKILL, by PID, only to the processes this runner started.
-    The recorder is stopped last so that it sees everything the others sent."""
-    order = sorted(children, key=lambda c: c.name == "recorder")
-    for group in ([c for c in order if c.name != "recorder"], [c for c in order if c.name == "recorder"]):
+
+    After a clean run the recorder is stopped last, so that it files everything the others sent,
+    and each signal gets :data:`STOP_GRACE_S`. After a failure everything is stopped at once with a
+    short grace: the run is lost anyway and the runner has to answer within 2 s.
+    """
+    if failed:
+        groups, grace = [children], FAILED_STOP_GRACE_S
+    else:
+        groups = [[c for c in children if c.name != "recorder"], [c for c in children if c.name == "recorder"]]
+        grace = STOP_GRACE_S
+    for group in groups:
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
             alive = [c for c in group if c.proc.poll() is None]
             if not alive:
                 break
             for c in alive:
                 c.proc.send_signal(sig)
-            deadline = time.monotonic() + STOP_GRACE_S
+            deadline = time.monotonic() + grace
             while time.monotonic() < deadline and any(c.proc.poll() is None for c in alive):
                 time.sleep(0.02)
 
@@ -132,6 +141,7 @@ def run(argv: list[str] | None = None) -> int:
     if args.duration is not None:
         common += ["--duration", repr(args.duration)]
     children: list[Child] = []
+    failed = True  # until the run has ended cleanly
     t0 = time.monotonic()
     try:
         for name in nodes:
@@ -167,6 +177,7 @@ def run(argv: list[str] | None = None) -> int:
                 print(f"dp run: the run did not finish within {budget:.0f} s of wall time", file=sys.stderr)
                 return 2
         wall = time.monotonic() - t0
+        failed = False
         stop(children)
         rec = next(c for c in children if c.name == "recorder")
         if rec.proc.returncode != 0:
@@ -188,7 +199,7 @@ def run(argv: list[str] | None = None) -> int:
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not cut the clean-up short
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        stop(children)
+        stop(children, failed=failed)
 
 
 def main() -> None:
