@@ -1,10 +1,10 @@
 """Replay, use (a): the control computer on recorded data. The recorded motion capture, clock and
-actuator state of bags/test29 go back into observer -> controller -> allocator -> bridge in
-lockstep; with the recorded scenario the chain answers exactly what it answered in the run."""
+actuator state of a run go back into observer -> controller -> allocator -> bridge in lockstep;
+with the recorded scenario the chain answers exactly what it answered in the run. (The run is
+made here, not taken from bags/, so that bit-identity does not depend on the machine that made
+the reference bags.)"""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
@@ -13,7 +13,6 @@ from mcap_ros2.decoder import DecoderFactory
 from dp_nodes.lockstep import NS
 
 pytestmark = pytest.mark.slow
-BAG = Path(__file__).resolve().parents[2] / "bags" / "test29" / "bag" / "bag_0.mcap"
 CHAIN = ["/observer/state", "/control/force", "/control/status", "/acs/setpoints", "/acs/feedback"]
 
 
@@ -34,17 +33,20 @@ def _allocations(bag, end_ns):
 
 
 def test_replaying_the_motion_capture_reproduces_the_recorded_controller_outputs_exactly(tmp_path, run_graph):
-    proc, out = run_graph(None, "--replay", str(BAG), "--duration", "10")
+    proc, recorded = run_graph("test29", "--duration", "10", out=tmp_path / "recorded")
+    assert proc.returncode in (0, 1), proc.stderr
+    bag = recorded / "bag" / "bag_0.mcap"
+    proc, out = run_graph(None, "--replay", str(recorded), "--duration", "10", out=tmp_path / "replayed")
     assert proc.returncode in (0, 1), proc.stderr
     new = out / "bag" / "bag_0.mcap"
     end = 10 * NS
-    before, after = _raw(BAG, CHAIN + ["/qualisys/pose"], end), _raw(new, CHAIN + ["/qualisys/pose"], end)
+    before, after = _raw(bag, CHAIN + ["/qualisys/pose"], end), _raw(new, CHAIN + ["/qualisys/pose"], end)
     assert after["/qualisys/pose"] == before["/qualisys/pose"]  # the input went in as recorded
     for topic in CHAIN:
         assert len(after[topic]) == 101, topic
         assert after[topic] == before[topic], topic
     # the allocation's wall-clock solve time aside, it is the same too
-    assert _allocations(new, end) == _allocations(BAG, end)
+    assert _allocations(new, end) == _allocations(bag, end)
     # nothing of the plant was run or recorded
     with open(new, "rb") as f:
         topics = {c.topic for c in make_reader(f).get_summary().channels.values()}
