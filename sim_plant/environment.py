@@ -172,8 +172,7 @@ def environment_from_mapping(raw: object, source: str, path: str = "environment"
         field (under ``path``) and the value.
     """
     r = FieldReader(source)
-    m = r.mapping({} if raw is None else raw, path)
-    r.check_keys(m, path, {"current", "waves", "wind", "ramp_time_s", "probe", "carriage_speed_m_s"})
+    m = r.section(raw, path, {"current", "waves", "wind", "ramp_time_s", "probe", "carriage_speed_m_s"})
     current = CurrentSpec(*_speed_direction(r, m["current"], f"{path}.current")) if m.get("current") is not None \
         else CurrentSpec()
     waves = _waves(r, m["waves"], f"{path}.waves") if m.get("waves") is not None else None

@@ -25,6 +25,12 @@ class FieldReader:
             raise self.fail(path, obj, "expected a mapping")
         return obj
 
+    def section(self, raw: object, path: str, allowed: set[str]) -> dict[str, Any]:
+        """An optional section: a mapping (absent or null: empty) with only ``allowed`` keys."""
+        obj = self.mapping({} if raw is None else raw, path)
+        self.check_keys(obj, path, allowed)
+        return obj
+
     def check_keys(self, obj: dict[str, Any], path: str, allowed: set[str]) -> None:
         for key in obj:
             if key not in allowed:

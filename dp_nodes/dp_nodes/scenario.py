@@ -117,8 +117,7 @@ def _pose(r: FieldReader, raw: object, path: str, default: Array | None = None) 
 
 
 def _qualisys(r: FieldReader, raw: object) -> QualisysParams:
-    m = r.mapping(raw if raw is not None else {}, "qualisys")
-    r.check_keys(m, "qualisys", {"position_noise_m", "heading_noise_deg", "latency_s", "dropout_probability"})
+    m = r.section(raw, "qualisys", {"position_noise_m", "heading_noise_deg", "latency_s", "dropout_probability"})
     d = QualisysParams()
     p = r.number(m, "dropout_probability", "qualisys", default=d.dropout_probability, minimum=0.0)
     if p >= 1.0:

@@ -87,8 +87,7 @@ def drive_limited_vessel(vessel: Vessel, vessel_path: Path) -> Vessel:
 
 def allocation(raw: object, source: str, vessel_path: Path) -> AllocationSettings:
     r = FieldReader(source)
-    m = r.mapping(raw if raw is not None else {}, "allocation")
-    r.check_keys(m, "allocation", {"method", "qp", "fixed_angle"})
+    m = r.section(raw, "allocation", {"method", "qp", "fixed_angle"})
     method = r.choice(m, "method", "allocation", METHODS, default="qp")
     vessel = drive_limited_vessel(load_vessel(vessel_path), vessel_path)
     fixed = None

@@ -153,8 +153,7 @@ class DynamicAllocationParams:
             Naming ``source``, the field and the value.
         """
         r = FieldReader(source)
-        obj = r.mapping(raw if raw is not None else {}, path)
-        r.check_keys(obj, path, {"slew_deg_s", "thrust_rate_n_s", "full_thrust_ramp_s", "change_weight"})
+        obj = r.section(raw, path, {"slew_deg_s", "thrust_rate_n_s", "full_thrust_ramp_s", "change_weight"})
         names = [t.name for t in vessel.thrusters]
         slew = per_thruster(r, obj, "slew_deg_s", path, names, default=DEFAULT_SLEW_DEG_S, positive=True,
                             allow_inf=True)

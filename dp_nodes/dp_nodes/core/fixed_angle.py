@@ -121,8 +121,7 @@ class FixedAngleParams:
             Naming ``source``, the field and the value.
         """
         r = FieldReader(source)
-        obj = r.mapping(raw if raw is not None else {}, path)
-        r.check_keys(obj, path, {"angles_deg", "lumped", "weights", "max_thrust_n"})
+        obj = r.section(raw, path, {"angles_deg", "lumped", "weights", "max_thrust_n"})
         names = [t.name for t in vessel.thrusters]
         rot = [t.name for t in vessel.thrusters if t.rotates]
         if rot and "angles_deg" not in obj:

@@ -58,8 +58,7 @@ class IndicatorParams:
             Naming ``source``, the field and the value.
         """
         r = FieldReader(source)
-        obj = r.mapping(raw if raw is not None else {}, path)
-        r.check_keys(obj, path, {"radius_limit_m", "heading_limit_deg", "start_s", "max_total_power_w"})
+        obj = r.section(raw, path, {"radius_limit_m", "heading_limit_deg", "start_s", "max_total_power_w"})
         power = max_total_power_w
         if "max_total_power_w" in obj:
             power = scalar(r, obj, "max_total_power_w", path, positive=True)

@@ -166,10 +166,9 @@ class ObserverParams:
             dissertation's negative sign or a notch damping not above λ.
         """
         r = FieldReader(source)
-        obj = r.mapping(raw if raw is not None else {}, path)
-        r.check_keys(obj, path, {"enabled", "mass_matrix", "damping_matrix", "wave_damping", "wave_peak_rad_s",
-                                 "notch_damping", "cutoff_ratio", "K11", "K12", "K2", "K3", "K4",
-                                 "bias_time_constant_s", "bypass_velocity_time_s"})
+        obj = r.section(raw, path, {"enabled", "mass_matrix", "damping_matrix", "wave_damping", "wave_peak_rad_s",
+                                    "notch_damping", "cutoff_ratio", "K11", "K12", "K2", "K3", "K4",
+                                    "bias_time_constant_s", "bypass_velocity_time_s"})
         m = matrix3(r, obj, "mass_matrix", path, default=np.asarray(MSV_1TO36_MASS if mass is None else mass))
         d = matrix3(r, obj, "damping_matrix", path, default=np.asarray(MSV_1TO36_DAMPING if damping is None else damping))
         where_m = f"{path}.mass_matrix" if "mass_matrix" in obj else f"{path}.mass_matrix (default)"

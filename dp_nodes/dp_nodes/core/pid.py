@@ -88,8 +88,7 @@ class PidParams:
             Naming ``source``, the field and the value (negative gain, wrong length, …).
         """
         r = FieldReader(source)
-        obj = r.mapping(raw if raw is not None else {}, path)
-        r.check_keys(obj, path, {"kp", "ki", "kd", "tau_max", "reference_rate_m_s", "reference_rate_deg_s"})
+        obj = r.section(raw, path, {"kp", "ki", "kd", "tau_max", "reference_rate_m_s", "reference_rate_deg_s"})
         rate_xy = scalar(r, obj, "reference_rate_m_s", path, default=math.inf, positive=True, allow_inf=True)
         rate_psi = scalar(r, obj, "reference_rate_deg_s", path, default=math.inf, positive=True, allow_inf=True)
         return cls(
