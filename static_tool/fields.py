@@ -51,16 +51,25 @@ class FieldReader:
         where, value, present = self._get(obj, key, path, default)
         if not present:
             return float(value)
+        return self.check_number(value, where, positive=positive, minimum=minimum)
+
+    def check_number(self, value: object, where: str, *, positive: bool = False, minimum: float | None = None,
+                     allow_inf: bool = False) -> float:
+        """``value`` as a float, or an error naming ``where``; ``allow_inf`` admits +inf ("no limit")."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(where, value, "expected a number")
-        value = float(value)
-        if not math.isfinite(value):
-            raise self.fail(where, value, "must be finite")
-        if positive and value <= 0.0:
-            raise self.fail(where, value, "must be > 0")
-        if minimum is not None and value < minimum:
-            raise self.fail(where, value, f"must be >= {minimum}")
-        return value
+        x = float(value)
+        shown = value if allow_inf else x  # as the two readers this replaced reported it
+        if allow_inf:
+            if math.isnan(x) or x == -math.inf:
+                raise self.fail(where, value, "must be a number (use .inf for 'no limit')")
+        elif not math.isfinite(x):
+            raise self.fail(where, x, "must be finite")
+        if positive and x <= 0.0:
+            raise self.fail(where, shown, "must be > 0")
+        if minimum is not None and x < minimum:
+            raise self.fail(where, shown, f"must be >= {minimum}")
+        return x
 
     def choice(self, obj: dict[str, Any], key: str, path: str, options: tuple[str, ...],
                default: str | None = None) -> str:

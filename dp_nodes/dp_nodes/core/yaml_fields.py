@@ -23,16 +23,7 @@ def _where(path: str, key: str) -> str:
 
 
 def _element(r: FieldReader, value: object, where: str, *, positive: bool, minimum: float | None) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise r.fail(where, value, "expected a number")
-    x = float(value)
-    if math.isnan(x) or (math.isinf(x) and x < 0):
-        raise r.fail(where, value, "must be a number (use .inf for 'no limit')")
-    if positive and x <= 0.0:
-        raise r.fail(where, value, "must be > 0")
-    if minimum is not None and x < minimum:
-        raise r.fail(where, value, f"must be >= {minimum}")
-    return x
+    return r.check_number(value, where, positive=positive, minimum=minimum, allow_inf=True)
 
 
 def vector(r: FieldReader, obj: dict[str, Any], key: str, path: str, n: int, *,
