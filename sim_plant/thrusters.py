@@ -92,6 +92,21 @@ def wrap_angle(theta: ArrayLike) -> Array:
     return np.asarray(np.mod(np.asarray(theta, dtype=float) + math.pi, TWO_PI) - math.pi, dtype=float)
 
 
+def actuator_state_between(rpm0: ArrayLike, azimuth0_rad: ArrayLike, rpm1: ArrayLike, azimuth1_rad: ArrayLike,
+                           fraction: float) -> tuple[Array, Array]:
+    """Actual (rpm, azimuth [rad]) at ``fraction`` ∈ [0, 1] of the way between two samples of the
+    actuators' feedback: linear in rpm, the short way round in azimuth (result on [−π, π)).
+
+    Used to impose recorded 10 Hz feedback on the plant's finer steps (replay against the plant).
+    """
+    if not 0.0 <= fraction <= 1.0:
+        raise ValueError(f"fraction {fraction} is not in [0, 1]")
+    n0, n1 = np.asarray(rpm0, dtype=float), np.asarray(rpm1, dtype=float)
+    b0 = np.asarray(azimuth0_rad, dtype=float)
+    turn = wrap_angle(np.asarray(azimuth1_rad, dtype=float) - b0)
+    return n0 + fraction * (n1 - n0), wrap_angle(b0 + fraction * turn)
+
+
 def rate_limited_lag(value: ArrayLike, target: ArrayLike, dt_s: float, time_constant_s: ArrayLike,
                      rate_limit: ArrayLike) -> Array:
     """One step of ẋ = clip((x_set − x)/T, ±rate), Eqs. (3.10)–(3.11) with a rate limit.

@@ -68,6 +68,13 @@ def bag_of(path: Path) -> Path:
     return path
 
 
+def bag_topics(bag: Path) -> list[str]:
+    """The topics of a bag's channels (from its summary; none without one — ``./dp bag repair``)."""
+    with open(bag, "rb") as f:
+        summary = make_reader(f).get_summary()
+    return sorted({ch.topic for ch in summary.channels.values()}) if summary is not None else []
+
+
 def scenario_of_bag(bag: Path) -> dict:
     """The scenario a run was made with, from its MCAP metadata record ``dp_run``."""
     with open(bag, "rb") as f:

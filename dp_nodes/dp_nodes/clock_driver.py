@@ -24,15 +24,17 @@ CONNECT_TIMEOUT_S = 60.0
 class ClockDriver(DpNode):
     """Subclasses publish the state of tick ``t_ns`` (:meth:`publish_tick`) and move the world on by
     one lockstep step with the tick's set-points (:meth:`step_world`), or one plant step in real
-    time (:meth:`realtime_step`)."""
+    time (:meth:`realtime_step`). A tick's command arrives on graph topic ``command_key``: the
+    bridge's set-points, or (replay use b) the recorded actuator feedback."""
 
-    def __init__(self, args, expected_topics: list[str], expected_nodes: set[str]) -> None:
+    def __init__(self, args, expected_topics: list[str], expected_nodes: set[str], *,
+                 command_key: str = "setpoints") -> None:
         super().__init__(args)
         g = self.graph
         self.names = self.scenario.thruster_names
         self.expected_topics = expected_topics   # graph topic keys that must be connected
         self.expected_nodes = expected_nodes     # the nodes of this run (for subscriber counts)
-        self.sub("setpoints", self.on_setpoints)
+        self.sub(command_key, self.on_setpoints)
         self.sub_topic(g.ack_topic, "dp_msgs/msg/StepAck", self.on_ack, qos_profile(g.topics["clock"].qos))
         self.book = AnswerBook(tuple(n for n in g.answer_from if n in expected_nodes))
         self.setpoints: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -56,8 +58,16 @@ class ClockDriver(DpNode):
     def realtime_step(self) -> None:
         raise SystemExit(f"{self.node_key}: real time is not supported")
 
+    def command_of(self, msg) -> tuple[np.ndarray, np.ndarray]:
+        """(rpm, azimuth [rad]) per thruster of a command message."""
+        return cv.arrays_of_setpoints(msg, self.names)
+
+    def command_ready(self) -> bool:
+        """May tick ``t_ns`` be stepped? (its command is in)"""
+        return self.t_ns in self.setpoints
+
     def on_setpoints(self, msg) -> None:
-        self.setpoints[cv.stamp_ns(msg)] = cv.arrays_of_setpoints(msg, self.names)
+        self.setpoints[cv.stamp_ns(msg)] = self.command_of(msg)
         if self.lockstep:
             self.try_advance()
 
@@ -72,7 +82,7 @@ class ClockDriver(DpNode):
     def try_advance(self) -> None:
         if not (self.lockstep and self.started):
             return
-        while self.t_ns in self.setpoints and not self._answers_missing():
+        while self.command_ready() and not self._answers_missing():
             self.t_progress = time.monotonic()
             command = self.setpoints.pop(self.t_ns)
             if self.t_ns >= self.end_ns:

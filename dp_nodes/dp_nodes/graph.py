@@ -17,6 +17,12 @@ GRAPH_FILE = Path(__file__).with_name("graph.yaml")
 #: against them (the replayer drives the clock in the plant's place).
 REPLAYED = ("clock", "pose", "plant_actuators")
 REPLAY_NODES = ("recorder", "observer", "controller", "allocator", "actuator_bridge", "replay")
+#: Replay, use (b): the recorded world the plant is checked against — the measured motion capture
+#: and the actuators' feedback (rpm and azimuth as they really were), which the plant takes as its
+#: actuators' state; the plant drives the clock and the recorder files prediction and measurement.
+REPLAYED_FOR_PLANT = ("pose", "feedback")
+PLANT_REPLAY_NODES = ("recorder", "replay", "plant")
+PLANT_REPLAY_TOPICS = ("clock", "truth", "environment", "plant_actuators", "pose", "feedback")
 NODE_NAMES = ("recorder", "qualisys", "observer", "controller", "allocator", "actuator_bridge", "plant", "replay")
 
 

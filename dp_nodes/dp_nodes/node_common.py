@@ -55,6 +55,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--bag", type=Path, default=None, help="the bag to replay (replay node)")
     p.add_argument("--record", nargs="*", default=None, metavar="TOPIC_KEY",
                    help="graph topic keys to record (recorder; default: all)")
+    p.add_argument("--use", choices=("control", "plant", "play"), default="control",
+                   help="replay node: into the control chain (a), against the plant (b), or plain playback")
+    p.add_argument("--rate", type=float, default=1.0, help="replay node, real time: playback speed factor")
+    p.add_argument("--topics", nargs="*", default=None, metavar="TOPIC", help="replay node, playback: topic names")
+    p.add_argument("--loop", action="store_true", help="replay node, playback: start again at the end")
+    p.add_argument("--imposed", action="store_true",
+                   help="plant: take the replayed actuator feedback as the drives' state (replay use b)")
     args = rclpy.utilities.remove_ros_args(sys.argv if argv is None else argv)[1:]
     return p.parse_args(args)
 
@@ -141,7 +148,11 @@ def run_node(factory: Callable[[argparse.Namespace], Node], argv: list[str] | No
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SystemExit as exc:
-        code = int(exc.code or 0)
+        if isinstance(exc.code, str):  # SystemExit("why"): a clear refusal
+            print(f"dp node: {exc.code}", file=sys.stderr)
+            code = 2
+        else:
+            code = int(exc.code or 0)
     except Exception as exc:  # a node that dies says why, in one line first
         name = getattr(factory, "node_key", getattr(node, "node_key", "node"))
         print(f"dp node {name}: {type(exc).__name__}: {exc}", file=sys.stderr)

@@ -22,8 +22,8 @@ import yaml
 
 from static_tool.errors import InputError
 
-from .bag_read import BagError, bag_of, scenario_of_bag
-from .graph import GRAPH_FILE, REPLAY_NODES, REPLAYED, load_graph
+from .bag_read import BagError, bag_of, bag_topics, scenario_of_bag
+from .graph import GRAPH_FILE, PLANT_REPLAY_NODES, PLANT_REPLAY_TOPICS, REPLAY_NODES, REPLAYED, load_graph
 from .ros_env import child_env
 from .scenario import load_scenario, resolve_scenario
 
@@ -43,15 +43,26 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="dp run", description="run a scenario through the node graph")
     p.add_argument("scenario", nargs="?", help="scenario YAML, or a shipped scenario name (test21 … test30)")
     p.add_argument("--replay", type=Path, default=None, metavar="BAG",
-                   help="instead of the plant: replay this run's motion capture, clock and actuator state into "
-                        "observer -> controller -> allocator -> bridge (its scenario is taken from the bag)")
+                   help="replay a recorded run (its scenario is taken from the bag); see --use")
+    p.add_argument("--use", choices=("control", "plant"), default="control",
+                   help="with --replay: 'control' (default) feeds the run's motion capture, clock and actuator "
+                        "state into observer -> controller -> allocator -> bridge; 'plant' drives the plant with "
+                        "the run's recorded actuator feedback and records its predicted motion next to the "
+                        "measured one (lockstep only)")
+    p.add_argument("--rate", type=float, default=None, metavar="X",
+                   help="with --replay: publish at the recorded timing, X times real time (the graph runs in "
+                        "real time); default: lockstep")
+    p.add_argument("--topics", nargs="+", default=None, metavar="TOPIC",
+                   help="with --replay: plain playback of these topics (and /clock) at --rate (default 1); "
+                        "no other node is started")
+    p.add_argument("--loop", action="store_true", help="with --replay --topics: start again at the end, until Ctrl-C")
     p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s, sim time]")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--lockstep", dest="mode", action="store_const", const="lockstep",
                       help="advance sim time only when every node has answered the step (default)")
     mode.add_argument("--realtime", dest="mode", action="store_const", const="realtime",
                       help="free-run at wall-clock speed")
-    p.set_defaults(mode="lockstep")
+    p.set_defaults(mode=None)
     p.add_argument("--out", type=Path, default=None, help="run directory (default out/runs/<scenario>)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario field, e.g. --set allocation.method=qp")
@@ -100,6 +111,53 @@ def _interrupt(signum: int, _frame: object) -> None:
     raise Interrupted(signal.Signals(signum).name)
 
 
+def replay_plan(args: argparse.Namespace, graph, bag: Path) -> tuple[tuple[str, ...], str, dict[str, list[str]]]:
+    """(nodes to start, the node whose end is the run's end, extra arguments per node) of a replay."""
+    replay = ["--bag", str(bag.resolve())]
+    if args.rate is not None:
+        replay += ["--rate", repr(args.rate)]
+    if args.topics:
+        present = bag_topics(bag)
+        absent = [t for t in args.topics if t not in present]
+        if absent:
+            raise BagError(f"{bag}: no topic {', '.join(absent)} (it has {', '.join(present) or 'none'})")
+        return ("replay",), "replay", {"replay": [*replay, "--use", "play", "--topics", *args.topics,
+                                                  *(["--loop"] if args.loop else [])]}
+    if args.use == "plant":
+        return PLANT_REPLAY_NODES, "plant", {"replay": [*replay, "--use", "plant"], "plant": ["--imposed"],
+                                             "recorder": ["--record", *PLANT_REPLAY_TOPICS]}
+    keys = [k for k, t in graph.topics.items() if k in REPLAYED or t.publisher in REPLAY_NODES]
+    return REPLAY_NODES, "replay", {"replay": replay, "recorder": ["--record", *keys]}
+
+
+def check_modes(args: argparse.Namespace) -> None:
+    """Settle --lockstep/--realtime/--rate/--topics/--loop/--use, or say which combination is wrong."""
+    if args.replay is None:
+        for flag, given in (("--rate", args.rate is not None), ("--topics", bool(args.topics)), ("--loop", args.loop),
+                            ("--use", args.use != "control")):
+            if given:
+                raise InputError("argument", flag, "given", "is an option of a replay (--replay BAG)")
+        args.mode = args.mode or "lockstep"
+        return
+    if args.rate is not None and not (args.rate > 0.0 and args.rate < float("inf")):
+        raise InputError("argument", "--rate", args.rate, "give a positive playback speed factor")
+    if args.topics:
+        if args.mode == "lockstep":
+            raise InputError("argument", "--lockstep", "given", "plain playback (--topics) runs at --rate X")
+        args.mode, args.rate = "realtime", args.rate or 1.0
+        return
+    if args.loop:
+        raise InputError("argument", "--loop", "given", "is for plain playback (--topics): the graph's sim time "
+                         "cannot run backwards")
+    if args.use == "plant" and (args.rate is not None or args.mode == "realtime"):
+        raise InputError("argument", "--use plant", "with --rate/--realtime", "replay against the plant is lockstep only")
+    if args.rate is not None:
+        if args.mode == "lockstep":
+            raise InputError("argument", "--rate", args.rate, "is real-time playback; leave out --lockstep")
+        args.mode = "realtime"
+    args.mode = args.mode or "lockstep"
+
+
 def run(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)
@@ -107,6 +165,7 @@ def run(argv: list[str] | None = None) -> int:
     extra: dict[str, list[str]] = {}
     try:
         graph = load_graph(args.graph)
+        check_modes(args)
         nodes, driver = graph.nodes, "plant"
         if args.replay is not None:
             bag = bag_of(args.replay)
@@ -114,9 +173,7 @@ def run(argv: list[str] | None = None) -> int:
             out.mkdir(parents=True, exist_ok=True)
             scenario_path = out / "scenario.yaml"
             scenario_path.write_text(yaml.safe_dump(scenario_of_bag(bag), sort_keys=False), encoding="utf-8")
-            nodes, driver = REPLAY_NODES, "replay"
-            keys = [k for k, t in graph.topics.items() if k in REPLAYED or t.publisher in REPLAY_NODES]
-            extra = {"replay": ["--bag", str(bag.resolve())], "recorder": ["--record", *keys]}
+            nodes, driver, extra = replay_plan(args, graph, bag)
         elif args.scenario is None:
             raise InputError("argument", "SCENARIO", "<missing>", "give a scenario (or --replay BAG)")
         else:
@@ -157,7 +214,12 @@ def run(argv: list[str] | None = None) -> int:
                   f"{env.get('ROS_DOMAIN_ID')}), {scenario.duration_s:.0f} s of sim time", file=sys.stderr)
         plant = next(c for c in children if c.name == driver)
         # a generous wall-time budget: connection plus the run at 1x in real time, or lockstep
-        budget = 90.0 + (scenario.duration_s * 1.5 if args.mode == "realtime" else scenario.duration_s * 2.0)
+        if args.loop:
+            budget = float("inf")  # until Ctrl-C
+        elif args.mode == "realtime":
+            budget = 90.0 + scenario.duration_s * 1.5 / (args.rate or 1.0)
+        else:
+            budget = 90.0 + scenario.duration_s * 2.0
         while True:
             time.sleep(POLL_S)
             dead = [c for c in children if c is not plant and c.proc.poll() is not None]
@@ -179,13 +241,23 @@ def run(argv: list[str] | None = None) -> int:
         wall = time.monotonic() - t0
         failed = False
         stop(children)
+        if args.topics:
+            print(f"dp run: played {', '.join(args.topics)} of {args.replay} at x{args.rate:g} in {wall:.1f} s")
+            return 0
         rec = next(c for c in children if c.name == "recorder")
         if rec.proc.returncode != 0:
             print(f"dp run: the recorder stopped with exit code {rec.proc.returncode}; its log {rec.log}:\n"
                   f"{tail(rec.log)}", file=sys.stderr)
             return 2
-        from .summary import summarise  # reads the bag; no ROS needed
+        from .summary import compare_prediction, summarise  # read the bag; no ROS needed
 
+        if args.replay is not None and args.use == "plant":
+            comparison = compare_prediction(out / "bag" / "bag_0.mcap", graph)
+            (out / "prediction.json").write_text(json.dumps(comparison, indent=2), encoding="utf-8")
+            print(comparison["text"])
+            print(f"dp run: bag {out / 'bag' / 'bag_0.mcap'} (predicted /sim/truth next to measured "
+                  f"/qualisys/pose), comparison {out / 'prediction.json'}")
+            return 0
         summary = summarise(out / "bag" / "bag_0.mcap", scenario, graph)
         summary["wall_time_s"] = wall
         summary["mode"] = args.mode
@@ -194,6 +266,10 @@ def run(argv: list[str] | None = None) -> int:
         print(f"dp run: bag {out / 'bag' / 'bag_0.mcap'}, summary {out / 'summary.json'}")
         return 0 if summary["kept"] else 1
     except Interrupted as exc:
+        if args.loop:  # a looped playback ends this way
+            failed = False
+            print("dp run: playback stopped", file=sys.stderr)
+            return 0
         print(f"dp run: interrupted ({exc}); stopping the nodes", file=sys.stderr)
         return 2
     finally:

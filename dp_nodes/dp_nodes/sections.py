@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from sim_plant.environment import EnvironmentSpec, environment_from_mapping
 from sim_plant.model import PlantModel, load_plant_model
 from sim_plant.simulator import Plant, PlantOutput
-from sim_plant.thrusters import rpm_for_thrust
+from sim_plant.thrusters import actuator_state_between, rpm_for_thrust
 from static_tool.fields import FieldReader
 from static_tool.thrust import power_kw
 from static_tool.vessel import Vessel, load_vessel
@@ -135,8 +135,15 @@ class PlantRunner:
                 for f, n in zip(out.failed, out.rpm)]
 
 
-def make_plant(scenario: Any, dt_s: float) -> PlantRunner:
-    return PlantRunner(scenario, dt_s)
+    def step_imposed(self, start: tuple[Array, Array], end: tuple[Array, Array], fraction: float) -> None:
+        """One step (imposed mode) with the actuators' state at ``fraction`` of the way from the
+        feedback ``start`` = (rpm, azimuth) to ``end``: like the commanded mode, each step holds the
+        state its start has."""
+        self.plant.advance(*actuator_state_between(*start, *end, fraction))
+
+
+def make_plant(scenario: Any, dt_s: float, *, imposed: bool = False) -> PlantRunner:
+    return PlantRunner(scenario, dt_s, mode="imposed" if imposed else "commanded")
 
 
 class ObserverRunner:

@@ -92,3 +92,32 @@ def summarise(bag: str | Path, scenario: Scenario, graph: GraphConfig) -> dict[s
         "topics": rates,
         "text": text,
     }
+
+
+def compare_prediction(bag: str | Path, graph: GraphConfig) -> dict[str, Any]:
+    """Replay against the plant (use b): the predicted motion (the plant's truth) against the
+    measured one (the motion capture's valid frames) at the measurement stamps, in the tank frame.
+    Errors are predicted − measured: x, y [m], heading [deg]."""
+    from .conversions import eta_of_pose
+
+    t_pose, t_truth = graph.topic("pose").name, graph.topic("truth").name
+    data = read_topics(bag, [t_pose, t_truth], required=[t_pose, t_truth])
+    predicted = {round(t * NS): np.array(m.eta, dtype=float) for t, m in data[t_truth]}
+    rows = []
+    for t, m in data[t_pose]:
+        eta, valid = eta_of_pose(m)
+        key = round(t * NS)
+        if valid and key in predicted:
+            rows.append((t, *(predicted[key] - eta)))
+    if not rows:
+        raise ValueError(f"{bag}: no valid measurement at a stamp the plant predicted")
+    err = np.array(rows)
+    err[:, 3] = np.degrees(np.angle(np.exp(1j * err[:, 3])))
+    stats: dict[str, Any] = {"samples": len(err), "duration_s": float(err[-1, 0] - err[0, 0])}
+    for i, name in ((1, "x_m"), (2, "y_m"), (3, "heading_deg")):
+        stats[f"rms_{name}"] = float(np.sqrt(np.mean(err[:, i] ** 2)))
+        stats[f"max_{name}"] = float(np.max(np.abs(err[:, i])))
+    stats["text"] = (f"prediction vs measurement over {stats['duration_s']:.1f} s ({len(err)} frames): rms x "
+                     f"{stats['rms_x_m']:.4f} m, y {stats['rms_y_m']:.4f} m, heading {stats['rms_heading_deg']:.3f} deg; "
+                     f"max x {stats['max_x_m']:.4f} m, y {stats['max_y_m']:.4f} m, heading {stats['max_heading_deg']:.3f} deg")
+    return stats

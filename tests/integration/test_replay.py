@@ -6,11 +6,16 @@ the reference bags.)"""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from dp_nodes.lockstep import NS
+
+REPO_BAG = Path(__file__).resolve().parents[2] / "bags" / "test29" / "bag" / "bag_0.mcap"
 
 pytestmark = pytest.mark.slow
 CHAIN = ["/observer/state", "/control/force", "/control/status", "/acs/setpoints", "/acs/feedback"]
@@ -40,8 +45,10 @@ def test_replaying_the_motion_capture_reproduces_the_recorded_controller_outputs
     assert proc.returncode in (0, 1), proc.stderr
     new = out / "bag" / "bag_0.mcap"
     end = 10 * NS
-    before, after = _raw(bag, CHAIN + ["/qualisys/pose"], end), _raw(new, CHAIN + ["/qualisys/pose"], end)
-    assert after["/qualisys/pose"] == before["/qualisys/pose"]  # the input went in as recorded
+    replayed = ["/qualisys/pose", "/clock", "/sim/actuators"]
+    before, after = _raw(bag, CHAIN + replayed, end), _raw(new, CHAIN + replayed, end)
+    for topic in replayed:  # the input went in as recorded: every message, in order, once
+        assert after[topic] == before[topic], topic
     for topic in CHAIN:
         assert len(after[topic]) == 101, topic
         assert after[topic] == before[topic], topic
@@ -51,3 +58,16 @@ def test_replaying_the_motion_capture_reproduces_the_recorded_controller_outputs
     with open(new, "rb") as f:
         topics = {c.topic for c in make_reader(f).get_summary().channels.values()}
     assert "/sim/truth" not in topics and (out / "logs" / "replay.log").exists()
+
+
+def test_replay_at_a_rate_runs_the_chain_in_real_time(tmp_path, run_graph):
+    proc, out = run_graph(None, "--replay", str(REPO_BAG), "--rate", "2", "--duration", "8", out=tmp_path / "rt")
+    assert proc.returncode in (0, 1), proc.stderr
+    new = out / "bag" / "bag_0.mcap"
+    after = _raw(new, CHAIN + ["/qualisys/pose"], 8 * NS)
+    assert after["/qualisys/pose"] == _raw(REPO_BAG, ["/qualisys/pose"], 8 * NS)["/qualisys/pose"]
+    # in real time the chain answers every measurement (no lockstep holds it to the clock)
+    for topic in CHAIN:
+        assert len(after[topic]) >= 0.95 * 81, topic
+    timing = json.loads((out / "replay_timing.json").read_text())
+    assert timing["rate"] == 2.0 and timing["lateness_p99_s"] < 0.005

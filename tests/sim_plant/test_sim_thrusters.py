@@ -137,3 +137,18 @@ def test_imposed_mode_and_failed_thrusters(cfd_model):
     assert out.rpm[0] == 0.0 and out.thrust_n[0] == 0.0 and out.rpm[1] > 500.0
     with pytest.raises(ValueError, match="Thr9"):
         Plant(cfd_model, CALM, failed=("Thr9",))
+
+
+def test_actuator_state_between_samples_is_linear_in_rpm_and_turns_the_short_way():
+    from sim_plant.thrusters import actuator_state_between
+
+    rpm0, rpm1 = np.array([100.0, -50.0]), np.array([200.0, 50.0])
+    az0, az1 = np.radians([170.0, 10.0]), np.radians([-170.0, 30.0])  # across ±180 deg: 20 deg, not 340
+    for f in (0.0, 0.25, 1.0):
+        rpm, az = actuator_state_between(rpm0, az0, rpm1, az1, f)
+        np.testing.assert_allclose(rpm, rpm0 + f * (rpm1 - rpm0))
+        expect = np.radians([170.0 + 20.0 * f, 10.0 + 20.0 * f])
+        np.testing.assert_allclose(np.angle(np.exp(1j * (az - expect))), 0.0, atol=1e-12)
+        assert np.all((az >= -np.pi) & (az < np.pi))
+    with pytest.raises(ValueError, match="fraction 1.5"):
+        actuator_state_between(rpm0, az0, rpm1, az1, 1.5)

@@ -1,0 +1,64 @@
+"""Replay timing: plain playback (``--topics``) at x1 and x2 republishes each message at its
+recorded time divided by the rate. Measured by an independent subscriber process: lateness of each
+arrival = (arrival − stamp / rate) − the smallest such offset; its p99 must stay under 5 ms, and
+nothing may be lost, reordered or duplicated."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+pytestmark = pytest.mark.slow
+REPO = Path(__file__).resolve().parents[2]
+BAG = REPO / "bags" / "test21" / "bag" / "bag_0.mcap"
+TOPICS = {"/qualisys/pose": "dp_msgs/msg/MocapPose", "/sim/truth": "dp_msgs/msg/PlantTruth",
+          "/clock": "rosgraph_msgs/msg/Clock"}
+SECONDS = 8.0
+
+
+def _recorded(end_ns: int) -> dict[str, list[int]]:
+    out: dict[str, list[int]] = {t: [] for t in TOPICS}
+    with open(BAG, "rb") as f:
+        for _, ch, m in make_reader(f).iter_messages(topics=list(TOPICS), log_time_order=True, ending_at=end_ns):
+            out[ch.topic].append(m.log_time)
+    return out
+
+
+def _play(tmp_path: Path, env: dict[str, str], rate: float) -> tuple[list[tuple[str, float, int]], dict]:
+    got = tmp_path / f"got_{rate:g}.json"
+    listener = subprocess.Popen([sys.executable, str(Path(__file__).with_name("stamp_listener.py")), "--out", str(got),
+                                 *(f"{k}={v}" for k, v in TOPICS.items())],
+                                stdout=subprocess.PIPE, text=True, env=env, cwd=REPO)
+    try:
+        assert listener.stdout is not None and listener.stdout.readline().strip() == "ready"
+        out = tmp_path / f"play_{rate:g}"
+        proc = subprocess.run([sys.executable, "-m", "dp_nodes.runner", "--replay", str(BAG), "--topics", "/qualisys/pose",
+                               "/sim/truth", "--rate", repr(rate), "--duration", repr(SECONDS), "--out", str(out)],
+                              capture_output=True, text=True, env=env, timeout=120, cwd=REPO)
+        assert proc.returncode == 0, proc.stderr
+        assert listener.wait(timeout=30) == 0
+    finally:
+        if listener.poll() is None:
+            listener.kill()
+    return json.loads(got.read_text()), json.loads((out / "replay_timing.json").read_text())
+
+
+@pytest.mark.parametrize("rate", [1.0, 2.0])
+def test_playback_keeps_the_recorded_timing_within_5_ms_p99(tmp_path, graph_env, rate):
+    got, own = _play(tmp_path, graph_env, rate)
+    expected = _recorded(round(SECONDS * 1e9))
+    for topic, stamps in expected.items():
+        assert [s for t, _, s in got if t == topic] == stamps, topic  # all of them, in order, once
+    arrival = np.array([a for _, a, _ in got])
+    ideal = np.array([s for _, _, s in got]) / 1e9 / rate
+    lateness = (arrival - ideal) - np.min(arrival - ideal)
+    assert np.percentile(lateness, 99) < 0.005, np.percentile(lateness, [50, 99, 100])
+    # the whole span is played at the rate asked for (no drift), and the replayer's own account agrees
+    assert abs((arrival[-1] - arrival[0]) - (ideal[-1] - ideal[0])) < 0.005
+    assert own["messages"] == len(got) and own["lateness_p99_s"] < 0.005
