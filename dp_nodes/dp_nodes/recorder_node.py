@@ -29,6 +29,9 @@ from .run_metadata import run_metadata
 
 LIBRARY = "dp-stand recorder"
 RECORDER_NICENESS = 10
+#: The recorder's reader queues, whatever the publishers keep: a reader's KEEP_LAST depth is its own,
+#: and /clock's 10 would be only 25 ms of slack at 20x the graph's rate (bench/bag_io.py).
+READER_DEPTH = 2000
 FLUSH_EVERY_NS = 2 * NS  # sim time between closed chunks (crash safety)
 _TIME = struct.Struct("<iI")  # builtin_interfaces/Time, the first field of every recorded type (after the CDR header)
 
@@ -78,8 +81,9 @@ class RecorderNode(DpNode):
                 schemas[t.type] = self.writer.register_schema(t.type, "ros2msg", schema_text(t.type).encode())
             self.channels[key] = self.writer.register_channel(
                 t.name, "cdr", schemas[t.type], metadata={"offered_qos_profiles": qos_yaml(t.qos)})
-            self.sub_topic(t.name, t.type, lambda data, info, key=key: self.on_message(key, data, info),
-                           qos_profile(t.qos), raw=True)
+            qos = qos_profile(t.qos)
+            qos.depth = max(qos.depth, READER_DEPTH)
+            self.sub_topic(t.name, t.type, lambda data, info, key=key: self.on_message(key, data, info), qos, raw=True)
         self.writer.add_metadata("dp_run", run_metadata(self.scenario, args))
         self.closed = False
 
