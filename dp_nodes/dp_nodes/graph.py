@@ -23,7 +23,7 @@ REPLAY_NODES = ("recorder", "observer", "controller", "allocator", "actuator_bri
 REPLAYED_FOR_PLANT = ("pose", "feedback")
 PLANT_REPLAY_NODES = ("recorder", "replay", "plant")
 PLANT_REPLAY_TOPICS = ("clock", "truth", "environment", "plant_actuators", "pose", "feedback")
-NODE_NAMES = ("recorder", "qualisys", "observer", "controller", "allocator", "actuator_bridge", "plant", "replay")
+NODE_NAMES = ("recorder", "qualisys", "observer", "controller", "allocator", "actuator_bridge", "plant", "replay", "rerun")
 
 
 @dataclass(frozen=True)

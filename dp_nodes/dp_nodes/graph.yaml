@@ -1,7 +1,8 @@
 # The node graph of the stand: every topic's name, type, publisher, rate and QoS in one place.
 # Rates are in sim-time Hz and must divide the plant's step rate (1 / plant.dt_s) exactly, so that
 # a lockstep run publishes exactly rate * duration messages per topic. ``subscribers`` lists the
-# nodes that must be matched before the plant starts the clock.
+# nodes that must be matched before the plant starts the clock (those of the run: ``rerun``, the
+# live Rerun view, only runs with ./dp run --rerun, which adds it to ``nodes`` in RUN_DIR/graph.yaml).
 plant:
   dt_s: 0.05            # RK4 step of the simulator (dissertation §3.2.2)
 # One lockstep step = one control tick. Sim time moves on only when the step is answered: by the
@@ -23,16 +24,16 @@ qos:
   clock: {reliability: reliable, durability: volatile, depth: 10}
 topics:
   clock:               {name: /clock,               type: rosgraph_msgs/msg/Clock,       publisher: plant,   rate_hz: 20, qos: clock, subscribers: [recorder]}
-  truth:               {name: /sim/truth,           type: dp_msgs/msg/PlantTruth,        publisher: plant,   rate_hz: 20, subscribers: [qualisys, recorder]}
-  environment:         {name: /sim/environment,     type: dp_msgs/msg/Environment,       publisher: plant,   rate_hz: 10, subscribers: [recorder]}
+  truth:               {name: /sim/truth,           type: dp_msgs/msg/PlantTruth,        publisher: plant,   rate_hz: 20, subscribers: [qualisys, recorder, rerun]}
+  environment:         {name: /sim/environment,     type: dp_msgs/msg/Environment,       publisher: plant,   rate_hz: 10, subscribers: [recorder, rerun]}
   plant_actuators:     {name: /sim/actuators,       type: dp_msgs/msg/ActuatorFeedback,  publisher: plant,   rate_hz: 10, subscribers: [actuator_bridge, recorder]}
-  pose:                {name: /qualisys/pose,       type: dp_msgs/msg/MocapPose,         publisher: qualisys, rate_hz: 10, subscribers: [observer, recorder]}
-  observer:            {name: /observer/state,      type: dp_msgs/msg/ObserverState,     publisher: observer, rate_hz: 10, subscribers: [controller, recorder]}
-  control_force:       {name: /control/force,       type: geometry_msgs/msg/WrenchStamped, publisher: controller, rate_hz: 10, subscribers: [allocator, recorder]}
-  dp_status:           {name: /control/status,      type: dp_msgs/msg/DpStatus,          publisher: controller, rate_hz: 10, subscribers: [recorder]}
-  allocation:          {name: /allocation/result,   type: dp_msgs/msg/AllocationResult,  publisher: allocator, rate_hz: 10, subscribers: [actuator_bridge, observer, recorder]}
-  setpoints:           {name: /acs/setpoints,       type: dp_msgs/msg/ActuatorSetpoints, publisher: actuator_bridge, rate_hz: 10, subscribers: [plant, recorder]}
-  feedback:            {name: /acs/feedback,        type: dp_msgs/msg/ActuatorFeedback,  publisher: actuator_bridge, rate_hz: 10, subscribers: [recorder]}
+  pose:                {name: /qualisys/pose,       type: dp_msgs/msg/MocapPose,         publisher: qualisys, rate_hz: 10, subscribers: [observer, recorder, rerun]}
+  observer:            {name: /observer/state,      type: dp_msgs/msg/ObserverState,     publisher: observer, rate_hz: 10, subscribers: [controller, recorder, rerun]}
+  control_force:       {name: /control/force,       type: geometry_msgs/msg/WrenchStamped, publisher: controller, rate_hz: 10, subscribers: [allocator, recorder, rerun]}
+  dp_status:           {name: /control/status,      type: dp_msgs/msg/DpStatus,          publisher: controller, rate_hz: 10, subscribers: [recorder, rerun]}
+  allocation:          {name: /allocation/result,   type: dp_msgs/msg/AllocationResult,  publisher: allocator, rate_hz: 10, subscribers: [actuator_bridge, observer, recorder, rerun]}
+  setpoints:           {name: /acs/setpoints,       type: dp_msgs/msg/ActuatorSetpoints, publisher: actuator_bridge, rate_hz: 10, subscribers: [plant, recorder, rerun]}
+  feedback:            {name: /acs/feedback,        type: dp_msgs/msg/ActuatorFeedback,  publisher: actuator_bridge, rate_hz: 10, subscribers: [recorder, rerun]}
 services:
   set_reference: {name: /control/set_reference, type: dp_msgs/srv/SetReference, server: controller}
   set_mode:      {name: /control/set_mode,      type: dp_msgs/srv/SetMode,      server: controller}

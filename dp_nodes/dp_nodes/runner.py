@@ -68,6 +68,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    help="override a scenario field, e.g. --set allocation.method=qp")
     p.add_argument("--graph", type=Path, default=GRAPH_FILE, help=argparse.SUPPRESS)
     p.add_argument("--quiet", action="store_true", help="print only the summary line")
+    p.add_argument("--rerun", nargs="?", const="serve", default=None, metavar="URL",
+                   help="stream the run live to Rerun (the recording of ./dp view, same layout): without URL serve it "
+                        "on rerun+http://127.0.0.1:9876/proxy (another free port if taken; printed) for `rerun URL` "
+                        "or `rerun --web-viewer --bind 127.0.0.1 URL`; with URL (e.g. rerun+http://127.0.0.1:9876/proxy) "
+                        "send it to that running viewer; either way also saved to RUN_DIR/live.rrd")
     return p.parse_args(argv)
 
 
@@ -187,6 +192,10 @@ def run(argv: list[str] | None = None) -> int:
         out.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
+    if args.rerun is not None:  # one more node, the live Rerun view; the clock driver waits for it (RUN_DIR/graph.yaml)
+        from .rerun_log import live_setup
+
+        args.graph, nodes, extra["rerun"] = live_setup(args.rerun, args.graph, out, nodes)
     env = child_env(dict(os.environ))
     # small matrices everywhere: BLAS threads would only compete with the other nodes for the cores
     env.setdefault("OPENBLAS_NUM_THREADS", "1")

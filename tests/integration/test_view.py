@@ -37,7 +37,8 @@ def test_view_writes_a_verified_rrd_with_every_blueprint_entity(run_graph, tmp_p
         n = {ch.topic: s.statistics.channel_message_counts.get(cid, 0) for cid, ch in s.channels.items()}
     ticks = n["/qualisys/pose"]
     assert ticks == 41
-    for entity in ("/heading", "/force/fx", "/force/fy", "/force/mz", "/observer/x", "/observer/heading", "/dnv",
+    for entity in ("/heading", "/force/fx", "/force/fy", "/force/mz", "/observer/x", "/observer/heading",
+                   "/dnv/radius_m", "/dnv/heading_deg",
                    "/allocation/feasible", "/allocation/solve_time_ms", "/environment/wave_elevation_m",
                    *(f"/thrusters/Thr{i}/{k}" for i in range(1, 5) for k in ("rpm", "azimuth_deg"))):
         assert rows.get(entity) == ticks, entity
