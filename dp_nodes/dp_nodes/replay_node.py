@@ -23,7 +23,7 @@ again at the end; nothing else is started. On a loop the stamps start again too,
 In real time the messages are published from a thread of their own that sleeps until each
 message's time (``time.sleep`` wakes within ~0.1 ms here), not from executor timers, at a fixed
 real-time priority where the OS allows (as the control chain in real time); the lateness of
-every publication against its schedule is written to ``OUT/replay_timing.json``.
+every publication against its schedule is written to ``OUT/playback_timing.json``.
 """
 
 from __future__ import annotations
@@ -138,7 +138,7 @@ class _Publishers:
 
 def _write_timing(args, player: TimedPlayer | None) -> None:
     if args.out is not None and player is not None:
-        (Path(args.out) / "replay_timing.json").write_text(json.dumps(player.report()), encoding="utf-8")
+        (Path(args.out) / "playback_timing.json").write_text(json.dumps(player.report()), encoding="utf-8")
 
 
 def _names_of(node: DpNode, keys: Sequence[str]) -> list[str]:

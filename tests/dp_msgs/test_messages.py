@@ -5,7 +5,6 @@ Needs the built workspace (``./dp setup``; ``./dp python -m pytest tests/dp_msgs
 
 from __future__ import annotations
 
-import importlib
 import json
 import math
 import os
@@ -16,7 +15,6 @@ import time
 from collections.abc import Iterator
 from typing import Any
 
-import numpy as np
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -25,6 +23,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
 from dp_nodes.ros_env import child_env
+from tests.msg_values import Filler, assert_same, differs_from_default, msg_class
 
 # rosidl_parser's lark-parser 0.12 imports sre_parse (deprecated in 3.11) when a type support first loads
 pytestmark = pytest.mark.filterwarnings("ignore:module 'sre_(parse|constants)' is deprecated:DeprecationWarning")
@@ -83,95 +82,28 @@ def _fields(spec: str) -> list[tuple[str, str]]:
     return [(name, _idl_type(t)) for t, name in pairs]
 
 
-def _class(type_name: str, kind: str = "msg") -> Any:
-    pkg, _, name = type_name.rpartition("/")
-    return getattr(importlib.import_module(f"{pkg or 'dp_msgs'}.{kind}"), name)
-
-
 def _all_types() -> list[tuple[str, Any]]:
-    types = [(name, _class(name)) for name in MESSAGES]
+    types = [(name, msg_class(name)) for name in MESSAGES]
     for name in SERVICES:
-        srv = _class(name, "srv")
+        srv = msg_class(name, "srv")
         types += [(f"{name}.Request", srv.Request), (f"{name}.Response", srv.Response)]
     return types
 
 
-class _Filler:
-    """Distinct, non-default, exactly representable values for every field type used in dp_msgs."""
-
-    def __init__(self) -> None:
-        self.k = 0
-
-    def value(self, idl: str) -> Any:
-        self.k += 1
-        k = self.k
-        if idl.startswith("sequence<"):
-            return [self.value(idl[len("sequence<"):-1]) for _ in range(2)]
-        if idl.endswith("]"):
-            base, _, n = idl[:-1].partition("[")
-            return np.array([self.value(base) for _ in range(int(n))], dtype=float) if base == "double" else \
-                [self.value(base) for _ in range(int(n))]
-        scalars = {
-            "double": (-1) ** k * (k + 1 / 3),   # not a short binary fraction; sign alternates
-            "boolean": True,
-            "uint8": 200 + k % 56,
-            "int32": -(2**31) + k,
-            "uint32": 2**32 - k,
-            "uint64": 2**64 - k,                # high bit set: no signed/unsigned mix-up
-            "string": f"thr{k}-Ωß",             # non-ASCII: UTF-8 must survive
-        }
-        if idl in scalars:
-            return scalars[idl]
-        return self.message(_class(idl))
-
-    def message(self, cls: Any) -> Any:
-        msg = cls()
-        for name, idl in cls.get_fields_and_field_types().items():
-            setattr(msg, name, self.value(idl))
-        return msg
-
-
-def _assert_same(a: Any, b: Any, where: str) -> None:
-    """Exact, field-by-field equality (floats bit-for-bit, arrays with their dtype)."""
-    if hasattr(a, "get_fields_and_field_types"):
-        assert type(a) is type(b), where
-        for name in a.get_fields_and_field_types():
-            _assert_same(getattr(a, name), getattr(b, name), f"{where}.{name}")
-    elif isinstance(a, np.ndarray):
-        assert isinstance(b, np.ndarray) and a.dtype == b.dtype and np.array_equal(a, b), where
-        assert a.tobytes() == b.tobytes(), where
-    elif isinstance(a, list | tuple):
-        assert len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b)):
-            _assert_same(x, y, f"{where}[{i}]")
-    else:
-        assert type(a) is type(b) and a == b, f"{where}: {a!r} != {b!r}"
-        if isinstance(a, float):
-            assert math.copysign(1.0, a) == math.copysign(1.0, b), where
-
-
-def _differs_from_default(value: Any, default: Any) -> bool:
-    if hasattr(value, "get_fields_and_field_types"):
-        return all(_differs_from_default(getattr(value, n), getattr(default, n)) for n in value.get_fields_and_field_types())
-    if isinstance(value, np.ndarray):
-        return bool(np.all(value != default))
-    return bool(value != default)
-
-
 @pytest.mark.parametrize("name, spec", MESSAGES.items())
 def test_message_has_exactly_the_agreed_fields_in_order(name, spec):
-    assert list(_class(name).get_fields_and_field_types().items()) == _fields(spec)
+    assert list(msg_class(name).get_fields_and_field_types().items()) == _fields(spec)
 
 
 @pytest.mark.parametrize("name, specs", SERVICES.items())
 def test_service_has_exactly_the_agreed_request_and_response(name, specs):
-    srv = _class(name, "srv")
+    srv = msg_class(name, "srv")
     assert list(srv.Request.get_fields_and_field_types().items()) == _fields(specs[0])
     assert list(srv.Response.get_fields_and_field_types().items()) == _fields(specs[1])
 
 
 def test_status_bits_and_mode_constants_have_the_agreed_values():
-    DpStatus, ThrusterFeedback, SetMode = _class("DpStatus"), _class("ThrusterFeedback"), _class("SetMode", "srv")
+    DpStatus, ThrusterFeedback, SetMode = msg_class("DpStatus"), msg_class("ThrusterFeedback"), msg_class("SetMode", "srv")
     bits = [getattr(ThrusterFeedback, name) for name in STATUS_BITS]
     assert bits == list(STATUS_BITS.values())
     assert all(b > 0 and b & (b - 1) == 0 for b in bits) and len(set(bits)) == len(bits)  # single, distinct bits
@@ -181,18 +113,18 @@ def test_status_bits_and_mode_constants_have_the_agreed_values():
 
 @pytest.mark.parametrize("name, cls", _all_types(), ids=[n for n, _ in _all_types()])
 def test_non_default_values_round_trip_exactly_through_cdr(name, cls):
-    msg = _Filler().message(cls)
-    assert _differs_from_default(msg, cls()), "the filler must set every field away from its default"
+    msg = Filler().message(cls)
+    assert differs_from_default(msg, cls()), "the filler must set every field away from its default"
     data = serialize_message(msg)
     assert data[:4] == b"\x00\x01\x00\x00"  # CDR little-endian encapsulation, what MCAP "cdr" expects
     back = deserialize_message(data, cls)
-    _assert_same(msg, back, name)
+    assert_same(msg, back, name)
     assert back == msg
     # Not bytes == bytes: the serializer leaves CDR alignment padding uninitialised (seen for SetMode),
     # so equal messages can differ in their padding bytes; the values and the size may not.
     again = serialize_message(back)
     assert len(again) == len(data)
-    _assert_same(msg, deserialize_message(again, cls), name)
+    assert_same(msg, deserialize_message(again, cls), name)
 
 
 # --- two processes over DDS (LOCALHOST discovery) ------------------------------------------------
@@ -248,7 +180,7 @@ def context(domain_id: int) -> Iterator[Context]:
 
 
 def test_mocap_pose_from_a_child_process_arrives_with_exact_values(context, domain_id):
-    MocapPose = _class("MocapPose")
+    MocapPose = msg_class("MocapPose")
     # a scrubbed base: child_env alone must make the plain venv interpreter find rclpy and dp_msgs
     base = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": os.environ.get("HOME", "/tmp")}
     env = child_env(base, domain_id=domain_id)

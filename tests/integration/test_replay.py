@@ -69,5 +69,5 @@ def test_replay_at_a_rate_runs_the_chain_in_real_time(tmp_path, run_graph):
     # in real time the chain answers every measurement (no lockstep holds it to the clock)
     for topic in CHAIN:
         assert len(after[topic]) >= 0.95 * 81, topic
-    timing = json.loads((out / "replay_timing.json").read_text())
+    timing = json.loads((out / "playback_timing.json").read_text())
     assert timing["rate"] == 2.0 and timing["lateness_p99_s"] < 0.005

@@ -46,7 +46,7 @@ def _play(tmp_path: Path, env: dict[str, str], rate: float) -> tuple[list[tuple[
     finally:
         if listener.poll() is None:
             listener.kill()
-    return json.loads(got.read_text()), json.loads((out / "replay_timing.json").read_text())
+    return json.loads(got.read_text()), json.loads((out / "playback_timing.json").read_text())
 
 
 @pytest.mark.parametrize("rate", [1.0, 2.0])
