@@ -14,10 +14,10 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 
 from . import conversions as cv
-from .lockstep import NS, AnswerBook
+from .lockstep import NS, READY_STEP, AnswerBook
 from .node_common import DpNode, qos_profile
 
-SETTLE_S = 0.5        # after discovery looks complete, let the matching finish
+SETTLE_S = 0.2        # after every node reports its writers matched (a margin, not the mechanism)
 CONNECT_TIMEOUT_S = 60.0
 
 
@@ -35,7 +35,8 @@ class ClockDriver(DpNode):
         self.expected_topics = expected_topics   # graph topic keys that must be connected
         self.expected_nodes = expected_nodes     # the nodes of this run (for subscriber counts)
         self.sub(command_key, self.on_setpoints)
-        self.sub_topic(g.ack_topic, "dp_msgs/msg/StepAck", self.on_ack, qos_profile(g.topics["clock"].qos))
+        self.sub_topic(g.ack_topic, "dp_msgs/msg/StepAck", self.on_ack, qos_profile(g.ack_qos))
+        self.ready_nodes: set[str] = set()  # nodes whose writers are all matched (READY_STEP)
         self.book = AnswerBook(tuple(n for n in g.answer_from if n in expected_nodes))
         self.setpoints: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.end_ns = round(self.scenario.duration_s * NS)
@@ -72,6 +73,9 @@ class ClockDriver(DpNode):
             self.try_advance()
 
     def on_ack(self, msg) -> None:
+        if int(msg.step) == READY_STEP:
+            self.ready_nodes.add(msg.node)
+            return
         self.book.answer(msg.node, int(msg.step))
         self.try_advance()
 
@@ -109,9 +113,10 @@ class ClockDriver(DpNode):
             n_sub = self.count_subscribers(t.name)
             if n_sub < len(want):
                 out.append(f"{t.name}: {n_sub} of {len(want)} subscribers ({', '.join(want)})")
-        n_ack = self.count_publishers(self.graph.ack_topic)
-        if n_ack < len(self.book.nodes):
-            out.append(f"{self.graph.ack_topic}: {n_ack} of {len(self.book.nodes)} nodes")
+        waiting = sorted(n for n in self.expected_nodes if n != self.node_key and n not in self.ready_nodes)
+        if waiting:
+            out.append(f"writers not yet matched to their readers in {', '.join(waiting)}")
+        out += self.unmatched_writers()
         return out
 
     def poll(self) -> None:

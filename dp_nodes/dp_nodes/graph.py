@@ -64,6 +64,7 @@ class GraphConfig:
     answer_from: tuple[str, ...]
     answer_lag_steps: int
     answer_timeout_s: float
+    ack_qos: QosSpec
     topics: dict[str, TopicSpec]
     services: dict[str, ServiceSpec]
     nodes: tuple[str, ...]
@@ -115,8 +116,9 @@ def load_graph(path: str | Path = GRAPH_FILE) -> GraphConfig:
     _whole_multiple(r, "lockstep.step_s", step, dt, "plant.dt_s")
     qos_raw = r.mapping(top.get("qos"), "qos")
     qos = {k: _qos(r, v, f"qos.{k}") for k, v in qos_raw.items()}
-    if "data" not in qos:
-        raise r.fail("qos.data", "<missing>", "the default data QoS is required")
+    for name in ("data", "ack"):
+        if name not in qos:
+            raise r.fail(f"qos.{name}", "<missing>", "the default data QoS and the lockstep handshake's are required")
     topics = {}
     for key, raw_t in r.mapping(top.get("topics"), "topics").items():
         path = f"topics.{key}"
@@ -153,5 +155,5 @@ def load_graph(path: str | Path = GRAPH_FILE) -> GraphConfig:
     if lag != int(lag):
         raise r.fail("lockstep.answer_lag_steps", lag, "must be a whole number")
     return GraphConfig(dt, step, r.text(ls, "ack_topic", "lockstep"), tuple(answer_from), int(lag),
-                       r.number(ls, "answer_timeout_s", "lockstep", positive=True), topics, services,
+                       r.number(ls, "answer_timeout_s", "lockstep", positive=True), qos["ack"], topics, services,
                        tuple(nodes), source)

@@ -22,6 +22,9 @@ qos:
   # reliable, volatile, deep enough that a recorder never loses a sample in a lockstep run
   data: {reliability: reliable, durability: volatile, depth: 200}
   clock: {reliability: reliable, durability: volatile, depth: 10}
+  # the lockstep handshake (answers, and each node's "my writers are matched"): kept for a reader
+  # that matches late, so that no answer is lost to discovery order
+  ack: {reliability: reliable, durability: transient_local, depth: 100}
 topics:
   clock:               {name: /clock,               type: rosgraph_msgs/msg/Clock,       publisher: plant,   rate_hz: 20, qos: clock, subscribers: [recorder]}
   truth:               {name: /sim/truth,           type: dp_msgs/msg/PlantTruth,        publisher: plant,   rate_hz: 20, subscribers: [qualisys, recorder, rerun]}

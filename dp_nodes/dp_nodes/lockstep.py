@@ -74,6 +74,12 @@ class TickInputs:
         return out
 
 
+#: StepAck.step of a node's "every writer of mine is matched to the readers of this run" — the clock
+#: driver starts the clock only when each node has said so (discovery alone, a topic's endpoints
+#: being known, does not mean that a writer will deliver to a reader yet).
+READY_STEP = 2**64 - 1
+
+
 @dataclass
 class AnswerBook:
     """The plant's record of which node has answered which step."""

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -21,7 +22,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from .conversions import ack_msg
 from .graph import GRAPH_FILE, GraphConfig, QosSpec, load_graph
-from .lockstep import NS
+from .lockstep import NS, READY_STEP
 from .scenario import Scenario, load_scenario
 
 #: The nodes between a measurement and the actuator set-points it leads to.
@@ -60,6 +61,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--rate", type=float, default=1.0, help="replay node, real time: playback speed factor")
     p.add_argument("--topics", nargs="*", default=None, metavar="TOPIC", help="replay node, playback: topic names")
     p.add_argument("--loop", action="store_true", help="replay node, playback: start again at the end")
+    p.add_argument("--run-nodes", default=None, metavar="A,B,…",
+                   help="the nodes of this run (default: graph.yaml's nodes), whose readers this node's writers wait for")
     p.add_argument("--imposed", action="store_true",
                    help="plant: take the replayed actuator feedback as the drives' state (replay use b)")
     args = rclpy.utilities.remove_ros_args(sys.argv if argv is None else argv)[1:]
@@ -84,11 +87,15 @@ class DpNode(Node):
         self.step_ns = round(self.graph.step_s * NS)
         if not self.lockstep and self.node_key in CONTROL_CHAIN:
             self._realtime_priority()
-        self._ack = None
-        if self.node_key in self.graph.answer_from:
-            self._ack = self.create_publisher(message_class("dp_msgs/msg/StepAck"), self.graph.ack_topic,
-                                              qos_profile(self.graph.topics["clock"].qos),
-                                              event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+        self.run_nodes: tuple[str, ...] = tuple(args.run_nodes.split(",")) if args.run_nodes else self.graph.nodes
+        self._answers = self.node_key in self.graph.answer_from
+        # every node says on the ack topic when its writers are matched (lockstep.READY_STEP)
+        self._ack = self.create_publisher(message_class("dp_msgs/msg/StepAck"), self.graph.ack_topic,
+                                          qos_profile(self.graph.ack_qos),
+                                          event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+        self._writers: list[tuple[Any, int, str]] = [(self._ack, 1, self.graph.ack_topic)]  # (writer, readers, topic)
+        self.ready = False
+        self._ready_timer = self.create_timer(0.02, self._check_ready, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _realtime_priority(self) -> None:
         """In real time the measurement → set-point chain has a deadline: run it at a fixed
@@ -103,8 +110,31 @@ class DpNode(Node):
         t = self.graph.topic(key)
         if t.publisher != self.node_key:
             raise RuntimeError(f"graph.yaml: topic {key} is published by {t.publisher}, not {self.node_key}")
-        return self.create_publisher(message_class(t.type), t.name, qos_profile(t.qos),
-                                     event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+        return self.track_writer(self.create_publisher(message_class(t.type), t.name, qos_profile(t.qos),
+                                                       event_callbacks=PublisherEventCallbacks(use_default_callbacks=False)),
+                                 key)
+
+    def readers_of(self, key: str) -> int:
+        """How many nodes of this run read graph topic ``key``."""
+        return sum(n in self.run_nodes and n != self.node_key for n in self.graph.topic(key).subscribers)
+
+    def track_writer(self, writer: Any, key: str, extra_readers: int = 0) -> Any:
+        """Count ``writer`` (of graph topic ``key``) among those that must be matched before this
+        node reports ready: to every reader of this run, plus ``extra_readers``."""
+        self._writers.append((writer, self.readers_of(key) + extra_readers, self.graph.topic(key).name))
+        return writer
+
+    def unmatched_writers(self) -> list[str]:
+        return [f"{topic}: {w.get_subscription_count()} of {n} readers matched"
+                for w, n, topic in self._writers if w.get_subscription_count() < n]
+
+    def _check_ready(self) -> None:
+        """Once every writer reaches its readers, say so (once; the ack topic keeps it for a late reader)."""
+        if self.ready or self.unmatched_writers():
+            return
+        self.ready = True
+        self._ready_timer.cancel()
+        self._ack.publish(ack_msg(self.node_key, READY_STEP, 0))
 
     def sub(self, key: str, callback: Callable[..., None], *, raw: bool = False) -> Any:
         return self.sub_topic(self.graph.topic(key).name, self.graph.topic(key).type, callback,
@@ -120,7 +150,7 @@ class DpNode(Node):
     def answer(self, t_ns: int) -> None:
         """Done with the lockstep step at ``t_ns``: tell the plant, if it waits for this node
         (graph.yaml ``lockstep.answer_from``; the others answer with their output)."""
-        if self._ack is not None:
+        if self._answers:
             self._ack.publish(ack_msg(self.node_key, round(t_ns / self.step_ns), t_ns))
 
 

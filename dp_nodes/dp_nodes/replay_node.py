@@ -125,12 +125,16 @@ class TimedPlayer:
 class _Publishers:
     """One raw publisher per replayed topic, with the graph's QoS where the graph has the topic."""
 
-    def __init__(self, node: DpNode, types: dict[str, str]) -> None:
+    def __init__(self, node: DpNode, types: dict[str, str], extra_readers: dict[str, int] | None = None) -> None:
         by_name = {t.name: t for t in node.graph.topics.values()}
         data_qos = node.graph.topics["pose"].qos
-        self.pubs = {name: node.create_publisher(message_class(type_name), name,
-                                                 qos_profile(by_name[name].qos if name in by_name else data_qos))
-                     for name, type_name in types.items()}
+        self.pubs = {}
+        for name, type_name in types.items():
+            pub = node.create_publisher(message_class(type_name), name,
+                                        qos_profile(by_name[name].qos if name in by_name else data_qos))
+            if name in by_name:  # a graph topic: its readers in this run must be matched first
+                node.track_writer(pub, by_name[name].key, (extra_readers or {}).get(by_name[name].key, 0))
+            self.pubs[name] = pub
 
     def publish(self, topic: str, data: bytes) -> None:
         self.pubs[topic].publish(data)  # raw CDR, exactly as recorded
@@ -201,7 +205,7 @@ class PlantFeedNode(DpNode):
     node_key = "replay"
 
     def __init__(self, args) -> None:
-        from .graph import PLANT_REPLAY_NODES, REPLAYED_FOR_PLANT
+        from .graph import REPLAYED_FOR_PLANT
 
         super().__init__(args)
         if not self.lockstep:
@@ -215,22 +219,20 @@ class PlantFeedNode(DpNode):
         if missing:
             raise SystemExit(f"replay: {args.bag} has no messages on {', '.join(missing)} (needed to replay "
                              "against the plant)")
-        self.out = _Publishers(self, {self.graph.topic(k).name: self.graph.topic(k).type for k in keys})
+        # the plant reads the feedback too, though graph.yaml (a bridge's topic) does not list it
+        self.out = _Publishers(self, {self.graph.topic(k).name: self.graph.topic(k).type for k in keys}, {"feedback": 1})
         self.ticks: dict[int, list[tuple[str, bytes]]] = defaultdict(list)
         for stamp, topic, data in msgs:
             self.ticks[math.ceil(stamp / self.step_ns)].append((topic, data))
         self.next_tick = 0
-        # who must be matched before the first ticks go out: every subscriber of this run, and the
-        # plant on the feedback it steps with
-        self.want_subs = {self.graph.topic(k).name: sum(n in PLANT_REPLAY_NODES for n in self.graph.topic(k).subscribers)
-                          + (k == "feedback") for k in keys}
         self.sub("clock", self.on_clock)
         self.primed = False
         self.create_timer(0.05, self.prime)
 
     def prime(self) -> None:
-        """Ticks 0 and 1 as soon as their readers are there: the plant needs both for its first step."""
-        if self.primed or any(self.count_subscribers(n) < k for n, k in self.want_subs.items()):
+        """Ticks 0 and 1 as soon as every writer reaches its readers: the plant needs both for its
+        first step."""
+        if self.primed or not self.ready:
             return
         self.primed = True
         self.publish_up_to(1)

@@ -201,7 +201,7 @@ def run(argv: list[str] | None = None) -> int:
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
     env.setdefault("OMP_NUM_THREADS", "1")
     common = ["--scenario", str(scenario_path.resolve()), "--graph", str(Path(args.graph).resolve()),
-              "--mode", args.mode, "--out", str(out)]
+              "--mode", args.mode, "--out", str(out), "--run-nodes", ",".join(nodes)]
     for item in args.set:
         common += ["--set", item]
     if args.duration is not None:
