@@ -161,7 +161,7 @@ class ReplayNode(ClockDriver):
         keys = [k for k in g.topics if k in REPLAYED or g.topics[k].publisher in REPLAY_NODES]
         super().__init__(args, keys, set(REPLAY_NODES))
         names = _names_of(self, [k for k in self.graph.topics if k in REPLAYED])
-        msgs, types = read_messages(args.bag, names, self.end_ns)
+        msgs, _ = read_messages(args.bag, names, self.end_ns)
         if not msgs:
             raise SystemExit(f"replay: {args.bag} holds none of {', '.join(names)}")
         self.out = _Publishers(self, {self.graph.topic(k).name: self.graph.topic(k).type for k in REPLAYED})
