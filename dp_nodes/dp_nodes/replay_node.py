@@ -282,7 +282,11 @@ class PlaybackNode(DpNode):
         raise SystemExit(0)
 
     def close(self) -> None:
+        """A looped playback ends with Ctrl-C: its account is written then."""
         self.player.stop()
+        if self.player.started and not self.player.done.is_set():
+            self.player.done.wait(1.0)
+            _write_timing(self.args, self.player)
 
 
 def make_replay_node(args) -> DpNode:

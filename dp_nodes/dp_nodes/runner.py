@@ -219,7 +219,8 @@ def run(argv: list[str] | None = None) -> int:
         # who is who, for the operator (and the tests that kill a node on purpose)
         (out / "pids.json").write_text(json.dumps({c.name: c.proc.pid for c in children}), encoding="utf-8")
         if not args.quiet:
-            print(f"dp run: {scenario.name}: {len(children)} nodes started ({args.mode}, ROS_DOMAIN_ID "
+            nodes_word = "node" if len(children) == 1 else "nodes"
+            print(f"dp run: {scenario.name}: {len(children)} {nodes_word} started ({args.mode}, ROS_DOMAIN_ID "
                   f"{env.get('ROS_DOMAIN_ID')}), {scenario.duration_s:.0f} s of sim time", file=sys.stderr)
         plant = next(c for c in children if c.name == driver)
         # a generous wall-time budget: connection plus the run at 1x in real time, or lockstep

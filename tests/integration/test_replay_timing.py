@@ -6,8 +6,10 @@ nothing may be lost, reordered or duplicated."""
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -62,3 +64,21 @@ def test_playback_keeps_the_recorded_timing_within_5_ms_p99(tmp_path, graph_env,
     # the whole span is played at the rate asked for (no drift), and the replayer's own account agrees
     assert abs((arrival[-1] - arrival[0]) - (ideal[-1] - ideal[0])) < 0.005
     assert own["messages"] == len(got) and own["lateness_p99_s"] < 0.005
+
+
+def test_looped_playback_starts_again_until_ctrl_c(tmp_path, graph_env):
+    out = tmp_path / "loop"
+    proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.runner", "--replay", str(BAG), "--topics", "/qualisys/pose",
+                             "--rate", "10", "--duration", "2", "--loop", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=graph_env, cwd=REPO)
+    try:
+        time.sleep(6.0)  # start-up, then 0.2 s per pass of 2 s at x10
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+    timing = json.loads((out / "playback_timing.json").read_text())
+    first = _recorded(2 * 10**9)
+    per_pass = len(first["/qualisys/pose"]) + len(first["/clock"])  # what is played of the first 2 s
+    assert timing["loops"] >= 3 and timing["messages"] >= timing["loops"] * per_pass
+    assert timing["lateness_p99_s"] < 0.005
