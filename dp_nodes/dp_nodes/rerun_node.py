@@ -3,13 +3,12 @@ from the bag — same entities, same blueprint, same ``sim_time`` timeline of th
 (:mod:`dp_nodes.rerun_log`) — streamed while the run goes.
 
 It subscribes to the topics the recording is made of (graph.yaml lists it among their
-``subscribers``, so with ``--rerun`` the clock driver waits for it; it subscribes to the clock
-driver's own topics last, once its other subscriptions are matched, so that it sees every message
-from the first). It is not in the lockstep answer set: nothing waits for it. So that it
-does not take the CPUs from the control chain it runs at a lower priority, takes its messages from
-deep queues (a lag of many seconds of sim time loses nothing) in batches on a timer rather than
-one executor wake-up each, decodes only those that make a sample, and sends its samples to Rerun
-column-wise a few times a second.
+``subscribers``, so with ``--rerun`` every writer of them waits until it reaches this node, and
+the clock driver waits for that: it sees every message from the first). It is not in the lockstep
+answer set: no step waits for it. So that it does not take the CPUs from the control chain, it
+runs at a lower priority, takes its messages from deep queues (a lag of many seconds of sim time
+loses nothing) in batches on a timer rather than one executor wake-up each, decodes only those
+that make a sample, and sends its samples to Rerun column-wise a few times a second.
 
 Sinks: ``--serve-port P`` (a gRPC server on 127.0.0.1:P, viewers connect to
 ``rerun+http://127.0.0.1:P/proxy``), ``--connect URL`` (a running viewer), ``--save FILE`` (an
@@ -48,9 +47,6 @@ DRAIN_IDLE_S = 0.3
 DRAIN_MAX_S = 2.0        # the runner's SIGTERM comes 3 s after its SIGINT
 FLUSH_TIMEOUT_S = 2.0
 SERVER_MEMORY = "512MiB"
-CLOCK_DRIVER = "plant"
-GATE_SETTLE_S = 0.3
-GATE_TIMEOUT_S = 20.0
 
 
 def parse_live_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
@@ -94,19 +90,12 @@ class RerunNode(DpNode):
             rec.set_sinks(sink, default_blueprint=bp)
             self.recs.append((where, rec))
         self.frames = RunFrames(*(rec for _, rec in self.recs))
-        # The clock driver counts the subscribers it sees, which does not mean that the other
-        # publishers have matched them yet. So the topics of the clock driver (it publishes the
-        # first message of every tick) are subscribed to only once the others are matched: until
-        # then the clock driver does not count this node and does not start the clock.
-        self.early = [k for k in TOPIC_KEYS if self.graph.topic(k).publisher != CLOCK_DRIVER]
-        self.gated = [k for k in TOPIC_KEYS if k not in self.early]
         # The subscriptions live on a node that no executor spins: a timer takes their messages in
         # batches, so that this node costs no executor wake-up per message.
         self.inbox = rclpy.create_node(f"{self.node_key}_inbox", start_parameter_services=False, enable_rosout=False)
         self.classes: dict[str, type] = {}
-        self.subs = {k: self._subscribe(k) for k in self.early}
-        self.t0 = self.last_msg = self.last_flush = time.monotonic()
-        self.matched_at: float | None = None
+        self.subs = {k: self._subscribe(k) for k in TOPIC_KEYS}
+        self.last_msg = self.last_flush = time.monotonic()
         self.stop_requested: float | None = None
         self.closed = False
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -147,17 +136,6 @@ class RerunNode(DpNode):
                         self.frames.skip(key)
         return taken
 
-    def _open_gate(self, now: float) -> None:
-        """Subscribe to the clock driver's topics once every other subscription is matched (and
-        :data:`GATE_SETTLE_S` later, for the publishers' side of the matching); after
-        :data:`GATE_TIMEOUT_S` anyway (a replay may lack some publishers)."""
-        if all(self.subs[k].get_publisher_count() > 0 for k in self.early):
-            self.matched_at = self.matched_at or now
-        if (self.matched_at is not None and now - self.matched_at >= GATE_SETTLE_S) or now - self.t0 > GATE_TIMEOUT_S:
-            for k in self.gated:
-                self.subs[k] = self._subscribe(k)
-            self.gated = []
-
     def on_sigint(self, _signum: int, _frame: object) -> None:
         if self.stop_requested is None:
             self.stop_requested = time.monotonic()
@@ -166,8 +144,6 @@ class RerunNode(DpNode):
         now = time.monotonic()
         if self.poll():
             self.last_msg = now
-        if self.gated:
-            self._open_gate(now)
         if self.stop_requested is not None:
             idle = now - max(self.last_msg, self.stop_requested)
             if idle >= DRAIN_IDLE_S or now - self.stop_requested >= DRAIN_MAX_S:
