@@ -66,13 +66,14 @@ class TimedPlayer:
     """Publishes ``messages`` at wall time start + (stamp − first stamp) / rate, from its own thread."""
 
     def __init__(self, messages: list[Message], publish: Callable[[str, bytes], None], rate: float, loop: bool,
-                 in_thread: Callable[[], None] | None = None) -> None:
+                 in_thread: Callable[[], None] | None = None, running: Callable[[], bool] = lambda: True) -> None:
         if not messages:
             raise ValueError("nothing to play")
         if not (rate > 0.0 and math.isfinite(rate)):
             raise ValueError(f"--rate {rate}: give a positive playback speed factor")
         self.messages, self.publish, self.rate, self.loop = messages, publish, rate, loop
         self.in_thread = in_thread  # run first in the player's thread (its scheduling priority)
+        self.running = running      # False once the process is stopping (Ctrl-C): publish no more
         self.lateness_s: list[float] = []
         self.loops = 0
         self.started = False
@@ -102,7 +103,7 @@ class TimedPlayer:
                 for stamp, topic, data in self.messages:
                     due = start + (stamp - first) / NS / self.rate
                     wait = due - time.monotonic()
-                    if wait > 0.0 and self._stop.wait(wait):
+                    if (wait > 0.0 and self._stop.wait(wait)) or not self.running():
                         return
                     self.publish(topic, data)
                     self.lateness_s.append(time.monotonic() - due)
@@ -169,7 +170,7 @@ class ReplayNode(ClockDriver):
         for stamp, topic, data in msgs:
             self.ticks[math.ceil(stamp / self.step_ns)].append((topic, data))
         self.player = None if self.lockstep else TimedPlayer(msgs, self.out.publish, args.rate, loop=False,
-                                                             in_thread=self._realtime_priority)
+                                                             in_thread=self._realtime_priority, running=self.context.ok)
 
     def publish_tick(self) -> None:
         if self.player is not None:  # real time: the first tick starts the player
@@ -266,7 +267,8 @@ class PlaybackNode(DpNode):
         if not msgs:
             raise SystemExit(f"replay: {args.bag} has no messages on {', '.join(topics)}")
         self.out = _Publishers(self, types)
-        self.player = TimedPlayer(msgs, self.out.publish, args.rate, args.loop, in_thread=self._realtime_priority)
+        self.player = TimedPlayer(msgs, self.out.publish, args.rate, args.loop, in_thread=self._realtime_priority,
+                                  running=self.context.ok)
         self.t_created = time.monotonic()
         self.create_timer(0.02, self.poll)
 
