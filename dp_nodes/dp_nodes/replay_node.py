@@ -146,6 +146,14 @@ def _write_timing(args, player: TimedPlayer | None) -> None:
         (Path(args.out) / "playback_timing.json").write_text(json.dumps(player.report()), encoding="utf-8")
 
 
+def by_tick(messages: list[Message], step_ns: int) -> dict[int, list[tuple[str, bytes]]]:
+    """Messages grouped by lockstep tick: tick k holds the stamps in (t_{k-1}, t_k], in order."""
+    ticks: dict[int, list[tuple[str, bytes]]] = defaultdict(list)
+    for stamp, topic, data in messages:
+        ticks[math.ceil(stamp / step_ns)].append((topic, data))
+    return ticks
+
+
 def _names_of(node: DpNode, keys: Sequence[str]) -> list[str]:
     return [node.graph.topic(k).name for k in keys]
 
@@ -166,9 +174,7 @@ class ReplayNode(ClockDriver):
         if not msgs:
             raise SystemExit(f"replay: {args.bag} holds none of {', '.join(names)}")
         self.out = _Publishers(self, {self.graph.topic(k).name: self.graph.topic(k).type for k in REPLAYED})
-        self.ticks: dict[int, list[tuple[str, bytes]]] = defaultdict(list)
-        for stamp, topic, data in msgs:
-            self.ticks[math.ceil(stamp / self.step_ns)].append((topic, data))
+        self.ticks = by_tick(msgs, self.step_ns)
         self.player = None if self.lockstep else TimedPlayer(msgs, self.out.publish, args.rate, loop=False,
                                                              in_thread=self._realtime_priority, running=self.context.ok)
 
@@ -222,9 +228,7 @@ class PlantFeedNode(DpNode):
                              "against the plant)")
         # the plant reads the feedback too, though graph.yaml (a bridge's topic) does not list it
         self.out = _Publishers(self, {self.graph.topic(k).name: self.graph.topic(k).type for k in keys}, {"feedback": 1})
-        self.ticks: dict[int, list[tuple[str, bytes]]] = defaultdict(list)
-        for stamp, topic, data in msgs:
-            self.ticks[math.ceil(stamp / self.step_ns)].append((topic, data))
+        self.ticks = by_tick(msgs, self.step_ns)
         self.next_tick = 0
         self.sub("clock", self.on_clock)
         self.primed = False
