@@ -8,7 +8,8 @@ Figures (targets from issue 2):
          least-power allocations at the DP held and at the power-polar DP number).
   2. Median time of one least-power allocation over all its zone combinations (target <= 1 ms):
      on the sweep's own demands and on random feasible demands; stage 1 (the dissertation's QP
-     over all sub-problems) and with the refinement on DNV power.
+     over all sub-problems, with the branch and bound that skips those its power bound rules
+     out) and with the refinement on DNV power; and stage 1 solving every sub-problem.
   3. Speed ratio QP / exact nonlinear reference on the same demands (target >= 50x), with the
      power ratio QP / exact.
 """
@@ -102,7 +103,6 @@ def main() -> None:
         qp = QpAllocator(regions, **kw)
         sweep_results = [qp.allocate(tau, vent) for tau, vent in sweep_demands]
         ts_sweep = [r.solve_time_s for r in sweep_results]
-        per_solve = statistics.median(r.solve_time_s / max(r.subproblems_solved, 1) for r in sweep_results)
         qp = QpAllocator(regions, **kw)
         ts_rand = [qp.allocate(tau).solve_time_s for tau in rand]
         qp = QpAllocator(regions, **kw)
@@ -110,8 +110,13 @@ def main() -> None:
         print(f"2  median single allocation, {label}: sweep demands {1e3 * statistics.median(ts_sweep):.2f} ms, "
               f"random demands {1e3 * statistics.median(ts_rand):.2f} ms, slowly turning demand "
               f"{1e3 * statistics.median(ts_track):.2f} ms (L = {qp.n_subproblems} zone combinations, "
-              f"{statistics.mean(r.subproblems_solved for r in sweep_results):.1f} QP solves per allocation, "
-              f"{1e3 * per_solve:.2f} ms per solve; target <= 1 ms per allocation)")
+              f"{statistics.mean(r.subproblems_solved for r in sweep_results):.1f} QP solves per allocation "
+              f"on the sweep demands after the bound; target <= 1 ms per allocation)")
+    qp_all = QpAllocator(regions, refine_candidates=0, prune=False)
+    ts_all = [qp_all.allocate(tau, vent) for tau, vent in sweep_demands]
+    print(f"2  the same stage 1 without the branch and bound: sweep demands "
+          f"{1e3 * statistics.median(r.solve_time_s for r in ts_all):.2f} ms, "
+          f"{statistics.mean(r.subproblems_solved for r in ts_all):.1f} QP solves per allocation")
 
     # 3: QP vs exact reference on the same demands
     for name in ("rescue_vessel", "msv"):

@@ -13,6 +13,11 @@ Stage 2 (``refine_candidates`` > 0) takes the best combinations by DNV power and
 by sequential QP on the true DNV power inside its polygons (:meth:`QpAllocator._refine`); the
 combination of least DNV power wins (Eq. 4.13 with the true power).
 
+Branch and bound (``prune``, default on): before any solve, a dual lower bound on each
+combination's least DNV power (:mod:`static_tool.power_bound`) orders the combinations, and
+one whose bound exceeds the least power already found is not solved, since neither stage can
+end in it. Stage 1 then returns the same allocation as solving every combination.
+
 Every answer is checked, not trusted: a feasible allocation is projected onto the balance to
 machine precision and its zone rows verified; an infeasible one is proven by a separating
 direction (see :class:`QpAllocator`). An infeasible demand is never reported as feasible.
@@ -23,7 +28,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
 from .errors import AllocationError
+from .power_bound import PowerBound
 from .regions import ThrustRegion, Zone
 from .thrust import power_kw
 
@@ -173,6 +179,35 @@ class _SubProblem:
         return status, None, None
 
 
+class _Bounds:
+    """Branch-and-bound order of the zone combinations ``order`` for one demand.
+
+    All bounds get ``steps`` Newton steps; the combination of lowest bound is tried first. If
+    more than a couple of bounds do not beat the allocation found, they get ``more_steps`` more
+    (that costs about two solves); from there
+    on combinations come in bound order, each only while its bound does not exceed the
+    incumbent (the least power found so far, read through ``incumbent``).
+    """
+
+    def __init__(self, bound: PowerBound, tau: Array, vent: Array, order: Sequence[int], steps: int,
+                 more_steps: int) -> None:
+        self.bound, self.tau, self.more_steps = bound, tau, more_steps
+        self.rows = np.array(order)
+        self.coef = bound.coefficients(vent, self.rows)
+        self.lb, self.lam = bound.raise_bounds(np.tile(bound.start(tau), (len(self.rows), 1)), tau, self.coef, steps)
+
+    def order(self, incumbent: Callable[[], float]) -> Iterator[int]:
+        first = int(np.argmin(self.lb))
+        yield int(self.rows[first])
+        left = np.flatnonzero((self.lb <= incumbent()) & (np.arange(len(self.rows)) != first))
+        if len(left) > 2 and self.more_steps:
+            coef = {key: value[left] for key, value in self.coef.items()}
+            self.lb[left], self.lam[left] = self.bound.raise_bounds(self.lam[left], self.tau, coef, self.more_steps)
+        for j in left[np.argsort(self.lb[left], kind="stable")]:
+            if self.lb[j] <= incumbent():  # otherwise no allocation in it can use less power
+                yield int(self.rows[j])
+
+
 class QpAllocator:
     """Power-minimising thrust allocation over the convex zone combinations of ``regions``.
 
@@ -199,15 +234,25 @@ class QpAllocator:
         (stage 1 ranks combinations with spoiled zones poorly).
     refine_steps, refine_tol
         At most this many refinement steps; stop when a step gains less than ``refine_tol``.
+    prune, bound_steps
+        Skip combinations whose dual power bound (raised by ``bound_steps`` Newton steps)
+        exceeds an allocation already found; used when more than
+        :attr:`BOUND_MIN_COMBINATIONS` are left after the separating directions.
     """
 
     MAX_CUTS = 48
+    #: Bounding pays off only when more combinations are left than this: it costs about 1.5
+    #: solves, and of a few combinations differing in one actuator's sector it prunes too few
+    #: to gain that back (measured on the RV with Thr1 dead: 7 combinations, 6 → 5 solves).
+    BOUND_MIN_COMBINATIONS = 8
+    #: Newton steps more for the bounds of combinations the first allocation does not prune.
+    BOUND_MORE_STEPS = 2
     #: Smallest thrust used in the re-weighting, as a fraction of capacity (avoids w → ∞ at 0).
     REFINE_FLOOR = 0.005
 
     def __init__(self, regions: Sequence[ThrustRegion], *, eps: float = 1e-5, max_iter: int = 2000,
                  refine_steps: int = 6, refine_candidates: int = 3, rerank: bool = True,
-                 refine_tol: float = 1e-4) -> None:
+                 refine_tol: float = 1e-4, prune: bool = True, bound_steps: int = 1) -> None:
         if not regions:
             raise AllocationError("no thrusters to allocate")
         self.regions = tuple(regions)
@@ -232,6 +277,9 @@ class QpAllocator:
         self._cuts = np.zeros((0, 3))
         self._brake_kw = np.array([r.thruster.brake_power_kw for r in self.regions])
         self._prepare_capacity()
+        self.prune = prune
+        self.bound_steps = bound_steps
+        self._bound = PowerBound(self.regions, self.bal, self.combos, self._capacity_at, self._grid_step)
         # every zone's vertices mapped into scaled force space, stacked zone after zone, and a
         # 0/1 matrix that sums one zone per thruster into each combination's support
         mapped: list[Array] = []
@@ -331,6 +379,16 @@ class QpAllocator:
         axis_angle = np.arctan2(self._axis[:, 1], self._axis[:, 0])
         self._seg_cap = np.array([[float(r.capacity_n(a)), float(r.capacity_n(a + math.pi))]
                                   for r, a in zip(self.regions, axis_angle)])
+
+    def _capacity_at(self, theta: Array, i: int) -> Array:
+        """Available thrust of actuator ``i`` at the angles ``theta`` [N], as :meth:`capacity`
+        reads it (the loss table for rotating units, sectors not masked)."""
+        if not self._rot[i]:
+            return np.asarray(self.regions[i].capacity_n(theta), dtype=float)
+        pos = np.mod(theta, 2.0 * math.pi) / self._grid_step
+        i0 = np.minimum(pos.astype(int), self._loss_table.shape[1] - 2)
+        w = pos - i0
+        return self._loss_table[i, i0] * (1.0 - w) + self._loss_table[i, i0 + 1] * w
 
     def _continuous_capacity(self, theta: Array) -> Array:
         """Rotating units' capacity at ``theta`` [rad] from the loss table, sectors not masked."""
@@ -472,8 +530,9 @@ class QpAllocator:
 
         ``ventilation`` scales each actuator's region (β_vent, default 1). With
         ``feasibility_only`` the search stops at the first verified feasible zone combination
-        (DP-number stepping needs no optimum); otherwise every combination that is not proven
-        infeasible is solved and the one of least DNV power is returned.
+        (DP-number stepping needs no optimum); otherwise every combination that is neither
+        proven infeasible nor bounded above an allocation found is solved, and the one of least
+        DNV power is returned.
         """
         t0 = time.perf_counter()
         tau = np.asarray(demand, dtype=float).reshape(3)
@@ -486,12 +545,16 @@ class QpAllocator:
         if feasibility_only and self._last_feasible in order:
             order.remove(self._last_feasible)
             order.insert(0, self._last_feasible)
+        bounded = self.prune and not feasibility_only
+        bounds = _Bounds(self._bound, tau, vent, order, self.bound_steps, self.BOUND_MORE_STEPS) \
+            if bounded and len(order) > self.BOUND_MIN_COMBINATIONS else None
         best: tuple[float, Array, int] | None = None
         candidates: list[tuple[float, Array, int]] = []
         solves = 0
         unsettled = 0
+        incumbent = math.inf
         n_cuts = len(self._cuts)
-        for k in order:
+        for k in (bounds.order(lambda: incumbent) if bounds else order):
             if len(self._cuts) > n_cuts:  # a cut found a moment ago may reject the rest too
                 rejected |= self._separated(self._cuts[:1], b_scaled, vent)[0]
                 n_cuts = len(self._cuts)
@@ -506,6 +569,7 @@ class QpAllocator:
                 best = (math.nan, u, k)
                 break
             candidates.append((float(np.sum(self.power(u, vent)[1])), u, k))
+            incumbent = min(incumbent, candidates[-1][0])
         if candidates and self.refine_candidates:
             # stage 1 ranks combinations poorly where spoiled-zone weights are crude: one
             # refinement step each re-ranks them, then the best few are refined fully
