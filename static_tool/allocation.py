@@ -28,7 +28,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -185,8 +185,8 @@ class _Bounds:
     All bounds get ``steps`` Newton steps; the combination of lowest bound is tried first. If
     more than a couple of bounds do not beat the allocation found, they get ``more_steps`` more
     (that costs about two solves); from there
-    on combinations come in bound order, each only while its bound does not exceed the
-    incumbent (the least power found so far, read through ``incumbent``).
+    on combinations come in bound order, each only while its bound does not exceed
+    :attr:`incumbent`, the least power found so far, which the caller keeps up to date.
     """
 
     def __init__(self, bound: PowerBound, tau: Array, vent: Array, order: Sequence[int], steps: int,
@@ -194,17 +194,18 @@ class _Bounds:
         self.bound, self.tau, self.more_steps = bound, tau, more_steps
         self.rows = np.array(order)
         self.coef = bound.coefficients(vent, self.rows)
+        self.incumbent = math.inf
         self.lb, self.lam = bound.raise_bounds(np.tile(bound.start(tau), (len(self.rows), 1)), tau, self.coef, steps)
 
-    def order(self, incumbent: Callable[[], float]) -> Iterator[int]:
+    def order(self) -> Iterator[int]:
         first = int(np.argmin(self.lb))
         yield int(self.rows[first])
-        left = np.flatnonzero((self.lb <= incumbent()) & (np.arange(len(self.rows)) != first))
+        left = np.flatnonzero((self.lb <= self.incumbent) & (np.arange(len(self.rows)) != first))
         if len(left) > 2 and self.more_steps:
             coef = {key: value[left] for key, value in self.coef.items()}
             self.lb[left], self.lam[left] = self.bound.raise_bounds(self.lam[left], self.tau, coef, self.more_steps)
         for j in left[np.argsort(self.lb[left], kind="stable")]:
-            if self.lb[j] <= incumbent():  # otherwise no allocation in it can use less power
+            if self.lb[j] <= self.incumbent:  # otherwise no allocation in it can use less power
                 yield int(self.rows[j])
 
 
@@ -554,7 +555,7 @@ class QpAllocator:
         unsettled = 0
         incumbent = math.inf
         n_cuts = len(self._cuts)
-        for k in (bounds.order(lambda: incumbent) if bounds else order):
+        for k in (bounds.order() if bounds else order):
             if len(self._cuts) > n_cuts:  # a cut found a moment ago may reject the rest too
                 rejected |= self._separated(self._cuts[:1], b_scaled, vent)[0]
                 n_cuts = len(self._cuts)
@@ -570,6 +571,8 @@ class QpAllocator:
                 break
             candidates.append((float(np.sum(self.power(u, vent)[1])), u, k))
             incumbent = min(incumbent, candidates[-1][0])
+            if bounds:
+                bounds.incumbent = incumbent
         if candidates and self.refine_candidates:
             # stage 1 ranks combinations poorly where spoiled-zone weights are crude: one
             # refinement step each re-ranks them, then the best few are refined fully

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -99,7 +100,7 @@ class PowerBound:
                     float(z.h_unit[-1]), 1.0)
         return (cls.NONE, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0)  # a rudder fan: never pruned
 
-    def coefficients(self, ventilation: Array, rows: NDArray[np.intp] | slice = slice(None)) -> dict[str, Array]:
+    def coefficients(self, ventilation: Array, rows: NDArray[np.intp] | slice = slice(None)) -> dict[str, NDArray[Any]]:
         """Per-allocation tables of the combinations ``rows`` at ``ventilation`` (N,)."""
         v = np.maximum(ventilation, 0.0)
         on = v > 0.0
@@ -110,7 +111,7 @@ class PowerBound:
                     k_r=self._k_r[rows] * k_scale, r_f=v * self.rad_f[rows], r_r=v * self.rad_r[rows],
                     exact=self.exact[rows])
 
-    def evaluate(self, lam: Array, tau: Array, c: dict[str, Array],
+    def evaluate(self, lam: Array, tau: Array, c: dict[str, NDArray[Any]],
                  curvature: bool = True) -> tuple[Array, Array, Array | None]:
         """(LB (L,), its gradient (L, 3), curvature (L, 3, 3) ≥ 0 of −LB or None) at ``lam`` (L, 3)."""
         a = lam @ self.bal
@@ -143,7 +144,7 @@ class PowerBound:
         curv += (c_perp @ self.bbt).reshape(-1, 3, 3)
         return lb, grad, curv
 
-    def raise_bounds(self, lam: Array, tau: Array, c: dict[str, Array], steps: int) -> tuple[Array, Array]:
+    def raise_bounds(self, lam: Array, tau: Array, c: dict[str, NDArray[Any]], steps: int) -> tuple[Array, Array]:
         """``steps`` damped Newton steps of every combination's dual from ``lam`` (L, 3).
 
         Returns (LB (L,), λ (L, 3)); LB never falls below the starting point's value.

@@ -44,6 +44,18 @@ def message_class(type_name: str) -> type:
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
+def realtime_priority() -> str | None:
+    """In real time the measurement → set-point chain has a deadline: run the calling thread,
+    and every thread it starts later, at a fixed real-time priority when the OS allows
+    (SCHED_FIFO needs CAP_SYS_NICE). Returns why not, or None. The nodes block between
+    messages, so they cannot starve the machine."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(REALTIME_PRIORITY))
+    except (PermissionError, OSError, AttributeError) as exc:
+        return str(exc)
+    return None
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description="a dp-stand node")
     p.add_argument("--scenario", required=True, type=Path, help="scenario YAML")
@@ -85,8 +97,6 @@ class DpNode(Node):
         self.graph: GraphConfig = load_graph(args.graph)
         self.scenario: Scenario = load_scenario(args.scenario, overrides=args.set, duration_s=args.duration)
         self.step_ns = round(self.graph.step_s * NS)
-        if not self.lockstep and self.node_key in CONTROL_CHAIN:
-            self._realtime_priority()
         self.run_nodes: tuple[str, ...] = tuple(args.run_nodes.split(",")) if args.run_nodes else self.graph.nodes
         self._answers = self.node_key in self.graph.answer_from
         # every node says on the ack topic when its writers are matched (lockstep.READY_STEP)
@@ -98,13 +108,10 @@ class DpNode(Node):
         self._ready_timer = self.create_timer(0.02, self._check_ready, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _realtime_priority(self) -> None:
-        """In real time the measurement → set-point chain has a deadline: run it at a fixed
-        real-time priority when the OS allows (SCHED_FIFO needs CAP_SYS_NICE; else a warning and
-        normal scheduling). The nodes block between messages, so they cannot starve the machine."""
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(REALTIME_PRIORITY))
-        except (PermissionError, OSError, AttributeError) as exc:
-            self.get_logger().warning(f"real-time priority not available ({exc}); latency may be higher")
+        """The calling thread at the chain's real-time priority (see :func:`realtime_priority`)."""
+        why = realtime_priority()
+        if why:
+            self.get_logger().warning(f"real-time priority not available ({why}); latency may be higher")
 
     def pub(self, key: str) -> Any:
         t = self.graph.topic(key)
@@ -157,11 +164,16 @@ class DpNode(Node):
 def run_node(factory: Callable[[argparse.Namespace], Node], argv: list[str] | None = None) -> int:
     """Entry point shared by every node: exit 0 on SIGINT/SIGTERM, 2 on any error (named)."""
     args = parse_args(argv)
+    # before rclpy.init: the DDS threads that receive and hand over messages inherit it
+    priority_refused = realtime_priority() if (args.mode == "realtime"
+                                               and getattr(factory, "node_key", None) in CONTROL_CHAIN) else None
     rclpy.init(args=sys.argv if argv is None else argv)
     node = None
     code = 0
     try:
         node = factory(args)
+        if priority_refused:
+            node.get_logger().warning(f"real-time priority not available ({priority_refused}); latency may be higher")
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         profile_dir = os.environ.get("DP_PROFILE_DIR")  # developer aid: a cProfile dump per node

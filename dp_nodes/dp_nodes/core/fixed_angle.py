@@ -16,7 +16,8 @@ Signs: a tunnel's thrust is signed along +y (port). An azimuth that cannot rever
 negative thrust, or any unit asked for more than its ``max_thrust_n``: the dissertation does not
 say what the stand's software did. Here the unknowns are bounded (non-reversing: T ≥ 0; capacity
 if given) and, only when the pseudo-inverse answer violates a bound, the bounded least-squares
-problem min ‖L T − τ‖ is solved instead (scipy ``lsq_linear``); the result reports
+problem min ‖L T − τ‖ is solved instead (:mod:`.box_lsq` for up to four unknowns, else scipy
+``nnls``/``lsq_linear``); the result reports
 ``feasible = False`` and the residual. Failed thrusters are left out (a lumped group's weights are
 renormalised over its working members).
 """
@@ -35,6 +36,7 @@ from scipy.optimize import lsq_linear, nnls
 from static_tool.fields import FieldReader
 from static_tool.vessel import Vessel
 
+from .box_lsq import MAX_UNKNOWNS, BoxLeastSquares
 from .yaml_fields import frozen, per_thruster
 
 Array = NDArray[np.float64]
@@ -175,6 +177,29 @@ class FixedAngleResult:
     method: str = "fixed-angle pseudo-inverse (Eqs. 7.1-7.3)"
 
 
+@dataclass(frozen=True, eq=False)
+class _Prepared:
+    """What :meth:`FixedAngleAllocator.allocate` needs for one failure mask: L (3, m), member
+    weights (n,), thrusters of each unknown, pinv(L), bounds of the unknowns, the k = S z map of
+    the non-negative least-squares fallback (None when bounds need BVLS), the exact few-unknown
+    solver, thrust per thruster = expand @ k, each thruster's unknown, and the bounds with NaN
+    for infinite ones."""
+
+    L: Array
+    w: Array
+    unknowns: list[list[int]]
+    pinv: Array
+    lo: Array
+    hi: Array
+    split: Array | None
+    box: BoxLeastSquares | None
+    expand: Array
+    member_of: NDArray[np.int_]
+    has_unknown: NDArray[np.bool_]
+    lo_finite: Array
+    hi_finite: Array
+
+
 class FixedAngleAllocator:
     """Eqs. (7.1)–(7.3) for a vessel at its own scale (positions from the vessel file)."""
 
@@ -184,7 +209,8 @@ class FixedAngleAllocator:
         self.n = len(vessel.thrusters)
         self._x = np.array([t.x_m for t in vessel.thrusters])
         self._y = np.array([t.y_m for t in vessel.thrusters])
-        self._cache: dict[tuple[bool, ...] | None, tuple] = {}
+        self._cos, self._sin = np.cos(params.angles_rad), np.sin(params.angles_rad)
+        self._cache: dict[tuple[bool, ...] | None, _Prepared] = {}
 
     def columns(self, failed: Sequence[bool] | None = None) -> tuple[Array, Array, list[list[int]]]:
         """(L (3, k), member weights (n,), thrusters of each unknown): Eq. (7.2) with the lumping."""
@@ -211,9 +237,8 @@ class FixedAngleAllocator:
         L = np.stack([per[:, m] @ w[m] for m in unknowns], axis=1) if unknowns else np.zeros((3, 0))
         return L, w, unknowns
 
-    def _prepared(self, failed: Sequence[bool] | None) -> tuple:
-        """Per failure mask (cached): L, weights, unknowns, pinv(L), bounds of the unknowns, and the
-        k = S z map for the non-negative least-squares fallback (None when bounds need BVLS)."""
+    def _prepared(self, failed: Sequence[bool] | None) -> _Prepared:
+        """Per failure mask (cached): the matrices and bounds of :meth:`allocate`."""
         key = None if failed is None else tuple(bool(f) for f in failed)
         if key not in self._cache:
             L, w, unknowns = self.columns(failed)
@@ -231,8 +256,18 @@ class FixedAngleAllocator:
                     if np.isneginf(lo[j]):
                         cols.append(-e)
                 split = np.stack(cols, axis=1) if cols else np.zeros((0, 0))
-            L_pinv = np.linalg.pinv(L) if len(unknowns) else np.zeros((0, 3))
-            self._cache[key] = (L, w, unknowns, L_pinv, lo, hi, split)
+            expand = np.zeros((self.n, len(unknowns)))  # signed thrust per thruster = expand @ k
+            for j, members in enumerate(unknowns):
+                expand[members, j] = w[members]
+            member_of = np.zeros(self.n, dtype=int)
+            has_unknown = np.zeros(self.n, dtype=bool)
+            for j, members in enumerate(unknowns):
+                member_of[members] = j
+                has_unknown[members] = True
+            self._cache[key] = _Prepared(
+                L, w, unknowns, np.asarray(np.linalg.pinv(L), dtype=float) if len(unknowns) else np.zeros((0, 3)), lo, hi, split,
+                BoxLeastSquares(L, lo, hi) if 0 < len(unknowns) <= MAX_UNKNOWNS else None, expand,
+                member_of, has_unknown, np.where(np.isfinite(lo), lo, np.nan), np.where(np.isfinite(hi), hi, np.nan))
         return self._cache[key]
 
     def allocate(self, demand: ArrayLike, failed: Sequence[bool] | None = None) -> FixedAngleResult:
@@ -240,37 +275,36 @@ class FixedAngleAllocator:
         on an unreachable demand (bounded least squares, ``feasible = False``)."""
         t0 = time.perf_counter()
         tau = np.asarray(demand, dtype=float).reshape(3)
-        L, w, unknowns, L_pinv, lo, hi, split = self._prepared(failed)
-        finite = bool(np.all(np.isfinite(tau)))
-        k = np.zeros(len(unknowns))
+        pr = self._prepared(failed)
+        lo, hi = pr.lo, pr.hi
+        finite = math.isfinite(tau[0]) and math.isfinite(tau[1]) and math.isfinite(tau[2])
+        k = np.zeros(len(pr.unknowns))
         bounded_solve = False
-        if finite and len(unknowns):
-            k = L_pinv @ tau
-            if np.any(k < lo - 1e-12) or np.any(k > hi + 1e-12):
-                if split is not None:
+        if finite and len(pr.unknowns):
+            k = pr.pinv @ tau
+            if (k < lo - 1e-12).any() or (k > hi + 1e-12).any():
+                exact = pr.box.solve(tau) if pr.box is not None else None
+                if exact is not None:
+                    k = exact  # every active set of the few unknowns tried at once (box_lsq)
+                elif pr.split is not None:
                     # bounds only 0 or -inf below and none above (the usual case): non-negative
                     # least squares on k = k+ - k- for the free unknowns, much cheaper than BVLS
-                    z, _ = nnls(L @ split, tau)
-                    k = split @ z
+                    z, _ = nnls(pr.L @ pr.split, tau)
+                    k = pr.split @ z
                 else:
-                    k = lsq_linear(L, tau, bounds=(lo, hi), method="bvls").x
+                    k = lsq_linear(pr.L, tau, bounds=(lo, hi), method="bvls").x
                 bounded_solve = True
-        signed = np.zeros(self.n)
-        for kj, members in zip(k, unknowns):
-            signed[members] = kj * w[members]
-        b = self.params.angles_rad
-        tx, ty = signed * np.cos(b), signed * np.sin(b)
-        allocated = L @ k if len(unknowns) else np.zeros(3)
+        signed = pr.expand @ k
+        tx, ty = signed * self._cos, signed * self._sin
+        allocated = pr.L @ k if len(pr.unknowns) else np.zeros(3)
         residual = allocated - tau if finite else np.full(3, math.nan)
-        scale = max(1.0, float(np.max(np.abs(tau)))) if finite else 1.0
-        per_thr = [False] * self.n
+        scale = max(1.0, float(np.abs(tau).max())) if finite else 1.0
+        per_thr: tuple[bool, ...] = (False,) * self.n
         if bounded_solve:
-            with np.errstate(invalid="ignore"):  # an infinite bound is never "at the bound"
-                at_bound = ((np.isfinite(lo) & (np.abs(k - lo) <= 1e-12 + 1e-9 * np.abs(lo)))
-                            | (np.isfinite(hi) & (np.abs(k - hi) <= 1e-12 + 1e-9 * np.abs(hi))))
-            for flag, members in zip(at_bound, unknowns):
-                for i in members:
-                    per_thr[i] = bool(flag)
-        feasible = finite and bool(np.max(np.abs(residual)) <= 1e-9 * scale)
-        return FixedAngleResult(signed, np.abs(signed), b.copy(), tx, ty, tau, allocated, residual, feasible,
-                                tuple(per_thr), time.perf_counter() - t0)
+            # NaN stands for an infinite bound, which is never "at the bound"
+            at_bound = ((np.abs(k - pr.lo_finite) <= 1e-12 + 1e-9 * np.abs(pr.lo_finite))
+                        | (np.abs(k - pr.hi_finite) <= 1e-12 + 1e-9 * np.abs(pr.hi_finite)))
+            per_thr = tuple(bool(h and at_bound[j]) for j, h in zip(pr.member_of, pr.has_unknown))
+        feasible = finite and float(np.abs(residual).max()) <= 1e-9 * scale
+        return FixedAngleResult(signed, np.abs(signed), self.params.angles_rad.copy(), tx, ty, tau, allocated, residual,
+                                feasible, per_thr, time.perf_counter() - t0)

@@ -1,0 +1,72 @@
+"""Bounded least squares min ‖A k − b‖₂, lo ≤ k ≤ hi, for a handful of unknowns, exactly.
+
+The stand's fixed-angle allocation has three or four unknowns (two azimuths, a tunnel group or
+two tunnels) and needs this every 0.1 s tick once a thruster saturates. scipy's ``lsq_linear``
+(BVLS) solves it in ~0.2 ms, mostly Python set-up; here every active set is enumerated at
+construction instead: each unknown is free, at its lower or at its upper bound (3^m sets, those
+with an infinite bound left out), and for each set the free unknowns' least-squares solution is
+an affine map k = M b + c, precomputed. A solve evaluates all of them at once and keeps those
+that satisfy the KKT conditions (free unknowns within their bounds, the gradient Aᵀ(A k − b)
+pointing out of the box at bounded ones); the problem is convex, so any of them is optimal and
+the one with the least residual is returned.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+#: Largest number of unknowns enumerated (3^4 = 81 active sets).
+MAX_UNKNOWNS = 4
+
+
+class BoxLeastSquares:
+    """min ‖A k − b‖₂ subject to lo ≤ k ≤ hi for a fixed A (n×m, m ≤ MAX_UNKNOWNS) and bounds."""
+
+    def __init__(self, a: Array, lo: Array, hi: Array) -> None:
+        a = np.asarray(a, dtype=float)
+        n, m = a.shape
+        if m > MAX_UNKNOWNS:
+            raise ValueError(f"BoxLeastSquares: {m} unknowns, at most {MAX_UNKNOWNS} are enumerated")
+        self.a, self.lo, self.hi = a, np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        maps, offsets, states = [], [], []
+        for state in itertools.product((0, -1, 1), repeat=m):  # 0 free, −1 at lo, +1 at hi
+            st = np.array(state)
+            if np.any(np.isinf(np.where(st < 0, self.lo, np.where(st > 0, self.hi, 0.0)))):
+                continue
+            fixed = np.where(st < 0, self.lo, np.where(st > 0, self.hi, 0.0))
+            free = st == 0
+            pinv = np.linalg.pinv(a[:, free]) if free.any() else np.zeros((0, n))
+            mapping = np.zeros((m, n))
+            mapping[free] = pinv
+            offset = fixed.copy()
+            offset[free] = -pinv @ (a @ fixed)
+            maps.append(mapping)
+            offsets.append(offset)
+            states.append(st)
+        self._maps = np.stack(maps)  # (S, m, n)
+        self._offsets = np.stack(offsets)  # (S, m)
+        self._states = np.stack(states)  # (S, m)
+        self._free = self._states == 0
+        scale = np.abs(np.where(np.isfinite(self.lo), self.lo, 0.0)) + np.abs(np.where(np.isfinite(self.hi), self.hi, 0.0))
+        self._tol = 1e-9 * np.maximum(scale, 1.0)
+
+    def solve(self, b: Array) -> Array | None:
+        """The optimal k, or None when round-off leaves no active set satisfying the KKT
+        conditions (the caller then falls back to a general solver)."""
+        b = np.asarray(b, dtype=float)
+        k = self._maps @ b + self._offsets  # (S, m)
+        grad = (k @ self.a.T - b) @ self.a  # Aᵀ(A k − b), (S, m)
+        gtol = 1e-9 * (float(np.abs(b).max()) + 1.0) * float(np.abs(self.a).max())
+        inside = np.all((k >= self.lo - self._tol) & (k <= self.hi + self._tol), axis=1)
+        # at lo the gradient must not point down into the box (≥ 0), at hi not up (≤ 0)
+        kkt = np.all(np.where(self._free, True, self._states * grad <= gtol), axis=1)
+        ok = np.flatnonzero(inside & kkt)
+        if len(ok) == 0:
+            return None
+        residual = np.linalg.norm(k[ok] @ self.a.T - b, axis=1)
+        return np.clip(k[ok[int(np.argmin(residual))]], self.lo, self.hi)
