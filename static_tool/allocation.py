@@ -183,10 +183,10 @@ class _Bounds:
     """Branch-and-bound order of the zone combinations ``order`` for one demand.
 
     All bounds get ``steps`` Newton steps; the combination of lowest bound is tried first. If
-    more than a couple of bounds do not beat the allocation found, they get ``more_steps`` more
-    (that costs about two solves); from there
-    on combinations come in bound order, each only while its bound does not exceed
-    :attr:`incumbent`, the least power found so far, which the caller keeps up to date.
+    more than two bounds do not beat the allocation found, they get ``more_steps`` more (that
+    costs about two solves). From there on combinations come in bound order, each only while
+    its bound does not exceed :attr:`incumbent`, the least power found so far, which the caller
+    keeps up to date.
     """
 
     def __init__(self, bound: PowerBound, tau: Array, vent: Array, order: Sequence[int], steps: int,
@@ -386,18 +386,19 @@ class QpAllocator:
         reads it (the loss table for rotating units, sectors not masked)."""
         if not self._rot[i]:
             return np.asarray(self.regions[i].capacity_n(theta), dtype=float)
-        pos = np.mod(theta, 2.0 * math.pi) / self._grid_step
-        i0 = np.minimum(pos.astype(int), self._loss_table.shape[1] - 2)
-        w = pos - i0
-        return self._loss_table[i, i0] * (1.0 - w) + self._loss_table[i, i0 + 1] * w
+        return self._table_capacity(theta, i)
 
     def _continuous_capacity(self, theta: Array) -> Array:
-        """Rotating units' capacity at ``theta`` [rad] from the loss table, sectors not masked."""
+        """Rotating units' capacity at ``theta`` [rad] (one angle each) from the loss table,
+        sectors not masked."""
+        return self._table_capacity(theta, np.arange(self.n))
+
+    def _table_capacity(self, theta: Array, rows: int | NDArray[np.intp]) -> Array:
+        """The loss table of actuator(s) ``rows`` read at ``theta`` [rad], linearly interpolated."""
         pos = np.mod(theta, 2.0 * math.pi) / self._grid_step
         i0 = np.minimum(pos.astype(int), self._loss_table.shape[1] - 2)
         w = pos - i0
-        rows = np.arange(self.n)
-        return self._loss_table[rows, i0] * (1.0 - w) + self._loss_table[rows, i0 + 1] * w
+        return np.asarray(self._loss_table[rows, i0] * (1.0 - w) + self._loss_table[rows, i0 + 1] * w, dtype=float)
 
     def capacity(self, u: Array) -> Array:
         """Exact available thrust of each actuator in the direction of its force in ``u`` [N]
@@ -546,14 +547,12 @@ class QpAllocator:
         if feasibility_only and self._last_feasible in order:
             order.remove(self._last_feasible)
             order.insert(0, self._last_feasible)
-        bounded = self.prune and not feasibility_only
         bounds = _Bounds(self._bound, tau, vent, order, self.bound_steps, self.BOUND_MORE_STEPS) \
-            if bounded and len(order) > self.BOUND_MIN_COMBINATIONS else None
+            if self.prune and not feasibility_only and len(order) > self.BOUND_MIN_COMBINATIONS else None
         best: tuple[float, Array, int] | None = None
         candidates: list[tuple[float, Array, int]] = []
         solves = 0
         unsettled = 0
-        incumbent = math.inf
         n_cuts = len(self._cuts)
         for k in (bounds.order() if bounds else order):
             if len(self._cuts) > n_cuts:  # a cut found a moment ago may reject the rest too
@@ -570,9 +569,8 @@ class QpAllocator:
                 best = (math.nan, u, k)
                 break
             candidates.append((float(np.sum(self.power(u, vent)[1])), u, k))
-            incumbent = min(incumbent, candidates[-1][0])
             if bounds:
-                bounds.incumbent = incumbent
+                bounds.incumbent = min(bounds.incumbent, candidates[-1][0])
         if candidates and self.refine_candidates:
             # stage 1 ranks combinations poorly where spoiled-zone weights are crude: one
             # refinement step each re-ranks them, then the best few are refined fully
