@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import socket
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
@@ -284,21 +284,25 @@ class RunFrames:
     def _on_force(self, t: int, m: Any, _n: int) -> None:
         w = m.wrench
         fc = (w.force.x, w.force.y, w.torque.z)
-        fa = self._alloc.pop(t, None)
-        if fa is None:
-            self._force[t] = fc
-        else:
-            self._force_rows(t, fc, fa)
+        self._meet(t, fc, self._force, self._alloc, self._force_rows, first=True)
 
     def _on_alloc(self, t: int, m: Any, _n: int) -> None:
         self._add("/allocation/feasible", t, (1.0 if m.feasible else 0.0,))
         self._add("/allocation/solve_time_ms", t, (1e3 * m.solve_time_s,))
-        fa = m.tau_allocated
-        fc = self._force.pop(t, None)
-        if fc is None:
-            self._alloc[t] = list(fa)
+        self._meet(t, list(m.tau_allocated), self._alloc, self._force, self._force_rows, first=False)
+
+    @staticmethod
+    def _meet(t: int, value: Any, own: dict[int, Any], other: dict[int, Any],
+              emit: Callable[[int, Any, Any], None], first: bool) -> None:
+        """Pair ``value`` with the other stream's sample of stamp ``t``: emit both once both
+        have come (``value`` first or second in ``emit``'s arguments), else keep it waiting."""
+        partner = other.pop(t, None)
+        if partner is None:
+            own[t] = value
+        elif first:
+            emit(t, value, partner)
         else:
-            self._force_rows(t, fc, fa)
+            emit(t, partner, value)
 
     def _force_rows(self, t: int, fc: Sequence[float], fa: Sequence[float]) -> None:
         for i, axis in enumerate(("fx", "fy", "mz")):
@@ -310,20 +314,10 @@ class RunFrames:
             for n in self.names:
                 for path in thruster_entities(n):
                     self._style(path, *CMD_ACT)
-        cmd = {th.name: th for th in m.thrusters}
-        fb = self._fb.pop(t, None)
-        if fb is None:
-            self._cmd[t] = cmd
-        else:
-            self._thruster_rows(t, cmd, fb)
+        self._meet(t, {th.name: th for th in m.thrusters}, self._cmd, self._fb, self._thruster_rows, first=True)
 
     def _on_fb(self, t: int, m: Any, _n: int) -> None:
-        fb = {th.name: th for th in m.thrusters}
-        cmd = self._cmd.pop(t, None)
-        if cmd is None:
-            self._fb[t] = fb
-        else:
-            self._thruster_rows(t, cmd, fb)
+        self._meet(t, {th.name: th for th in m.thrusters}, self._fb, self._cmd, self._thruster_rows, first=False)
 
     def _thruster_rows(self, t: int, cmd: dict[str, Any], fb: dict[str, Any]) -> None:
         for n in self.names or ():
