@@ -209,6 +209,12 @@ class Plant:
                                      tuple(self._rpm), tuple(self._az))
         return self._state
 
+    @property
+    def eta(self) -> tuple[float, float, float]:
+        """The pose now: x [m], y [m], ψ [rad] in the tank frame (cheaper than :attr:`state`)."""
+        x = self._x
+        return x[0], x[1], x[2]
+
     def restore(self, state: PlantState) -> None:
         """Continue from ``state`` (of this plant, or of one built with the same arguments)."""
         self._set(state)

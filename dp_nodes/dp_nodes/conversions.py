@@ -7,6 +7,7 @@ thruster arrays follow the vessel file's thruster order and are matched to messa
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -56,7 +57,11 @@ def clock_msg(t_ns: int) -> Clock:
 
 
 def _vec3(values: Sequence[float] | Array) -> list[float]:
-    return [float(v) for v in np.asarray(values, dtype=float).reshape(3)]
+    return np.asarray(values, dtype=float).reshape(3).tolist()  # type: ignore[no-any-return]
+
+
+def _floats(values: Sequence[float] | Array) -> list[float]:
+    return np.asarray(values, dtype=float).reshape(-1).tolist()  # type: ignore[no-any-return]
 
 
 def ack_msg(node: str, step: int, t_ns: int) -> StepAck:
@@ -79,8 +84,8 @@ def pose_msg(t_ns: int, frame: int, camera_time_s: float, eta: Array, valid: boo
 
 def eta_of_pose(m: MocapPose) -> tuple[Array, bool]:
     """(eta, usable?): a frame flagged invalid or holding a NaN is not usable."""
-    eta = np.array([m.x_m, m.y_m, m.yaw_rad], dtype=float)
-    return eta, bool(m.valid) and bool(np.all(np.isfinite(eta)))
+    x, y, yaw = float(m.x_m), float(m.y_m), float(m.yaw_rad)
+    return np.array([x, y, yaw]), bool(m.valid) and math.isfinite(x) and math.isfinite(y) and math.isfinite(yaw)
 
 
 def observer_msg(t_ns: int, eta_hat: Array, nu_hat: Array, bias_hat: Array, eta_w_hat: Array) -> ObserverState:
@@ -115,9 +120,9 @@ def allocation_msg(t_ns: int, method: str, names: Sequence[str], tx: Array, ty: 
     m.header.frame_id = "body"
     m.method = method
     m.thrusters = [
-        ThrusterAllocation(name=n, tx_n=float(x), ty_n=float(y), thrust_n=float(np.hypot(x, y)),
-                           azimuth_rad=float(np.arctan2(y, x)), power_w=float(p), utilisation=float(u))
-        for n, x, y, p, u in zip(names, tx, ty, power_w, utilisation)
+        ThrusterAllocation(name=n, tx_n=x, ty_n=y, thrust_n=math.hypot(x, y), azimuth_rad=math.atan2(y, x),
+                           power_w=p, utilisation=u)
+        for n, x, y, p, u in zip(names, _floats(tx), _floats(ty), _floats(power_w), _floats(utilisation))
     ]
     m.tau_demand, m.tau_allocated = _vec3(tau_demand), _vec3(tau_allocated)
     m.feasible = bool(feasible)
@@ -145,7 +150,7 @@ def thrust_vectors_of_allocation(m: AllocationResult, names: Sequence[str]) -> t
 def setpoints_msg(t_ns: int, names: Sequence[str], rpm: Array, azimuth_rad: Array) -> ActuatorSetpoints:
     m = ActuatorSetpoints()
     m.header.stamp = time_msg(t_ns)
-    m.thrusters = [ThrusterCommand(name=n, rpm=float(r), azimuth_rad=float(a)) for n, r, a in zip(names, rpm, azimuth_rad)]
+    m.thrusters = [ThrusterCommand(name=n, rpm=r, azimuth_rad=a) for n, r, a in zip(names, _floats(rpm), _floats(azimuth_rad))]
     return m
 
 
@@ -158,8 +163,8 @@ def arrays_of_setpoints(m: ActuatorSetpoints, names: Sequence[str]) -> tuple[Arr
 def feedback_msg(t_ns: int, names: Sequence[str], rpm: Array, azimuth_rad: Array, status: Sequence[int]) -> ActuatorFeedback:
     m = ActuatorFeedback()
     m.header.stamp = time_msg(t_ns)
-    m.thrusters = [ThrusterFeedback(name=n, rpm=float(r), azimuth_rad=float(a), status=int(s))
-                   for n, r, a, s in zip(names, rpm, azimuth_rad, status)]
+    m.thrusters = [ThrusterFeedback(name=n, rpm=r, azimuth_rad=a, status=int(s))
+                   for n, r, a, s in zip(names, _floats(rpm), _floats(azimuth_rad), status)]
     return m
 
 

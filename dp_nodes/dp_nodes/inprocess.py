@@ -7,19 +7,17 @@ against an independent execution of the same models.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .lockstep import NS
-from .mocap_model import sample_frame
+from .mocap_model import TruthHistory, sample_frame
 from .scenario import Scenario
 from .sections import AllocatorRunner, BridgeRunner, ControllerRunner, ObserverRunner, PlantRunner
 
 Array = NDArray[np.float64]
-HISTORY_S = 2.0
 
 
 @dataclass
@@ -55,18 +53,15 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
     alloc = AllocatorRunner(scenario, tick_s)
     bridge = BridgeRunner(scenario)
     rng = np.random.default_rng([scenario.seed, 1])
-    keep = int(HISTORY_S / plant_dt_s) + 2
-    times: deque[float] = deque(maxlen=keep)
-    etas: deque[Array] = deque(maxlen=keep)
+    history = TruthHistory(plant_dt_s, scenario.qualisys.latency_s)
     rec = LoopRecord()
     n_ticks = int(round(scenario.duration_s / tick_s)) + 1
     tau_prev = None
     k_plant = 0
     for k in range(n_ticks):
         t = k * tick_ns / NS
-        times.append(k_plant * dt_ns / NS)
-        etas.append(plant.eta())
-        frame = sample_frame(np.array(times), np.array(etas), t, scenario.qualisys, rng)
+        history.add(k_plant * dt_ns / NS, plant.eta())
+        frame = sample_frame(history, t, scenario.qualisys, rng)
         eta_hat, nu_hat, _, _ = obs.step(frame.eta, frame.valid, tau_prev)
         tau = ctrl.step(eta_hat, nu_hat)
         ctrl.indicators(t, eta_hat)
@@ -91,8 +86,7 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
             k_plant += 1
             eta = plant.eta()
             if j < substeps - 1:
-                times.append(k_plant * dt_ns / NS)
-                etas.append(eta)
+                history.add(k_plant * dt_ns / NS, eta)
             if record:
                 rec.t_truth.append(k_plant * dt_ns / NS)
                 rec.eta_truth.append(eta)

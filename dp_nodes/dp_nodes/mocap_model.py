@@ -9,6 +9,8 @@ is flagged invalid).
 from __future__ import annotations
 
 import math
+from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,24 +29,46 @@ class MocapFrame:
     residual_m: float
 
 
-def interpolate_eta(times_s: Array, etas: Array, t_s: float) -> Array:
-    """Truth at ``t_s`` from samples (times ascending); ψ interpolated on the unwrapped angle and
-    wrapped to (−π, π]."""
-    if t_s <= times_s[0]:
-        eta = etas[0].copy()
-    elif t_s >= times_s[-1]:
-        eta = etas[-1].copy()
-    else:
-        j = int(np.searchsorted(times_s, t_s)) - 1
-        w = (t_s - times_s[j]) / (times_s[j + 1] - times_s[j])
-        a, b = etas[j], etas[j + 1].copy()
-        b[2] = a[2] + math.remainder(b[2] - a[2], 2.0 * math.pi)
-        eta = a + w * (b - a)
-    eta[2] = math.remainder(eta[2], 2.0 * math.pi)
-    return eta
+#: Truth kept for the latency model [s]
+HISTORY_S = 2.0
 
 
-def sample_frame(times_s: Array, etas: Array, t_s: float, params: QualisysParams, rng: np.random.Generator) -> MocapFrame:
+class TruthHistory:
+    """The plant's truth of the last :data:`HISTORY_S` (time [s], pose x [m], y [m], ψ [rad]),
+    in which a frame's pose is interpolated. Plain floats: a frame reads two samples."""
+
+    def __init__(self, plant_dt_s: float, latency_s: float) -> None:
+        if latency_s > HISTORY_S:
+            raise ValueError(f"qualisys.latency_s = {latency_s} exceeds the {HISTORY_S} s truth history")
+        keep = int(HISTORY_S / plant_dt_s) + 2
+        self.times: deque[float] = deque(maxlen=keep)
+        self.etas: deque[tuple[float, float, float]] = deque(maxlen=keep)
+
+    def add(self, t_s: float, eta: Sequence[float] | Array) -> None:
+        x, y, psi = np.asarray(eta, dtype=float).reshape(3).tolist()
+        self.times.append(float(t_s))
+        self.etas.append((x, y, psi))
+
+    def at(self, t_s: float) -> Array:
+        """Truth at ``t_s``, linear between the samples around it (clamped to the first and last);
+        ψ interpolated on the unwrapped angle and wrapped to (−π, π]."""
+        times, etas = self.times, self.etas
+        if t_s <= times[0]:
+            x, y, psi = etas[0]
+        elif t_s >= times[-1]:
+            x, y, psi = etas[-1]
+        else:
+            j = len(times) - 2
+            while times[j] >= t_s:  # the latency is short: look back from the newest sample
+                j -= 1
+            w = (t_s - times[j]) / (times[j + 1] - times[j])
+            a, b = etas[j], etas[j + 1]
+            b_psi = a[2] + math.remainder(b[2] - a[2], 2.0 * math.pi)
+            x, y, psi = a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b_psi - a[2])
+        return np.array([x, y, math.remainder(psi, 2.0 * math.pi)])
+
+
+def sample_frame(history: TruthHistory, t_s: float, params: QualisysParams, rng: np.random.Generator) -> MocapFrame:
     """One frame published at ``t_s``. Draws a fixed number of random numbers per frame (4), so
     a dropout does not shift the noise of later frames."""
     seen_at = t_s - params.latency_s
@@ -52,7 +76,7 @@ def sample_frame(times_s: Array, etas: Array, t_s: float, params: QualisysParams
     lost = rng.random() < params.dropout_probability
     if lost:
         return MocapFrame(np.full(3, np.nan), seen_at, False, math.nan)
-    eta = interpolate_eta(times_s, etas, seen_at)
+    eta = history.at(seen_at)
     eta = eta + noise * np.array([params.position_noise_m, params.position_noise_m, params.heading_noise_rad])
     eta[2] = math.remainder(eta[2], 2.0 * math.pi)
     return MocapFrame(eta, seen_at, True, float(np.hypot(noise[0], noise[1]) * params.position_noise_m))

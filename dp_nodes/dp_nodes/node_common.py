@@ -24,6 +24,7 @@ from .conversions import ack_msg
 from .graph import GRAPH_FILE, GraphConfig, QosSpec, load_graph
 from .lockstep import NS, READY_STEP
 from .scenario import Scenario, load_scenario
+from .stand_executor import StandExecutor
 
 #: The nodes between a measurement and the actuator set-points it leads to.
 CONTROL_CHAIN = ("qualisys", "observer", "controller", "allocator", "actuator_bridge")
@@ -174,7 +175,8 @@ def run_node(factory: Callable[[argparse.Namespace], Node], argv: list[str] | No
         node = factory(args)
         if priority_refused:
             node.get_logger().warning(f"real-time priority not available ({priority_refused}); latency may be higher")
-        executor = SingleThreadedExecutor()
+        # rclpy's own executor on request (DP_EXECUTOR=rclpy), e.g. to compare; see stand_executor
+        executor = SingleThreadedExecutor() if os.environ.get("DP_EXECUTOR") == "rclpy" else StandExecutor()
         executor.add_node(node)
         profile_dir = os.environ.get("DP_PROFILE_DIR")  # developer aid: a cProfile dump per node
         if profile_dir:

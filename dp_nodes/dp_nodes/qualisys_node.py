@@ -4,16 +4,13 @@
 from __future__ import annotations
 
 import sys
-from collections import deque
 
 import numpy as np
 
 from . import conversions as cv
 from .lockstep import NS
-from .mocap_model import sample_frame
+from .mocap_model import TruthHistory, sample_frame
 from .node_common import DpNode, run_node
-
-HISTORY_S = 2.0  # truth kept for the latency model [s]
 
 
 class QualisysNode(DpNode):
@@ -22,24 +19,19 @@ class QualisysNode(DpNode):
     def __init__(self, args) -> None:
         super().__init__(args)
         self.params = self.scenario.qualisys
-        if self.params.latency_s > HISTORY_S:
-            raise ValueError(f"qualisys.latency_s = {self.params.latency_s} exceeds the {HISTORY_S} s truth history")
         self.rng = np.random.default_rng([self.scenario.seed, 1])
         self.period_ns = round(NS / self.graph.topic("pose").rate_hz)
-        keep = int(HISTORY_S / self.graph.plant_dt_s) + 2
-        self.times: deque[float] = deque(maxlen=keep)
-        self.etas: deque[np.ndarray] = deque(maxlen=keep)
+        self.history = TruthHistory(self.graph.plant_dt_s, self.params.latency_s)
         self.frame = 0
         self.pose_pub = self.pub("pose")
         self.sub("truth", self.on_truth)
 
     def on_truth(self, msg) -> None:
         t = cv.stamp_ns(msg)
-        self.times.append(t / NS)
-        self.etas.append(cv.eta_of_truth(msg))
+        self.history.add(t / NS, cv.eta_of_truth(msg))
         if t % self.period_ns:
             return
-        f = sample_frame(np.array(self.times), np.array(self.etas), t / NS, self.params, self.rng)
+        f = sample_frame(self.history, t / NS, self.params, self.rng)
         self.frame += 1
         self.pose_pub.publish(cv.pose_msg(t, self.frame, f.camera_time_s, f.eta, f.valid, f.residual_m))
         if t % self.step_ns == 0:

@@ -123,7 +123,7 @@ class PlantRunner:
 
     def eta(self) -> Array:
         """The pose now (tank frame), without building the full output."""
-        return np.array(self.plant.state.eta, dtype=float)
+        return np.array(self.plant.eta, dtype=float)
 
     def output(self) -> PlantOutput:
         return self.plant.output()
@@ -252,9 +252,10 @@ class AllocatorRunner:
         f = self.fixed.allocate(tau, self.failed)
         util = f.thrust_n / self.capacity
         power = 1000.0 * power_kw(self.brake_kw, util)
-        scale = max(1.0, float(np.max(np.abs(f.tau_demand))))
+        scale = max(1.0, *(abs(v) for v in f.tau_demand.tolist()))
+        # ‖residual‖ as np.linalg.norm computes it (√(r·r)), without its per-call checks
         return TickAllocation(f.method, f.tx_n, f.ty_n, power, util, f.tau_demand, f.tau_allocated, f.feasible,
-                              float(np.linalg.norm(f.residual)) / scale, f.solve_time_s)
+                              math.sqrt(float(f.residual @ f.residual)) / scale, f.solve_time_s)
 
 
 class BridgeRunner:

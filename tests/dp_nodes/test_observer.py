@@ -115,6 +115,30 @@ def test_notch_depth_at_the_wave_peak() -> None:
     assert gain(1e-4) == pytest.approx(1.0, abs=1e-6)
 
 
+@pytest.mark.parametrize("valid", [True, False])
+def test_a_step_is_the_trapezoidal_rule_of_the_continuous_system(valid: bool) -> None:
+    """The step eliminates the tank-frame states to a 3×3 solve; it must equal the plain 15×15
+    implicit trapezoidal rule x⁺ = (I − A dt/2)⁻¹((I + A dt/2) x + dt B u) with ψ frozen at the
+    measured heading (valid) or the estimated one (dead reckoning), for any state and heading."""
+    rng = np.random.default_rng(7)
+    for p in (ob.ObserverParams.design(), ob.ObserverParams.design(K3=(300.0, 900.0, 50.0), K4=(800.0, 2500.0, 90.0),
+                                                                   wave_peak_rad_s=(4.0, 5.5, 6.0))):
+        for dt in (0.1, 0.37):
+            for _ in range(20):
+                x = rng.normal(size=15) * np.repeat([0.02, 0.02, 0.3, 1.0, 0.05], 3)
+                x[8] = rng.uniform(-2.5, 2.5)  # ψ̂, away from ±π so that no wrap is involved
+                y = x[6:9] + x[3:6] + rng.normal(size=3) * 0.01
+                tau = rng.normal(size=3) * 5.0
+                state = ob.ObserverState(x[0:3], x[3:6], x[6:9], x[9:12], x[12:15], initialised=True)
+                _, new = ob.step(state, ob.ObserverInput(y, tau, valid), dt, p)
+                psi = float(y[2]) if valid else float(x[8] + x[5])
+                A, B = ob.continuous_system(p, psi, inject=valid)
+                u = np.concatenate([y if valid else np.zeros(3), tau])
+                half = 0.5 * dt * A
+                want = np.linalg.solve(np.eye(15) - half, (np.eye(15) + half) @ x + dt * B @ u)
+                assert np.allclose(new.vector(), want, rtol=1e-11, atol=1e-13)
+
+
 def test_converges_on_a_known_truth_and_separates_the_wave_motion() -> None:
     p = ob.ObserverParams.design()
     rows = simulate(p, 200.0)

@@ -54,19 +54,25 @@ class BoxLeastSquares:
         self._free = self._states == 0
         scale = np.abs(np.where(np.isfinite(self.lo), self.lo, 0.0)) + np.abs(np.where(np.isfinite(self.hi), self.hi, 0.0))
         self._tol = 1e-9 * np.maximum(scale, 1.0)
+        self._lo_tol, self._hi_tol = self.lo - self._tol, self.hi + self._tol
+        self._ata = a.T @ a
+        self._a_max = float(np.abs(a).max())
 
     def solve(self, b: Array) -> Array | None:
         """The optimal k, or None when round-off leaves no active set satisfying the KKT
         conditions (the caller then falls back to a general solver)."""
         b = np.asarray(b, dtype=float)
         k = self._maps @ b + self._offsets  # (S, m)
-        grad = (k @ self.a.T - b) @ self.a  # Aᵀ(A k − b), (S, m)
-        gtol = 1e-9 * (float(np.abs(b).max()) + 1.0) * float(np.abs(self.a).max())
-        inside = np.all((k >= self.lo - self._tol) & (k <= self.hi + self._tol), axis=1)
-        # at lo the gradient must not point down into the box (≥ 0), at hi not up (≤ 0)
-        kkt = np.all(np.where(self._free, True, self._states * grad <= gtol), axis=1)
-        ok = np.flatnonzero(inside & kkt)
-        if len(ok) == 0:
+        grad = k @ self._ata - b @ self.a  # Aᵀ(A k − b), (S, m)
+        gtol = 1e-9 * (max(abs(v) for v in b.tolist()) + 1.0) * self._a_max
+        # free unknowns inside the box; at lo the gradient must not point down into it (≥ 0), at hi not up (≤ 0)
+        ok = ((k >= self._lo_tol) & (k <= self._hi_tol) & (self._free | (self._states * grad <= gtol))).all(axis=1)
+        k = k[ok]
+        if len(k) == 0:
             return None
-        residual = np.linalg.norm(k[ok] @ self.a.T - b, axis=1)
-        return np.clip(k[ok[int(np.argmin(residual))]], self.lo, self.hi)
+        if len(k) > 1:
+            r = k @ self.a.T - b
+            k = k[(r * r).sum(axis=1).argmin()]
+        else:
+            k = k[0]
+        return np.minimum(np.maximum(k, self.lo), self.hi)

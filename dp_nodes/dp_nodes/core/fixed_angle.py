@@ -275,9 +275,10 @@ class FixedAngleAllocator:
         on an unreachable demand (bounded least squares, ``feasible = False``)."""
         t0 = time.perf_counter()
         tau = np.asarray(demand, dtype=float).reshape(3)
+        t_x, t_y, t_n = tau.tolist()
         pr = self._prepared(failed)
         lo, hi = pr.lo, pr.hi
-        finite = math.isfinite(tau[0]) and math.isfinite(tau[1]) and math.isfinite(tau[2])
+        finite = math.isfinite(t_x) and math.isfinite(t_y) and math.isfinite(t_n)
         k = np.zeros(len(pr.unknowns))
         bounded_solve = False
         if finite and len(pr.unknowns):
@@ -298,13 +299,12 @@ class FixedAngleAllocator:
         tx, ty = signed * self._cos, signed * self._sin
         allocated = pr.L @ k if len(pr.unknowns) else np.zeros(3)
         residual = allocated - tau if finite else np.full(3, math.nan)
-        scale = max(1.0, float(np.abs(tau).max())) if finite else 1.0
         per_thr: tuple[bool, ...] = (False,) * self.n
         if bounded_solve:
             # NaN stands for an infinite bound, which is never "at the bound"
             at_bound = ((np.abs(k - pr.lo_finite) <= 1e-12 + 1e-9 * np.abs(pr.lo_finite))
-                        | (np.abs(k - pr.hi_finite) <= 1e-12 + 1e-9 * np.abs(pr.hi_finite)))
-            per_thr = tuple(bool(h and at_bound[j]) for j, h in zip(pr.member_of, pr.has_unknown))
-        feasible = finite and float(np.abs(residual).max()) <= 1e-9 * scale
+                        | (np.abs(k - pr.hi_finite) <= 1e-12 + 1e-9 * np.abs(pr.hi_finite))).tolist()
+            per_thr = tuple(bool(h and at_bound[j]) for j, h in zip(pr.member_of.tolist(), pr.has_unknown.tolist()))
+        feasible = finite and max(abs(v) for v in residual.tolist()) <= 1e-9 * max(1.0, abs(t_x), abs(t_y), abs(t_n))
         return FixedAngleResult(signed, np.abs(signed), self.params.angles_rad.copy(), tx, ty, tau, allocated, residual,
                                 feasible, per_thr, time.perf_counter() - t0)

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from static_tool.fields import FieldReader
 
-from .yaml_fields import frozen, scalar, wrap_pi
+from .yaml_fields import frozen, scalar, wrap_angle, wrap_pi
 
 Array = NDArray[np.float64]
 
@@ -178,9 +178,9 @@ def accumulate(state: IndicatorState, t_s: float, eta_tank: ArrayLike, params: I
                thrust_n: ArrayLike | None = None, power_w: ArrayLike | None = None) -> tuple[Indicators, IndicatorState]:
     """Add one sample (time [s], pose, optional per-thruster |T| [N] and power [W]); returns the
     indicators so far and the new state (``state`` is not changed)."""
-    eta = np.asarray(eta_tank, dtype=float).reshape(1, 3)
-    r_a, dpsi_a = _deviation(eta, params.eta_ref_tank)
-    r, dpsi = float(r_a[0]), float(dpsi_a[0])
+    x, y, psi = np.asarray(eta_tank, dtype=float).reshape(3).tolist()
+    x_ref, y_ref, psi_ref = params.eta_ref_tank.tolist()
+    r, dpsi = float(np.hypot(x - x_ref, y - y_ref)), wrap_angle(psi - psi_ref)  # as _deviation, one sample
     thrust = np.abs(np.asarray(thrust_n, dtype=float)).reshape(-1) if thrust_n is not None else np.zeros(0)
     power = np.asarray(power_w, dtype=float).reshape(-1) if power_w is not None else np.zeros(len(thrust))
     if state.n == 0 and len(state.sum_thrust) != len(thrust):

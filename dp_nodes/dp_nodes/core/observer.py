@@ -45,7 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from static_tool.fields import FieldReader
 
-from .yaml_fields import R_tank_from_body, frozen, matrix3, vector, wrap_pi
+from .yaml_fields import R_tank_from_body, frozen, matrix3, vector, wrap_angle, wrap_pi
 
 Array = NDArray[np.float64]
 
@@ -320,13 +320,85 @@ def continuous_system(params: ObserverParams, psi: float, inject: bool) -> tuple
     return A, B
 
 
-def _discrete(params: ObserverParams, psi: float, dt: float, inject: bool) -> tuple[Array, Array]:
-    """(Φ, Γ) of the implicit trapezoidal rule over ``dt`` with the input held:
-    x⁺ = x + dt/2·(A x + A x⁺) + dt·B u, i.e. Φ = (I − A dt/2)⁻¹(I + A dt/2), Γ = (I − A dt/2)⁻¹ B dt."""
-    A, B = continuous_system(params, psi, inject)
-    half = 0.5 * dt * A
-    sol = np.asarray(np.linalg.solve(np.eye(_N) - half, np.hstack([np.eye(_N) + half, dt * B])), dtype=float)
-    return sol[:, :_N], sol[:, _N:]
+@dataclass(frozen=True, eq=False)
+class _Tustin:
+    """The implicit trapezoidal step of :func:`continuous_system`, split where ψ enters.
+
+    With x = [z, ν] (z = [ξ̂, η̂_w, η̂, b̂] in the tank frame), R(ψ) enters only through η̇̂ += R ν̂
+    and the body-frame force Rᵀ(F z + K4 y) of the ν̂ equation (F = [0, −K4, −K4, I]). The midpoint
+    x̄ = (x + x⁺)/2 solves x̄ = x + a (A x̄ + B u), a = dt/2; eliminating z̄ with the constant
+    G = (I − a A_zz)⁻¹ leaves a 3×3 system for ν̄::
+
+        z̄ = p + Q R ν̄,             p = G (z + a B_zy y),  Q = a G E
+        S(ψ) ν̄ = ν + a M⁻¹ (Rᵀ (K4 y + F p) + τ),   S(ψ) = I − a A_νν − a M⁻¹ Rᵀ F Q R
+
+    Exactly the 15×15 solve (I − a A) x̄ = x + a B u, rearranged (tested to round-off), but with
+    only constant matrices and a 3×3 solve per step.
+    """
+
+    a: float
+    G: Array          # (12, 12)
+    Gy: Array         # (12, 3): a G B_zy
+    Q: Array          # (12, 3)
+    F: Array          # (3, 12)
+    K4: Array         # (3, 3)
+    FQ: Array         # (3, 3)
+    I_aAnn: Array     # (3, 3): I − a A_νν
+    aMinv: Array      # (3, 3): a M⁻¹
+
+    @classmethod
+    def build(cls, params: ObserverParams, dt: float, inject: bool) -> _Tustin:
+        a = 0.5 * dt
+        A, B = continuous_system(params, 0.0, inject)  # at ψ = 0, R = I: the blocks themselves
+        M = params.mass
+        Azz, E, F, Ann = A[:12, :12], A[:12, 12:], M @ A[12:, :12], A[12:, 12:]
+        K4 = M @ B[12:, :3]
+        G: Array = np.asarray(np.linalg.inv(np.eye(12) - a * Azz), dtype=float)
+        Q = a * G @ E
+        t = cls(a, G, a * G @ B[:12, :3], Q, F, K4, F @ Q, np.eye(3) - a * Ann, a * params.mass_inv)
+        t._check_structure(params, inject, E, F, K4, B)
+        return t
+
+    @staticmethod
+    def _check_structure(params: ObserverParams, inject: bool, E: Array, F: Array, K4: Array, B: Array) -> None:
+        """ψ must enter :func:`continuous_system` exactly as the elimination assumes."""
+        psi = 0.7
+        R = R_tank_from_body(psi)
+        A, Bp = continuous_system(params, psi, inject)
+        if not (np.allclose(A[:12, 12:], E @ R, rtol=0, atol=1e-12)
+                and np.allclose(A[12:, :12], params.mass_inv @ R.T @ F, rtol=1e-12, atol=1e-12)
+                and np.allclose(Bp[12:, :3], params.mass_inv @ R.T @ K4, rtol=1e-12, atol=1e-12)
+                and np.array_equal(A[:12, :12], continuous_system(params, 0.0, inject)[0][:12, :12])
+                and np.array_equal(Bp[:12], B[:12])):
+            raise AssertionError("observer: the heading no longer enters continuous_system as _Tustin assumes")
+
+    def step(self, x: Array, y: Array, tau: Array, psi: float) -> Array:
+        """x⁺ from x (15,), the held measurement y (tank; zeros when not injected) and τ (body)."""
+        R = R_tank_from_body(psi)
+        p = self.G @ x[:12] + self.Gy @ y
+        S = self.I_aAnn - self.aMinv @ R.T @ self.FQ @ R
+        rhs = x[12:] + self.aMinv @ (R.T @ (self.K4 @ y + self.F @ p) + tau)
+        nu_mid = _solve3(S, rhs)
+        z_mid = p + self.Q @ (R @ nu_mid)
+        return np.concatenate([2.0 * z_mid - x[:12], 2.0 * nu_mid - x[12:]])
+
+
+def _solve3(S: Array, b: Array) -> Array:
+    """S⁻¹ b for a 3×3 S by Cramer's rule on Python floats (S is I plus small terms here, well
+    conditioned): no LAPACK call, whose first use after an idle 100 ms costs ~0.2 ms here."""
+    (a, b_, c), (d, e, f), (g, h, i) = S.tolist()
+    r0, r1, r2 = b.tolist()
+    A, B, C = e * i - f * h, f * g - d * i, d * h - e * g  # cofactors of the first row's entries
+    det = a * A + b_ * B + c * C
+    x0 = (r0 * A + b_ * (f * r2 - r1 * i) + c * (r1 * h - e * r2)) / det
+    x1 = (a * (r1 * i - f * r2) + r0 * B + c * (d * r2 - r1 * g)) / det
+    x2 = (a * (e * r2 - r1 * h) + b_ * (r1 * g - d * r2) + r0 * C) / det
+    return np.array([x0, x1, x2])
+
+
+@functools.lru_cache(maxsize=32)
+def _tustin(params: ObserverParams, dt: float, inject: bool) -> _Tustin:
+    return _Tustin.build(params, dt, inject)
 
 
 def _check_dt(dt: float) -> None:
@@ -344,35 +416,34 @@ def step(state: ObserverState, measurement: ObserverInput, dt: float,
     _check_dt(dt)
     y = np.asarray(measurement.eta_tank, dtype=float).reshape(3)
     tau = np.asarray(measurement.tau_body, dtype=float).reshape(3)
-    tau_ok = bool(np.all(np.isfinite(tau)))
+    tau_ok = all(math.isfinite(v) for v in tau.tolist())
     if not tau_ok:
         tau = np.zeros(3)
-    valid = bool(measurement.valid) and bool(np.all(np.isfinite(y)))
+    y0, y1, y2 = y.tolist()
+    valid = bool(measurement.valid) and math.isfinite(y0) and math.isfinite(y1) and math.isfinite(y2)
     if not params.enabled:
         return _bypass(state, y, valid, tau_ok, dt, params)
     if not state.initialised:
         if not valid:
             return _output(state, False, tau_ok, np.zeros(3)), state
         z = np.zeros(3)
-        eta0 = np.array([y[0], y[1], float(wrap_pi(y[2]))])
-        new = ObserverState(z, z, eta0, z, z, initialised=True)
+        new = ObserverState(z, z, np.array([y0, y1, wrap_angle(y2)]), z, z, initialised=True)
         return _output(new, True, tau_ok, z), new
     x = state.vector()
     psi_total = float(state.eta[2] + state.eta_w[2])
     if valid:
         # unwrap the measured heading next to the estimate, so ỹ_ψ is the short way round
-        y = np.array([y[0], y[1], psi_total + float(wrap_pi(y[2] - psi_total))])
-        phi, gamma = _discrete(params, float(y[2]), dt, inject=True)
+        psi_y = psi_total + wrap_angle(y2 - psi_total)
+        y = np.array([y0, y1, psi_y])
+        x_new = _tustin(params, dt, True).step(x, y, tau, psi_y)
         innovation = y - x[_ETA] - x[_WAVE]
     else:
-        y = np.zeros(3)
-        phi, gamma = _discrete(params, psi_total, dt, inject=False)
+        x_new = _tustin(params, dt, False).step(x, np.zeros(3), tau, psi_total)
         innovation = np.zeros(3)
-    x_new = phi @ x + gamma @ np.concatenate([y, tau])
-    if not np.all(np.isfinite(x_new)):  # cannot happen with finite inputs; never let it into the state
+    if not np.isfinite(x_new).all():  # cannot happen with finite inputs; never let it into the state
         raise FloatingPointError(f"observer state became non-finite: {x_new.tolist()}")
     eta = x_new[_ETA].copy()
-    eta[2] = float(wrap_pi(eta[2]))
+    eta[2] = wrap_angle(float(eta[2]))
     new = ObserverState(x_new[_XI], x_new[_WAVE], eta, x_new[_BIAS], x_new[_NU], initialised=True,
                         time_since_measurement_s=0.0 if valid else state.time_since_measurement_s + dt)
     return _output(new, valid, tau_ok, innovation), new

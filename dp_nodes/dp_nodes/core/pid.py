@@ -29,6 +29,7 @@ Ki [N/(m·s), N/(m·s), N·m/(rad·s)].
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -36,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from static_tool.fields import FieldReader
 
-from .yaml_fields import R_tank_from_body, frozen, scalar, vector, wrap_pi
+from .yaml_fields import frozen, scalar, vector, wrap_angle
 
 Array = NDArray[np.float64]
 
@@ -144,52 +145,73 @@ class PidOutput:
     integral_force_body: Array
 
 
-def _smoothed_reference(previous: Array | None, target: Array, rate: Array, dt: float) -> Array:
+Vec3 = tuple[float, float, float]
+
+
+def _three(a: ArrayLike) -> Vec3:
+    x, y, z = np.asarray(a, dtype=float).reshape(3).tolist()
+    return x, y, z
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else hi if x > hi else x  # NaN passes, as with np.clip
+
+
+def _sign(x: float) -> int:
+    return (x > 0.0) - (x < 0.0)
+
+
+def _smoothed_reference(previous: Vec3 | None, target: Vec3, rate: Vec3, dt: float) -> Vec3:
     if previous is None:
-        out = target.copy()
+        out = target
     else:
-        delta = target - previous
-        delta[2] = float(wrap_pi(delta[2]))
-        out = previous + np.clip(delta, -rate * dt, rate * dt)
-    out[2] = float(wrap_pi(out[2]))
-    return out
+        delta = (target[0] - previous[0], target[1] - previous[1], wrap_angle(target[2] - previous[2]))
+        out = tuple(p + _clip(d, -r * dt, r * dt) for p, d, r in zip(previous, delta, rate))  # type: ignore[assignment]
+    return out[0], out[1], wrap_angle(out[2])
 
 
 def step(state: PidState, measurement: PidInput, dt: float, params: PidParams) -> tuple[PidOutput, PidState]:
     """One controller tick of ``dt`` [s]: Eq. (5.17) in canonical form (module docstring).
 
-    Returns (output, new state); ``state`` is not changed.
+    Returns (output, new state); ``state`` is not changed. The 3-vectors are handled as Python
+    floats: a tick is a few dozen flops, which numpy's per-call cost would multiply by ten.
     """
     if not (math.isfinite(dt) and dt > 0.0):
         raise ValueError(f"PID step dt = {dt!r} s must be finite and > 0")
-    eta = np.asarray(measurement.eta_hat_tank, dtype=float).reshape(3)
-    nu = np.asarray(measurement.nu_hat_body, dtype=float).reshape(3)
-    target = np.asarray(measurement.eta_ref_tank, dtype=float).reshape(3)
-    limit = params.tau_max_body if measurement.tau_max_body is None else \
-        np.abs(np.asarray(measurement.tau_max_body, dtype=float).reshape(3))
-    ref = _smoothed_reference(state.eta_ref_tank, target, params.reference_rate, dt)
-    e = eta - ref
-    e[2] = float(wrap_pi(e[2]))
-    Rt = R_tank_from_body(float(eta[2])).T
-    Ki = params.Ki
-    ki_inv = np.divide(1.0, Ki, out=np.zeros(3), where=Ki > 0.0)
+    eta, nu = _three(measurement.eta_hat_tank), _three(measurement.nu_hat_body)
+    limit = params.tau_max_body.tolist() if measurement.tau_max_body is None else \
+        [abs(v) for v in _three(measurement.tau_max_body)]
+    previous = None if state.eta_ref_tank is None else _three(state.eta_ref_tank)
+    ref = _smoothed_reference(previous, _three(measurement.eta_ref_tank), _three(params.reference_rate), dt)
+    e = (eta[0] - ref[0], eta[1] - ref[1], wrap_angle(eta[2] - ref[2]))
+    c, s = math.cos(eta[2]), math.sin(eta[2])
+    kp, ki, kd = params.Kp.tolist(), params.Ki.tolist(), params.Kd.tolist()
+    ki_inv = [1.0 / k if k > 0.0 else 0.0 for k in ki]
 
-    def law(z: Array) -> tuple[Array, Array]:
-        integral_force = -Rt @ (Ki * z)
-        return -Rt @ (params.Kp * e) + integral_force - params.Kd * nu, integral_force
+    def minus_rt(v: Sequence[float]) -> list[float]:  # −Rᵀ(ψ̂) v: tank → body
+        return [-(c * v[0] + s * v[1]), -(-s * v[0] + c * v[1]), -v[2]]
 
-    tau_trial, _ = law(state.integral + e * dt)
+    def minus_r(v: Sequence[float]) -> list[float]:  # −R(ψ̂) v: body → tank
+        return [-(c * v[0] - s * v[1]), -(s * v[0] + c * v[1]), -v[2]]
+
+    p_force = minus_rt([k * x for k, x in zip(kp, e)])
+
+    def law(z: Sequence[float]) -> tuple[list[float], list[float]]:
+        integral_force = minus_rt([k * x for k, x in zip(ki, z)])
+        return [p + f - k * n for p, f, k, n in zip(p_force, integral_force, kd, nu)], integral_force
+
+    integral = state.integral.tolist()
+    tau_trial, _ = law([z + x * dt for z, x in zip(integral, e)])
     # conditional integration: drop the body-frame part of this step's integral increment that
     # pushes an already saturated axis further out
-    d_force = -Rt @ (Ki * e * dt)
-    winding = (np.abs(tau_trial) > limit) & (np.sign(d_force) == np.sign(tau_trial))
-    d_force = np.where(winding, 0.0, d_force)
-    z = state.integral + ki_inv * (-(Rt.T @ d_force))
+    d_force = minus_rt([k * x * dt for k, x in zip(ki, e)])
+    d_force = [0.0 if abs(t) > lim and _sign(d) == _sign(t) else d for d, t, lim in zip(d_force, tau_trial, limit)]
+    z = [zi + k * b for zi, k, b in zip(integral, ki_inv, minus_r(d_force))]
     # and never more integral force than the saturation on any body axis
-    f_int = np.clip(-Rt @ (Ki * z), -limit, limit)
-    z = np.where(Ki > 0.0, ki_inv * (-(Rt.T @ f_int)), 0.0)
+    f_int = [_clip(f, -lim, lim) for f, lim in zip(minus_rt([k * x for k, x in zip(ki, z)]), limit)]
+    z = [k_inv * b if k > 0.0 else 0.0 for k, k_inv, b in zip(ki, ki_inv, minus_r(f_int))]
     tau_raw, f_int = law(z)
-    tau = np.clip(tau_raw, -limit, limit)
-    sat = np.abs(tau_raw) > limit
-    out = PidOutput(tau, tau_raw, e, ref, (bool(sat[0]), bool(sat[1]), bool(sat[2])), f_int)
-    return out, PidState(z, ref)
+    tau = [_clip(t, -lim, lim) for t, lim in zip(tau_raw, limit)]
+    sat = (abs(tau_raw[0]) > limit[0], abs(tau_raw[1]) > limit[1], abs(tau_raw[2]) > limit[2])
+    out = PidOutput(np.array(tau), np.array(tau_raw), np.array(e), np.array(ref), sat, np.array(f_int))
+    return out, PidState(np.array(z), np.array(ref))

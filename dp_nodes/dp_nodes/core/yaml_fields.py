@@ -121,6 +121,12 @@ def wrap_pi(angle: Array | float) -> Array:
     return np.asarray(math.pi - np.mod(math.pi - a, 2.0 * math.pi))
 
 
+def wrap_angle(angle: float) -> float:
+    """:func:`wrap_pi` of one Python float (the same operations, bit for bit, without numpy's
+    per-call cost) [rad]."""
+    return math.pi - (math.pi - angle) % (2.0 * math.pi)
+
+
 def R_tank_from_body(psi: float) -> Array:
     """R(ψ), the 3-DOF rotation of Fossen (2021) Ch. 2: maps body (u, v, r) into tank (ẋ, ẏ, ψ̇).
 
