@@ -5,7 +5,8 @@ JONSWAP Hs 0.04 m, Tp 0.92 s, beam, after a 20 s build-up), as issue 3 asks:
 2. the same closed loop in one process without DDS (dp_nodes.inprocess): target >= 500x;
 3. --realtime: measurement -> set-point latency p50 / p99 over a 60 s run (target p99 < 5 ms),
    from the bag's publish times (the senders' wall clocks) of the motion-capture frame and of the
-   actuator set-points of the same tick.
+   actuator set-points of the same tick; as ./dp run --realtime runs it (CPU wake-up latency
+   request held, dp_nodes/cpu_latency.py) and once more with --no-cpu-latency-request.
 
 Run: ./dp python bench/graph_speed.py [--minutes 30] [--realtime-s 60]
 The dissertation's prototype ran a 3-minute simulation in about 7 minutes (0.43x real time).
@@ -82,11 +83,15 @@ def main() -> None:
           f"-> {speed:.1f}x real time (target >= 20x); {lock['sim_s'] / lock['total_wall_s']:.1f}x with start-up "
           f"and shutdown ({lock['total_wall_s']:.1f} s); {speed / PROTOTYPE_SPEED:.0f}x the prototype's 0.43x")
 
-    rt = run_graph(args.out / "realtime", args.realtime_s, "--realtime")
-    lat = latencies_ms(args.out / "realtime" / "bag" / "bag_0.mcap")
-    print(f"3  realtime: {rt['sim_s']:.0f} s of sim in {rt['wall_s']:.1f} s; measurement -> set-point latency over "
-          f"{len(lat)} ticks: p50 {np.percentile(lat, 50):.2f} ms, p99 {np.percentile(lat, 99):.2f} ms, "
-          f"max {lat.max():.2f} ms (target p99 < 5 ms)")
+    for name, extra, what in (("realtime", (), "as ./dp run --realtime"),
+                              ("realtime_idle", ("--no-cpu-latency-request",), "idle CPUs allowed to sleep")):
+        rt = run_graph(args.out / name, args.realtime_s, "--realtime", *extra)
+        lat = latencies_ms(args.out / name / "bag" / "bag_0.mcap")
+        request = json.loads((args.out / name / "summary.json").read_text())["cpu_latency_request"]
+        print(f"3  realtime ({what}; CPU wake-up latency request: {request}): {rt['sim_s']:.0f} s of sim in "
+              f"{rt['wall_s']:.1f} s; measurement -> set-point latency over {len(lat)} ticks: "
+              f"p50 {np.percentile(lat, 50):.2f} ms, p99 {np.percentile(lat, 99):.2f} ms, max {lat.max():.2f} ms "
+              "(target p99 < 5 ms)")
 
 
 if __name__ == "__main__":

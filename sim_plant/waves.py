@@ -248,11 +248,12 @@ def wave_elevation(components: WaveComponents, position_m: ArrayLike, t_s: Array
 class _Block:
     """One block of samples: loads per direction (filled per direction on demand) and the probe."""
 
-    __slots__ = ("data", "done", "z", "zeta_re", "zeta_im", "probe")
+    __slots__ = ("data", "done", "z", "zeta_re", "zeta_im", "probe", "pairs")
 
     def __init__(self, n: int, n_d: int) -> None:
         self.data = np.zeros((n, n_d + 1, 9))
         self.done = [False] * (n_d + 1)
+        self.pairs: dict[int, list[list[float]]] = {}  # d -> per sample the totals at d, d + 1 (6 floats)
         self.z = np.empty((n, 0))
         self.zeta_re = np.empty(0)
         self.zeta_im = np.empty(0)
@@ -372,7 +373,10 @@ class WaveExcitation:
         blk = self._blocks.get(b)
         if blk is None or not (blk.done[d] and blk.done[d + 1]):
             blk, i = self._ready(j, d)
-        return blk.data[i, d:d + 2, 0:3].ravel().tolist()
+        rows = blk.pairs.get(d)
+        if rows is None:  # the heading stays near one direction pair: one conversion per block, not per sample
+            rows = blk.pairs[d] = blk.data[:, d:d + 2, 0:3].reshape(self.BLOCK, 6).tolist()
+        return rows[i]
 
     def parts_pair(self, j: int, d: int) -> list[float]:
         """Sample ``j`` at directions d and d + 1: [total, first order, slow drift] (2 × 9 floats)."""

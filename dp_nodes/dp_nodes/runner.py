@@ -23,6 +23,7 @@ import yaml
 from static_tool.errors import InputError
 
 from .bag_read import BagError, bag_of, bag_topics, scenario_of_bag
+from .cpu_latency import CpuLatencyRequest
 from .graph import GRAPH_FILE, PLANT_REPLAY_NODES, PLANT_REPLAY_TOPICS, REPLAY_NODES, REPLAYED, load_graph
 from .ros_env import child_env
 from .scenario import load_scenario, resolve_scenario
@@ -63,6 +64,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     mode.add_argument("--realtime", dest="mode", action="store_const", const="realtime",
                       help="free-run at wall-clock speed")
     p.set_defaults(mode=None)
+    p.add_argument("--no-cpu-latency-request", dest="cpu_latency_request", action="store_false",
+                   help="real time: let idle CPUs sleep (by default the run holds /dev/cpu_dma_latency at 0, "
+                        "see dp_nodes/cpu_latency.py; lower latency, idle CPUs spin)")
     p.add_argument("--out", type=Path, default=None, help="run directory (default out/runs/<scenario>)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario field, e.g. --set allocation.method=qp")
@@ -208,6 +212,11 @@ def run(argv: list[str] | None = None) -> int:
         common += ["--duration", repr(args.duration)]
     children: list[Child] = []
     failed = True  # until the run has ended cleanly
+    cpu_latency = CpuLatencyRequest(0)
+    if args.mode == "realtime" and args.cpu_latency_request:
+        cpu_latency.acquire()
+        if not cpu_latency.held:
+            print(f"dp run: CPU wake-up latency request {cpu_latency.status}; latency may be higher", file=sys.stderr)
     t0 = time.monotonic()
     try:
         for name in nodes:
@@ -271,6 +280,7 @@ def run(argv: list[str] | None = None) -> int:
         summary = summarise(out / "bag" / "bag_0.mcap", scenario, graph)
         summary["wall_time_s"] = wall
         summary["mode"] = args.mode
+        summary["cpu_latency_request"] = cpu_latency.status
         (out / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
         print(summary["text"])
         print(f"dp run: bag {out / 'bag' / 'bag_0.mcap'}, summary {out / 'summary.json'}")
@@ -286,6 +296,7 @@ def run(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not cut the clean-up short
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         stop(children, failed=failed)
+        cpu_latency.release()
 
 
 def main() -> None:

@@ -1,6 +1,7 @@
 """--realtime: the control-chain nodes run at the real-time priority, their DDS threads included
 (they receive each message and wake the executor; at normal priority they wait behind the plant
-and the recorder), and the recorder does not."""
+and the recorder), and the recorder does not; the runner holds the CPU wake-up latency request
+(dp_nodes/cpu_latency.py) while the run lasts."""
 
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ import time
 from pathlib import Path
 
 from conftest import REPO, runner_env
+
+from dp_nodes.cpu_latency import DEVICE
 
 CHAIN = ("qualisys", "observer", "controller", "allocator", "actuator_bridge")
 
@@ -49,6 +52,7 @@ def test_chain_threads_are_real_time_in_realtime_mode(tmp_path: Path) -> None:
         time.sleep(4.0)  # every node up, its DDS participant and threads created
         pids = json.loads((out / "pids.json").read_text())
         policies = {name: _policies(pid) for name, pid in pids.items()}
+        runner_files = {os.path.realpath(f"/proc/{proc.pid}/fd/{fd}") for fd in os.listdir(f"/proc/{proc.pid}/fd")}
         _, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
@@ -63,3 +67,8 @@ def test_chain_threads_are_real_time_in_realtime_mode(tmp_path: Path) -> None:
             log = (out / "logs" / f"{name}.log").read_text()
             assert "real-time priority not available" in log, name
     assert os.SCHED_FIFO not in policies["recorder"], policies["recorder"]
+    status = json.loads((out / "summary.json").read_text())["cpu_latency_request"]
+    if os.access(DEVICE, os.W_OK):
+        assert status == "held at 0 us" and DEVICE in runner_files, (status, runner_files)
+    else:
+        assert status.startswith("refused") and DEVICE not in runner_files, status
