@@ -110,7 +110,9 @@ class DpNode(Node):
 
     def _realtime_priority(self) -> None:
         """The calling thread at the chain's real-time priority (see :func:`realtime_priority`)."""
-        why = realtime_priority()
+        self.warn_priority_refused(realtime_priority())
+
+    def warn_priority_refused(self, why: str | None) -> None:
         if why:
             self.get_logger().warning(f"real-time priority not available ({why}); latency may be higher")
 
@@ -173,8 +175,8 @@ def run_node(factory: Callable[[argparse.Namespace], Node], argv: list[str] | No
     code = 0
     try:
         node = factory(args)
-        if priority_refused:
-            node.get_logger().warning(f"real-time priority not available ({priority_refused}); latency may be higher")
+        if isinstance(node, DpNode):
+            node.warn_priority_refused(priority_refused)
         # rclpy's own executor on request (DP_EXECUTOR=rclpy), e.g. to compare; see stand_executor
         executor = SingleThreadedExecutor() if os.environ.get("DP_EXECUTOR") == "rclpy" else StandExecutor()
         executor.add_node(node)
