@@ -370,7 +370,7 @@ class _Tustin:
                 and np.allclose(Bp[12:, :3], params.mass_inv @ R.T @ K4, rtol=1e-12, atol=1e-12)
                 and np.array_equal(A[:12, :12], continuous_system(params, 0.0, inject)[0][:12, :12])
                 and np.array_equal(Bp[:12], B[:12])):
-            raise AssertionError("observer: the heading no longer enters continuous_system as _Tustin assumes")
+            raise RuntimeError("observer: the heading no longer enters continuous_system as _Tustin assumes")
 
     def step(self, x: Array, y: Array, tau: Array, psi: float) -> Array:
         """x⁺ from x (15,), the held measurement y (tank; zeros when not injected) and τ (body)."""
