@@ -133,11 +133,15 @@ _CHILD = """
 import json, sys, time
 import rclpy
 from rclpy.context import Context
+from rclpy.signals import SignalHandlerOptions
 from dp_msgs.msg import MocapPose
 
 values = json.loads(sys.argv[1])
 ctx = Context()
-rclpy.init(context=ctx)
+# Python's own SIGINT handling: KeyboardInterrupt in this thread, then the clean-up below. With
+# rclpy's handler, which shuts the context down from its own thread while publish() may be
+# running, this child once did not exit within 10 s of SIGINT (cause not established)
+rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
 node = rclpy.create_node("mocap_test_publisher", context=ctx)
 pub = node.create_publisher(MocapPose, "/test/mocap_pose", 10)
 msg = MocapPose(**{k: v for k, v in values.items() if k not in ("sec", "nanosec", "frame_id")})
