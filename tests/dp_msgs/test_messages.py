@@ -130,7 +130,8 @@ def test_non_default_values_round_trip_exactly_through_cdr(name, cls):
 # --- two processes over DDS (LOCALHOST discovery) ------------------------------------------------
 
 _CHILD = """
-import json, sys, time
+import faulthandler, json, signal, sys, time
+faulthandler.register(signal.SIGUSR1)  # the test asks for the stacks if the child does not stop
 import rclpy
 from rclpy.context import Context
 from rclpy.signals import SignalHandlerOptions
@@ -183,7 +184,7 @@ def context(domain_id: int) -> Iterator[Context]:
         ctx.try_shutdown()
 
 
-def test_mocap_pose_from_a_child_process_arrives_with_exact_values(context, domain_id):
+def test_mocap_pose_from_a_child_process_arrives_with_exact_values(context, domain_id, tmp_path):
     MocapPose = msg_class("MocapPose")
     # a scrubbed base: child_env alone must make the plain venv interpreter find rclpy and dp_msgs
     base = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": os.environ.get("HOME", "/tmp")}
@@ -194,25 +195,28 @@ def test_mocap_pose_from_a_child_process_arrives_with_exact_values(context, doma
     executor.add_node(node)
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     node.create_subscription(MocapPose, "/test/mocap_pose", received.append, qos)
-    proc = subprocess.Popen([sys.executable, "-c", _CHILD, json.dumps(POSE)], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    err_path = tmp_path / "child_stderr.txt"
+    with open(err_path, "wb") as err:  # a file, not a pipe: a child writing to a full pipe would block
+        proc = subprocess.Popen([sys.executable, "-c", _CHILD, json.dumps(POSE)], env=env,
+                                stdout=subprocess.DEVNULL, stderr=err)
     try:
         deadline = time.monotonic() + 10.0
         while not received and time.monotonic() < deadline and proc.poll() is None:
             executor.spin_once(timeout_sec=0.1)
         if not received:
             proc.kill()
-            pytest.fail(f"no MocapPose within 10 s; child rc={proc.poll()}, stderr: {proc.communicate()[1].decode()[-2000:]}")
+            proc.wait()
+            pytest.fail(f"no MocapPose within 10 s; child rc={proc.returncode}, stderr: {err_path.read_text()[-2000:]}")
     finally:
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)
             try:
                 proc.wait(timeout=10)
             except subprocess.TimeoutExpired:
+                proc.send_signal(signal.SIGUSR1)  # its Python stacks into the stderr file
+                time.sleep(1.0)
                 proc.kill()
                 proc.wait()
-        if proc.stderr is not None:
-            proc.stderr.close()
         executor.shutdown()
         node.destroy_node()
     got = received[0]
@@ -220,4 +224,5 @@ def test_mocap_pose_from_a_child_process_arrives_with_exact_values(context, doma
     for field in ("frame_number", "camera_time_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad",
                   "residual_m", "valid"):
         assert getattr(got, field) == POSE[field], field
-    assert proc.returncode == 0  # the child shut down cleanly on SIGINT
+    # the child shut down cleanly on SIGINT
+    assert proc.returncode == 0, f"child rc {proc.returncode}; its stderr:\n{err_path.read_text()[-3000:]}"
