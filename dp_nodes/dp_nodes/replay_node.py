@@ -45,6 +45,9 @@ from .clock_driver import SETTLE_S, ClockDriver
 from .lockstep import NS
 from .node_common import DpNode, message_class, qos_profile, run_node
 
+#: Plain playback waits at most this long for a reader on every topic before it starts [s, wall]
+PLAYBACK_WAIT_S = 5.0
+
 Message = tuple[int, str, bytes]  # (log time = stamp [ns], topic, raw CDR)
 
 
@@ -278,8 +281,13 @@ class PlaybackNode(DpNode):
 
     def poll(self) -> None:
         if not self.player.done.is_set():
-            if not self.player.started and time.monotonic() - self.t_created > 2 * SETTLE_S:
-                self.player.start()  # after a moment for the subscribers to be matched
+            if not self.player.started:
+                waited = time.monotonic() - self.t_created
+                every_topic_read = all(p.get_subscription_count() > 0 for p in self.out.pubs.values())
+                # once every topic has a reader (and a moment more for the others to match), or at
+                # the latest after PLAYBACK_WAIT_S for readers that are not there
+                if (every_topic_read and waited > 2 * SETTLE_S) or waited > PLAYBACK_WAIT_S:
+                    self.player.start()
             return
         if self.player.error is not None:
             raise self.player.error

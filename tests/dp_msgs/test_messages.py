@@ -132,6 +132,9 @@ def test_non_default_values_round_trip_exactly_through_cdr(name, cls):
 _CHILD = """
 import faulthandler, json, signal, sys, time
 faulthandler.register(signal.SIGUSR1)  # the test asks for the stacks if the child does not stop
+# SIGINT raises KeyboardInterrupt even when this process inherited it ignored (a background job of a
+# non-interactive shell does, and the interpreter then keeps it ignored)
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import rclpy
 from rclpy.context import Context
 from rclpy.signals import SignalHandlerOptions
@@ -139,9 +142,8 @@ from dp_msgs.msg import MocapPose
 
 values = json.loads(sys.argv[1])
 ctx = Context()
-# Python's own SIGINT handling: KeyboardInterrupt in this thread, then the clean-up below. With
-# rclpy's handler, which shuts the context down from its own thread while publish() may be
-# running, this child once did not exit within 10 s of SIGINT (cause not established)
+# Python's own SIGINT handling: KeyboardInterrupt in this thread, then the clean-up below (rclpy's
+# handler would shut the context down and pass the signal on to the inherited disposition)
 rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
 node = rclpy.create_node("mocap_test_publisher", context=ctx)
 pub = node.create_publisher(MocapPose, "/test/mocap_pose", 10)

@@ -16,6 +16,8 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
+from dp_nodes.replay_node import PLAYBACK_WAIT_S
+
 pytestmark = pytest.mark.slow
 REPO = Path(__file__).resolve().parents[2]
 BAG = REPO / "bags" / "test21" / "bag" / "bag_0.mcap"
@@ -72,7 +74,7 @@ def test_looped_playback_starts_again_until_ctrl_c(tmp_path, graph_env):
                              "--rate", "10", "--duration", "2", "--loop", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=graph_env, cwd=REPO)
     try:
-        time.sleep(6.0)  # start-up, then 0.2 s per pass of 2 s at x10
+        time.sleep(PLAYBACK_WAIT_S + 6.0)  # no reader: the wait for one, start-up, then 0.2 s per pass of 2 s at x10
     finally:
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=30)
