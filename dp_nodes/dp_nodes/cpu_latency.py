@@ -8,8 +8,8 @@ process ending, drops the request.
 Why the stand needs it: the chain wakes from idle at 10 Hz for each motion-capture frame, and on
 the project's machine (a KVM guest, haltpoll idle driver) code that ran 100 ms ago runs 5–20×
 slower on a vCPU that has halted in between. With the request held, the idle vCPUs poll instead:
-measurement → set-point p99 about 3.2–3.8 ms, against 4.2–5.3 ms without it (bench/graph_speed.py
-prints both). The price is idle CPUs that spin during a real-time run.
+measurement → set-point p99 mostly 3.2–3.6 ms, against 3.9–4.9 ms without it (measured there;
+bench/graph_speed.py prints both). The price is idle CPUs that spin during a real-time run.
 """
 
 from __future__ import annotations
