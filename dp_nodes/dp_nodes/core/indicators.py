@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from static_tool.fields import FieldReader
 
-from .yaml_fields import frozen, scalar, wrap_angle, wrap_pi
+from .yaml_fields import frozen, scalar, wrap_pi, wrap_pi_scalar
 
 Array = NDArray[np.float64]
 
@@ -180,7 +180,7 @@ def accumulate(state: IndicatorState, t_s: float, eta_tank: ArrayLike, params: I
     indicators so far and the new state (``state`` is not changed)."""
     x, y, psi = np.asarray(eta_tank, dtype=float).reshape(3).tolist()
     x_ref, y_ref, psi_ref = params.eta_ref_tank.tolist()
-    r, dpsi = float(np.hypot(x - x_ref, y - y_ref)), wrap_angle(psi - psi_ref)  # as _deviation, one sample
+    r, dpsi = float(np.hypot(x - x_ref, y - y_ref)), wrap_pi_scalar(psi - psi_ref)  # as _deviation, one sample
     thrust = np.abs(np.asarray(thrust_n, dtype=float)).reshape(-1) if thrust_n is not None else np.zeros(0)
     power = np.asarray(power_w, dtype=float).reshape(-1) if power_w is not None else np.zeros(len(thrust))
     if state.n == 0 and len(state.sum_thrust) != len(thrust):

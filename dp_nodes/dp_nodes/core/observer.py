@@ -45,7 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from static_tool.fields import FieldReader
 
-from .yaml_fields import R_tank_from_body, frozen, matrix3, vector, wrap_angle, wrap_pi
+from .yaml_fields import R_tank_from_body, frozen, matrix3, vector, wrap_pi, wrap_pi_scalar
 
 Array = NDArray[np.float64]
 
@@ -427,13 +427,13 @@ def step(state: ObserverState, measurement: ObserverInput, dt: float,
         if not valid:
             return _output(state, False, tau_ok, np.zeros(3)), state
         z = np.zeros(3)
-        new = ObserverState(z, z, np.array([y0, y1, wrap_angle(y2)]), z, z, initialised=True)
+        new = ObserverState(z, z, np.array([y0, y1, wrap_pi_scalar(y2)]), z, z, initialised=True)
         return _output(new, True, tau_ok, z), new
     x = state.vector()
     psi_total = float(state.eta[2] + state.eta_w[2])
     if valid:
         # unwrap the measured heading next to the estimate, so ỹ_ψ is the short way round
-        psi_y = psi_total + wrap_angle(y2 - psi_total)
+        psi_y = psi_total + wrap_pi_scalar(y2 - psi_total)
         y = np.array([y0, y1, psi_y])
         x_new = _tustin(params, dt, True).step(x, y, tau, psi_y)
         innovation = y - x[_ETA] - x[_WAVE]
@@ -443,7 +443,7 @@ def step(state: ObserverState, measurement: ObserverInput, dt: float,
     if not np.isfinite(x_new).all():  # cannot happen with finite inputs; never let it into the state
         raise FloatingPointError(f"observer state became non-finite: {x_new.tolist()}")
     eta = x_new[_ETA].copy()
-    eta[2] = wrap_angle(float(eta[2]))
+    eta[2] = wrap_pi_scalar(float(eta[2]))
     new = ObserverState(x_new[_XI], x_new[_WAVE], eta, x_new[_BIAS], x_new[_NU], initialised=True,
                         time_since_measurement_s=0.0 if valid else state.time_since_measurement_s + dt)
     return _output(new, valid, tau_ok, innovation), new

@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from static_tool.fields import FieldReader
 
-from .yaml_fields import frozen, scalar, vector, wrap_angle
+from .yaml_fields import frozen, scalar, vector, wrap_pi_scalar
 
 Array = NDArray[np.float64]
 
@@ -165,9 +165,9 @@ def _smoothed_reference(previous: Vec3 | None, target: Vec3, rate: Vec3, dt: flo
     if previous is None:
         out = target
     else:
-        delta = (target[0] - previous[0], target[1] - previous[1], wrap_angle(target[2] - previous[2]))
+        delta = (target[0] - previous[0], target[1] - previous[1], wrap_pi_scalar(target[2] - previous[2]))
         out = tuple(p + _clip(d, -r * dt, r * dt) for p, d, r in zip(previous, delta, rate))  # type: ignore[assignment]
-    return out[0], out[1], wrap_angle(out[2])
+    return out[0], out[1], wrap_pi_scalar(out[2])
 
 
 def step(state: PidState, measurement: PidInput, dt: float, params: PidParams) -> tuple[PidOutput, PidState]:
@@ -183,7 +183,7 @@ def step(state: PidState, measurement: PidInput, dt: float, params: PidParams) -
         [abs(v) for v in _three(measurement.tau_max_body)]
     previous = None if state.eta_ref_tank is None else _three(state.eta_ref_tank)
     ref = _smoothed_reference(previous, _three(measurement.eta_ref_tank), _three(params.reference_rate), dt)
-    e = (eta[0] - ref[0], eta[1] - ref[1], wrap_angle(eta[2] - ref[2]))
+    e = (eta[0] - ref[0], eta[1] - ref[1], wrap_pi_scalar(eta[2] - ref[2]))
     c, s = math.cos(eta[2]), math.sin(eta[2])
     kp, ki, kd = params.Kp.tolist(), params.Ki.tolist(), params.Kd.tolist()
     ki_inv = [1.0 / k if k > 0.0 else 0.0 for k in ki]

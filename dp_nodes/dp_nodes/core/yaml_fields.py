@@ -121,7 +121,7 @@ def wrap_pi(angle: Array | float) -> Array:
     return np.asarray(math.pi - np.mod(math.pi - a, 2.0 * math.pi))
 
 
-def wrap_angle(angle: float) -> float:
+def wrap_pi_scalar(angle: float) -> float:
     """:func:`wrap_pi` of one Python float (the same operations, bit for bit, without numpy's
     per-call cost) [rad]."""
     return math.pi - (math.pi - angle) % (2.0 * math.pi)
