@@ -208,6 +208,17 @@ class ActuatorBank:
                 b_out.append(self.az_fixed[i])
         return n_out, b_out
 
+    def rpm_for_thrust(self, thrust_n: list[float]) -> list[float]:
+        """Set-point rpm for each unit's thrust [N], saturated (see :func:`rpm_for_thrust` with
+        ``saturate``; NaN passes through)."""
+        out = []
+        for i in range(self.n):
+            t = thrust_n[i]
+            n = math.sqrt(abs(t) / (self.a_fwd[i] if t >= 0.0 else self.a_rev[i]))
+            n = n if t > 0.0 else -n if t < 0.0 else n * 0.0  # sign(T)·√(|T|/a); n·0 keeps a NaN
+            out.append(min(max(n, self.n_min[i]), self.n_max[i]))
+        return out
+
     def forces(self, rpm: list[float], beta: list[float]) -> tuple[list[float], tuple[float, float, float]]:
         """(effective thrust of each unit [N], τ_thr [N, N, N·m]) (see :func:`thruster_forces`)."""
         thrust = []

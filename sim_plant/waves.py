@@ -246,14 +246,14 @@ def wave_elevation(components: WaveComponents, position_m: ArrayLike, t_s: Array
 
 
 class _Block:
-    """One block of samples: loads per direction (filled per direction on demand) and the probe."""
+    """One block of samples: loads per direction (filled per direction and chunk on demand) and the probe."""
 
     __slots__ = ("data", "done", "z", "zeta_re", "zeta_im", "probe", "pairs")
 
-    def __init__(self, n: int, n_d: int) -> None:
+    def __init__(self, n: int, n_d: int, n_chunks: int) -> None:
         self.data = np.zeros((n, n_d + 1, 9))
-        self.done = [False] * (n_d + 1)
-        self.pairs: dict[int, list[list[float]]] = {}  # d -> per sample the totals at d, d + 1 (6 floats)
+        self.done = [[False] * n_chunks for _ in range(n_d + 1)]  # [direction][chunk]
+        self.pairs: dict[tuple[int, int], list[list[float]]] = {}  # (d, chunk) -> per sample the totals at d, d + 1
         self.z = np.empty((n, 0))
         self.zeta_re = np.empty(0)
         self.zeta_im = np.empty(0)
@@ -271,14 +271,17 @@ class WaveExcitation:
     are evaluated (its initial position): excursions of the vessel do not shift the wave phase
     it sees — usual for precomputed excitation and immaterial to the loads' statistics.
 
-    Blocks of :attr:`BLOCK` samples are computed on first use, one direction at a time (a DP
-    vessel needs two or three of them), and the last :attr:`KEEP` blocks are memoised. Every
-    value is a function of its block index and direction alone, computed with the same array
+    The components z of a block of :attr:`BLOCK` samples are computed on first use; the loads of
+    one direction in chunks of :attr:`CHUNK` samples, when the vessel's heading needs them (a
+    vessel holding its heading needs two directions; one that turns sweeps through several
+    within a block, each for a short while). The last :attr:`KEEP` blocks are memoised. Every
+    value is a function of its block, chunk and direction alone, computed with the same array
     shapes whatever was asked before, so results do not depend on the order of requests
     (bit-reproducible lockstep, restarts and state restores).
     """
 
     BLOCK = 1024
+    CHUNK = 128
     KEEP = 4
 
     def __init__(
@@ -299,22 +302,29 @@ class WaveExcitation:
         self.direction_step_rad = TWO_PI / n_d
         self.t0_s = float(t0_s)
         self.h_s = float(half_step_s)
+        self.n_chunks = self.BLOCK // self.CHUNK
         e = (math.cos(c.going_to_rad), math.sin(c.going_to_rad))
         proj_ref = e[0] * reference_m[0] + e[1] * reference_m[1]
         proj_probe = e[0] * probe_m[0] + e[1] * probe_m[1]
         self._phase0 = c.phase_rad - c.wavenumber_rad_m * proj_ref
         probe = np.exp(-1j * c.wavenumber_rad_m * (proj_probe - proj_ref))
-        self._probe = np.concatenate([probe.real, -probe.imag])      # Re(z g) = [zr | zi]·[gr; −gi]
-        rao, drift = table.at_frequencies(c.omega_rad_s)
         n = len(c.omega_rad_s)
-        # per direction, [zr | zi] @ W_d = [Re(z H_d) (3), Re(z D_d) (3), Im(z D_d) (3)]
+        # z is kept as its complex values viewed as floats, [Re z_0, Im z_0, Re z_1, …] per sample:
+        # even rows of these matrices weight Re z_k, odd rows Im z_k.
+        # z @ columns = [Re(z g) at the probe, Re ζ, Im ζ]
+        self._sums = np.zeros((2 * n, 3))
+        self._sums[0::2, 0], self._sums[1::2, 0] = probe.real, -probe.imag
+        self._sums[0::2, 1] = 1.0
+        self._sums[1::2, 2] = 1.0
+        rao, drift = table.at_frequencies(c.omega_rad_s)
+        # per direction, z @ W_d = [Re(z H_d) (3), Re(z D_d) (3), Im(z D_d) (3)]
         self._weights = []
         for d in range(n_d):
             w = np.zeros((2 * n, 9))
-            w[:n, 0:3] = rao[d].real
-            w[n:, 0:3] = -rao[d].imag
-            w[:n, 3:6] = drift[d]
-            w[n:, 6:9] = drift[d]
+            w[0::2, 0:3] = rao[d].real
+            w[1::2, 0:3] = -rao[d].imag
+            w[0::2, 3:6] = drift[d]
+            w[1::2, 6:9] = drift[d]
             self._weights.append(w)
         mean = np.einsum("k,dkm->dm", c.amplitude_m**2, drift)
         self.mean_drift = np.vstack([mean, mean[:1]])                  # (n_d + 1, 3)
@@ -327,28 +337,29 @@ class WaveExcitation:
         c = self.components
         t_start = self.t0_s + b * self.BLOCK * self.h_s
         z = self._rot * (c.amplitude_m * np.exp(1j * (c.omega_rad_s * t_start + self._phase0)))
-        blk = _Block(self.BLOCK, self.n_directions)
-        blk.z = np.ascontiguousarray(np.hstack([z.real, z.imag]))
-        zeta = z.sum(axis=1)
-        blk.zeta_re, blk.zeta_im = zeta.real.copy(), zeta.imag.copy()
-        blk.probe = blk.z @ self._probe
+        blk = _Block(self.BLOCK, self.n_directions, self.n_chunks)
+        blk.z = z.view(np.float64)  # (BLOCK, 2n): Re, Im interleaved, no copy
+        sums = blk.z @ self._sums
+        blk.probe, blk.zeta_re, blk.zeta_im = (np.ascontiguousarray(col) for col in sums.T)
         self._blocks[b] = blk
         if len(self._blocks) > self.KEEP:
             self._blocks.popitem(last=False)
         return blk
 
-    def _fill(self, blk: _Block, d: int) -> None:
+    def _fill(self, blk: _Block, d: int, chunk: int) -> None:
         n_d = self.n_directions
         dd = 0 if d == n_d else d
-        out = blk.z @ self._weights[dd]
-        slow = out[:, 3:6] * blk.zeta_re[:, None] + out[:, 6:9] * blk.zeta_im[:, None] - self.mean_drift[dd]
+        rows = slice(chunk * self.CHUNK, (chunk + 1) * self.CHUNK)
+        out = blk.z[rows] @ self._weights[dd]
+        slow = (out[:, 3:6] * blk.zeta_re[rows, None] + out[:, 6:9] * blk.zeta_im[rows, None]
+                - self.mean_drift[dd])
         k1, km, ks = self.weights
         total = k1 * out[:, 0:3] + ks * slow + km * self.mean_drift[dd]
         for row in ((dd, n_d) if dd == 0 else (dd,)):
-            blk.data[:, row, 0:3] = total
-            blk.data[:, row, 3:6] = out[:, 0:3]
-            blk.data[:, row, 6:9] = slow
-            blk.done[row] = True
+            blk.data[rows, row, 0:3] = total
+            blk.data[rows, row, 3:6] = out[:, 0:3]
+            blk.data[rows, row, 6:9] = slow
+            blk.done[row][chunk] = True
 
     def _get(self, b: int) -> _Block:
         blk = self._blocks.get(b)
@@ -359,24 +370,24 @@ class WaveExcitation:
 
     def _ready(self, j: int, d: int) -> tuple[_Block, int]:
         b, i = divmod(j, self.BLOCK)
-        blk = self._blocks.get(b)
-        if blk is None or not (blk.done[d] and blk.done[d + 1]):
-            blk = self._get(b)
-            for dd in (d, d + 1):
-                if not blk.done[dd]:
-                    self._fill(blk, dd)
+        chunk = i // self.CHUNK
+        blk = self._get(b)
+        for dd in (d, d + 1):
+            if not blk.done[dd][chunk]:
+                self._fill(blk, dd, chunk)
         return blk, i
 
     def pair(self, j: int, d: int) -> list[float]:
         """Sample ``j``: the weighted total load at directions d and d + 1 (6 floats)."""
         b, i = divmod(j, self.BLOCK)
+        chunk, k = divmod(i, self.CHUNK)
         blk = self._blocks.get(b)
-        if blk is None or not (blk.done[d] and blk.done[d + 1]):
-            blk, i = self._ready(j, d)
-        rows = blk.pairs.get(d)
-        if rows is None:  # the heading stays near one direction pair: one conversion per block, not per sample
-            rows = blk.pairs[d] = blk.data[:, d:d + 2, 0:3].reshape(self.BLOCK, 6).tolist()
-        return rows[i]
+        rows = None if blk is None else blk.pairs.get((d, chunk))
+        if rows is None:  # the heading stays near one direction pair: one conversion per chunk, not per sample
+            blk, _ = self._ready(j, d)
+            start = chunk * self.CHUNK
+            rows = blk.pairs[d, chunk] = blk.data[start:start + self.CHUNK, d:d + 2, 0:3].reshape(self.CHUNK, 6).tolist()
+        return rows[k]
 
     def parts_pair(self, j: int, d: int) -> list[float]:
         """Sample ``j`` at directions d and d + 1: [total, first order, slow drift] (2 × 9 floats)."""
@@ -399,8 +410,9 @@ class WaveExcitation:
         for b in range(j0 // self.BLOCK, (j1 - 1) // self.BLOCK + 1):
             blk = self._get(b)
             for d in range(self.n_directions + 1):
-                if not blk.done[d]:
-                    self._fill(blk, d)
+                for chunk in range(self.n_chunks):
+                    if not blk.done[d][chunk]:
+                        self._fill(blk, d, chunk)
             datas.append(blk.data.copy())
             probes.append(blk.probe.copy())
         off = (j0 // self.BLOCK) * self.BLOCK

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from sim_plant.environment import EnvironmentSpec, environment_from_mapping
 from sim_plant.model import PlantModel, load_plant_model
 from sim_plant.simulator import Plant, PlantOutput
-from sim_plant.thrusters import actuator_state_between, rpm_for_thrust
+from sim_plant.thrusters import ActuatorBank, actuator_state_between
 from static_tool.fields import FieldReader
 from static_tool.thrust import power_kw
 from static_tool.vessel import Vessel, load_vessel
@@ -259,21 +259,36 @@ class AllocatorRunner:
 
 
 class BridgeRunner:
-    """Thrust vectors → rpm and azimuth set-points through the thruster model (T = a·n|n|)."""
+    """Thrust vectors → rpm and azimuth set-points through the thruster model (T = a·n|n|).
+
+    An azimuthing unit points along its thrust vector; below ``HOLD_AZIMUTH_BELOW`` of its
+    capacity it keeps the last direction (no chasing the angle of a vanishing vector). A fixed
+    unit gives the vector's component along its axis. Per thruster on floats (four of them).
+    """
 
     def __init__(self, scenario: Any) -> None:
-        self.params = plant_model(scenario.vessel_path).thrusters
+        self.params = p = plant_model(scenario.vessel_path).thrusters
         self.capacity = capacities_n(scenario.allocation.vessel)
-        self.azimuth = np.asarray(self.params.fixed_azimuth_rad, dtype=float).copy()
+        self.azimuth = np.asarray(p.fixed_azimuth_rad, dtype=float).copy()
+        self._bank = ActuatorBank(p, (False,) * p.count, 1.0)  # for its scalar thrust → rpm only
+        self._steer = p.azimuthing.tolist()
+        self._hold = (HOLD_AZIMUTH_BELOW * np.asarray(self.capacity, dtype=float)).tolist()
+        self._axis = list(zip(np.cos(p.fixed_azimuth_rad).tolist(), np.sin(p.fixed_azimuth_rad).tolist()))
 
     def setpoints(self, tx: Array, ty: Array) -> tuple[Array, Array]:
-        p = self.params
-        mag = np.hypot(tx, ty)
-        turn = p.azimuthing & (mag > HOLD_AZIMUTH_BELOW * self.capacity)
-        self.azimuth = np.where(turn, np.arctan2(ty, tx), self.azimuth)
-        along_fixed = tx * np.cos(p.fixed_azimuth_rad) + ty * np.sin(p.fixed_azimuth_rad)
-        thrust = np.where(p.azimuthing, mag, along_fixed)
-        return rpm_for_thrust(thrust, p, saturate=True), self.azimuth.copy()
+        az = self.azimuth.tolist()
+        thrust = []
+        for i, (x, y) in enumerate(zip(np.asarray(tx, dtype=float).tolist(), np.asarray(ty, dtype=float).tolist())):
+            if self._steer[i]:
+                mag = math.hypot(x, y)
+                if mag > self._hold[i]:
+                    az[i] = math.atan2(y, x)
+                thrust.append(mag)
+            else:
+                c, s = self._axis[i]
+                thrust.append(x * c + y * s)
+        self.azimuth = np.array(az)
+        return np.array(self._bank.rpm_for_thrust(thrust)), np.array(az)
 
     @staticmethod
     def status(plant_status: list[int]) -> list[int]:

@@ -91,6 +91,10 @@ def test_scalar_bank_matches_vectorised_functions(cfd_model):
         t2, tau2 = bank.forces(rpm.tolist(), az.tolist())
         np.testing.assert_allclose(t2, t1, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(tau2, tau1, rtol=1e-12, atol=1e-12)
+        thrust = rng.uniform(-3.0, 3.0, 4) * rng.choice([0.0, 1.0, 100.0], 4)
+        assert bank.rpm_for_thrust(thrust.tolist()) == rpm_for_thrust(thrust, tp, saturate=True).tolist()
+    nan_rpm = bank.rpm_for_thrust([math.nan, 0.0, -0.0, 1.0])
+    assert math.isnan(nan_rpm[0]) and nan_rpm[1:3] == [0.0, 0.0] and nan_rpm[3] > 0.0
 
 
 def test_thrust_vector_and_moment(cfd_model):

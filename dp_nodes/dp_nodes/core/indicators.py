@@ -126,19 +126,26 @@ def _deviation(eta: Array, ref: Array) -> tuple[Array, Array]:
     return r, np.asarray(wrap_pi(eta[:, 2] - ref[2]))
 
 
+_NONE = frozen(np.zeros(0))  # no per-thruster samples
+
+
 def _result(n: int, duration: float, last_r: float, last_dpsi: float, r_max: float, dpsi_max: float, sum_r2: float,
             sum_dpsi2: float, sum_thrust: Array, sum_power: Array, params: IndicatorParams) -> Indicators:
     if n == 0:
         nan = math.nan
         empty = np.full(len(sum_thrust), nan)
         return Indicators(0, 0.0, last_r, last_dpsi, nan, nan, nan, nan, empty, nan, empty.copy(), nan, True, True)
-    mean_t = sum_thrust / n
-    mean_p = sum_power / n
     ratio = math.nan
-    if params.max_total_power_w is not None and len(mean_p):
-        ratio = float(np.sum(mean_p)) / params.max_total_power_w * 100.0
+    if len(sum_thrust) == 0:  # no per-thruster samples (read-only, so shared)
+        mean_t, mean_p, total_t = _NONE, _NONE, 0.0
+    else:
+        mean_t = sum_thrust / n
+        mean_p = sum_power / n
+        total_t = float(np.sum(mean_t))
+        if params.max_total_power_w is not None and len(mean_p):
+            ratio = float(np.sum(mean_p)) / params.max_total_power_w * 100.0
     return Indicators(n, duration, last_r, last_dpsi, r_max, dpsi_max, math.sqrt(sum_r2 / n), math.sqrt(sum_dpsi2 / n),
-                      mean_t, float(np.sum(mean_t)), mean_p, ratio, r_max <= params.radius_limit_m,
+                      mean_t, total_t, mean_p, ratio, r_max <= params.radius_limit_m,
                       dpsi_max <= params.heading_limit_rad)
 
 
@@ -181,19 +188,24 @@ def accumulate(state: IndicatorState, t_s: float, eta_tank: ArrayLike, params: I
     x, y, psi = np.asarray(eta_tank, dtype=float).reshape(3).tolist()
     x_ref, y_ref, psi_ref = params.eta_ref_tank.tolist()
     r, dpsi = float(np.hypot(x - x_ref, y - y_ref)), wrap_pi_scalar(psi - psi_ref)  # as _deviation, one sample
-    thrust = np.abs(np.asarray(thrust_n, dtype=float)).reshape(-1) if thrust_n is not None else np.zeros(0)
-    power = np.asarray(power_w, dtype=float).reshape(-1) if power_w is not None else np.zeros(len(thrust))
+    if thrust_n is None and power_w is None:
+        thrust = power = _NONE
+    else:
+        thrust = np.abs(np.asarray(thrust_n, dtype=float)).reshape(-1) if thrust_n is not None else np.zeros(0)
+        power = np.asarray(power_w, dtype=float).reshape(-1) if power_w is not None else np.zeros(len(thrust))
     if state.n == 0 and len(state.sum_thrust) != len(thrust):
         state = IndicatorState.initial(len(thrust))
     if t_s < params.start_s:
         new = IndicatorState(state.n, state.t_first, state.t_last, state.r_max, state.dpsi_max, state.sum_r2,
                              state.sum_dpsi2, state.sum_thrust, state.sum_power, r, dpsi)
     else:
+        sums = (state.sum_thrust, state.sum_power) if len(thrust) == 0 else \
+            (frozen(state.sum_thrust + thrust), frozen(state.sum_power + power))
         new = IndicatorState(state.n + 1, t_s if state.n == 0 else state.t_first, t_s, max(state.r_max, r),
                              max(state.dpsi_max, abs(dpsi)), state.sum_r2 + r * r, state.sum_dpsi2 + dpsi * dpsi,
-                             frozen(state.sum_thrust + thrust), frozen(state.sum_power + power), r, dpsi)
+                             *sums, r, dpsi)
     duration = new.t_last - new.t_first if new.n else 0.0
     out = _result(new.n, duration, r, dpsi, new.r_max, new.dpsi_max, new.sum_r2, new.sum_dpsi2,
-                  np.asarray(new.sum_thrust), np.asarray(new.sum_power), params)
+                  new.sum_thrust, new.sum_power, params)
     return out, new
 

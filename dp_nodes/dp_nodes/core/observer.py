@@ -235,6 +235,9 @@ class ObserverState:
     last_eta: Array | None = None
     velocity_tank: Array | None = None
 
+    #: the state as one read-only (15,) vector, the fields being views of it (set by :meth:`of_vector`)
+    packed: Array | None = field(default=None, init=False, repr=False)
+
     def __post_init__(self) -> None:
         for name in ("xi", "eta_w", "eta", "bias", "nu", "last_eta", "velocity_tank"):
             if getattr(self, name) is not None:
@@ -244,6 +247,17 @@ class ObserverState:
     def initial(cls) -> ObserverState:
         z = np.zeros(3)
         return cls(z, z, z, z, z)
+
+    @classmethod
+    def of_vector(cls, x: Array, time_since_measurement_s: float) -> ObserverState:
+        """An initialised state from [ξ̂, η̂_w, η̂, b̂, ν̂] (15,), taken over (made read-only, not copied)."""
+        x.setflags(write=False)
+        s = object.__new__(cls)
+        for name, value in (("xi", x[_XI]), ("eta_w", x[_WAVE]), ("eta", x[_ETA]), ("bias", x[_BIAS]), ("nu", x[_NU]),
+                            ("initialised", True), ("time_since_measurement_s", time_since_measurement_s),
+                            ("last_eta", None), ("velocity_tank", None), ("packed", x)):
+            object.__setattr__(s, name, value)
+        return s
 
     def vector(self) -> Array:
         """[ξ̂, η̂_w, η̂, b̂, ν̂] (15,)."""
@@ -272,8 +286,9 @@ class ObserverOutput:
 
 
 def _output(s: ObserverState, used: bool, tau_ok: bool, innovation: Array) -> ObserverOutput:
-    return ObserverOutput(s.eta.copy(), s.nu.copy(), s.bias.copy(), s.eta_w.copy(), used, not used, s.initialised,
-                          tau_ok, innovation, s.time_since_measurement_s)
+    # the state's arrays are read-only: the output shares them
+    return ObserverOutput(s.eta, s.nu, s.bias, s.eta_w, used, not used, s.initialised, tau_ok, innovation,
+                          s.time_since_measurement_s)
 
 
 @functools.lru_cache(maxsize=16)
@@ -320,6 +335,12 @@ def continuous_system(params: ObserverParams, psi: float, inject: bool) -> tuple
     return A, B
 
 
+#: R(ψ) = R0 + cos ψ·Rc + sin ψ·Rs (the 3-DOF rotation split by its trigonometric factors)
+_R0 = np.diag([0.0, 0.0, 1.0])
+_RC = np.diag([1.0, 1.0, 0.0])
+_RS = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+
+
 @dataclass(frozen=True, eq=False)
 class _Tustin:
     """The implicit trapezoidal step of :func:`continuous_system`, split where ψ enters.
@@ -330,21 +351,20 @@ class _Tustin:
     G = (I − a A_zz)⁻¹ leaves a 3×3 system for ν̄::
 
         z̄ = p + Q R ν̄,             p = G (z + a B_zy y),  Q = a G E
-        S(ψ) ν̄ = ν + a M⁻¹ (Rᵀ (K4 y + F p) + τ),   S(ψ) = I − a A_νν − a M⁻¹ Rᵀ F Q R
+        S(ψ) ν̄ = ν + a M⁻¹ (Rᵀ q + τ),   q = K4 y + F p,   S(ψ) = I − a A_νν − a M⁻¹ Rᵀ F Q R
+        z⁺ = 2 z̄ − z,  ν⁺ = 2 ν̄ − ν
 
     Exactly the 15×15 solve (I − a A) x̄ = x + a B u, rearranged (tested to round-off), but with
-    only constant matrices and a 3×3 solve per step.
+    only constant matrices and a 3×3 solve per step. Per step, one (15, 15) product gives
+    [2p − z; q] from [z; y] (``W``); S(ψ) is a constant (9, 6) map of (1, c, s, c², cs, s²),
+    c = cos ψ, s = sin ψ (R is linear in c and s, so Rᵀ X R is quadratic); the rest is 3-vector
+    arithmetic on floats.
     """
 
-    a: float
-    G: Array          # (12, 12)
-    Gy: Array         # (12, 3): a G B_zy
-    Q: Array          # (12, 3)
-    F: Array          # (3, 12)
-    K4: Array         # (3, 3)
-    FQ: Array         # (3, 3)
-    I_aAnn: Array     # (3, 3): I − a A_νν
-    aMinv: Array      # (3, 3): a M⁻¹
+    W: Array          # (15, 15): [z; y] -> [2p - z; q]
+    S_map: Array      # (9, 6): (1, c, s, c², cs, s²) -> S(ψ) row by row
+    Q2: Array         # (12, 3): 2 Q
+    aMinv: list[list[float]]  # a M⁻¹ (3 × 3 floats)
 
     @classmethod
     def build(cls, params: ObserverParams, dt: float, inject: bool) -> _Tustin:
@@ -354,8 +374,15 @@ class _Tustin:
         Azz, E, F, Ann = A[:12, :12], A[:12, 12:], M @ A[12:, :12], A[12:, 12:]
         K4 = M @ B[12:, :3]
         G: Array = np.asarray(np.linalg.inv(np.eye(12) - a * Azz), dtype=float)
+        Gy = a * G @ B[:12, :3]
         Q = a * G @ E
-        t = cls(a, G, a * G @ B[:12, :3], Q, F, K4, F @ Q, np.eye(3) - a * Ann, a * params.mass_inv)
+        W = np.block([[2.0 * G - np.eye(12), 2.0 * Gy], [F @ G, K4 + F @ Gy]])
+        P, X = a * params.mass_inv, F @ Q
+        terms = [(_R0, _R0), (_R0, _RC), (_R0, _RS), (_RC, _RC), (_RC, _RS), (_RS, _RS)]
+        T = [Ra.T @ X @ Rb + (Rb.T @ X @ Ra if Ra is not Rb else 0.0) for Ra, Rb in terms]
+        S_map = np.stack([-(P @ t).ravel() for t in T], axis=1)
+        S_map[:, 0] += (np.eye(3) - a * Ann).ravel()
+        t = cls(W, S_map, 2.0 * Q, P.tolist())
         t._check_structure(params, inject, E, F, K4, B)
         return t
 
@@ -372,28 +399,31 @@ class _Tustin:
                 and np.array_equal(Bp[:12], B[:12])):
             raise RuntimeError("observer: the heading no longer enters continuous_system as _Tustin assumes")
 
-    def step(self, x: Array, y: Array, tau: Array, psi: float) -> Array:
-        """x⁺ from x (15,), the held measurement y (tank; zeros when not injected) and τ (body)."""
-        R = R_tank_from_body(psi)
-        p = self.G @ x[:12] + self.Gy @ y
-        S = self.I_aAnn - self.aMinv @ R.T @ self.FQ @ R
-        rhs = x[12:] + self.aMinv @ (R.T @ (self.K4 @ y + self.F @ p) + tau)
-        nu_mid = _solve3(S, rhs)
-        z_mid = p + self.Q @ (R @ nu_mid)
-        return np.concatenate([2.0 * z_mid - x[:12], 2.0 * nu_mid - x[12:]])
+    def step(self, x: Array, y: tuple[float, float, float], tau: list[float], psi: float) -> Array:
+        """x⁺ (15,) from x (15,), the held measurement y (tank; zeros when not injected) and τ (body)."""
+        xl = x.tolist()
+        wu = self.W @ np.array(xl[:12] + list(y))
+        q0, q1, q2 = wu[12:].tolist()
+        c, s = math.cos(psi), math.sin(psi)
+        S = (self.S_map @ np.array([1.0, c, s, c * c, c * s, s * s])).tolist()
+        f0, f1, f2 = c * q0 + s * q1 + tau[0], c * q1 - s * q0 + tau[1], q2 + tau[2]  # Rᵀ q + τ
+        (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = self.aMinv
+        n0, n1, n2 = _solve3(S, xl[12] + p00 * f0 + p01 * f1 + p02 * f2, xl[13] + p10 * f0 + p11 * f1 + p12 * f2,
+                             xl[14] + p20 * f0 + p21 * f1 + p22 * f2)
+        z_new = wu[:12] + self.Q2 @ np.array([c * n0 - s * n1, s * n0 + c * n1, n2])
+        return np.concatenate((z_new, (2.0 * n0 - xl[12], 2.0 * n1 - xl[13], 2.0 * n2 - xl[14])))
 
 
-def _solve3(S: Array, b: Array) -> Array:
-    """S⁻¹ b for a 3×3 S by Cramer's rule on Python floats (S is I plus small terms here, well
-    conditioned): no LAPACK call, whose first use after an idle 100 ms costs ~0.2 ms here."""
-    (a, b_, c), (d, e, f), (g, h, i) = S.tolist()
-    r0, r1, r2 = b.tolist()
+def _solve3(S: list[float], r0: float, r1: float, r2: float) -> tuple[float, float, float]:
+    """S⁻¹ r for a 3×3 S (row by row, 9 floats) by Cramer's rule (S is I plus small terms here,
+    well conditioned): no LAPACK call, whose first use after an idle 100 ms costs ~0.2 ms here."""
+    a, b_, c, d, e, f, g, h, i = S
     A, B, C = e * i - f * h, f * g - d * i, d * h - e * g  # cofactors of the first row's entries
     det = a * A + b_ * B + c * C
     x0 = (r0 * A + b_ * (f * r2 - r1 * i) + c * (r1 * h - e * r2)) / det
     x1 = (a * (r1 * i - f * r2) + r0 * B + c * (d * r2 - r1 * g)) / det
     x2 = (a * (e * r2 - r1 * h) + b_ * (r1 * g - d * r2) + r0 * C) / det
-    return np.array([x0, x1, x2])
+    return x0, x1, x2
 
 
 @functools.lru_cache(maxsize=32)
@@ -429,23 +459,22 @@ def step(state: ObserverState, measurement: ObserverInput, dt: float,
         z = np.zeros(3)
         new = ObserverState(z, z, np.array([y0, y1, wrap_pi_scalar(y2)]), z, z, initialised=True)
         return _output(new, True, tau_ok, z), new
-    x = state.vector()
-    psi_total = float(state.eta[2] + state.eta_w[2])
+    x = state.vector() if state.packed is None else state.packed
+    psi_total = float(x[8] + x[5])  # η̂_ψ + η̂_w,ψ
+    tl = tau.tolist()
     if valid:
         # unwrap the measured heading next to the estimate, so ỹ_ψ is the short way round
         psi_y = psi_total + wrap_pi_scalar(y2 - psi_total)
-        y = np.array([y0, y1, psi_y])
-        x_new = _tustin(params, dt, True).step(x, y, tau, psi_y)
-        innovation = y - x[_ETA] - x[_WAVE]
+        x_new = _tustin(params, dt, True).step(x, (y0, y1, psi_y), tl, psi_y)
+        xl = x.tolist()
+        innovation = np.array([y0 - xl[6] - xl[3], y1 - xl[7] - xl[4], psi_y - xl[8] - xl[5]])
     else:
-        x_new = _tustin(params, dt, False).step(x, np.zeros(3), tau, psi_total)
+        x_new = _tustin(params, dt, False).step(x, (0.0, 0.0, 0.0), tl, psi_total)
         innovation = np.zeros(3)
     if not np.isfinite(x_new).all():  # cannot happen with finite inputs; never let it into the state
         raise FloatingPointError(f"observer state became non-finite: {x_new.tolist()}")
-    eta = x_new[_ETA].copy()
-    eta[2] = wrap_pi_scalar(float(eta[2]))
-    new = ObserverState(x_new[_XI], x_new[_WAVE], eta, x_new[_BIAS], x_new[_NU], initialised=True,
-                        time_since_measurement_s=0.0 if valid else state.time_since_measurement_s + dt)
+    x_new[8] = wrap_pi_scalar(float(x_new[8]))
+    new = ObserverState.of_vector(x_new, 0.0 if valid else state.time_since_measurement_s + dt)
     return _output(new, valid, tau_ok, innovation), new
 
 

@@ -29,7 +29,6 @@ Ki [N/(m·s), N/(m·s), N·m/(rad·s)].
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,6 +44,8 @@ PROTOTYPE_KP = (80.0, 80.0, 80.0)
 PROTOTYPE_KD = (70.0, 100.0, 100.0)
 PROTOTYPE_KI = (0.3, 0.3, 0.1)
 
+Vec3 = tuple[float, float, float]
+
 
 @dataclass(frozen=True, eq=False)
 class PidParams:
@@ -57,6 +58,8 @@ class PidParams:
     Kd: Array
     tau_max_body: Array = field(default_factory=lambda: np.full(3, math.inf))
     reference_rate: Array = field(default_factory=lambda: np.full(3, math.inf))
+    #: the same as floats for :func:`step`: Kp, Ki, Kd, 1/Ki (0 where Ki = 0), saturation, reference rate
+    floats: tuple[Vec3, Vec3, Vec3, Vec3, Vec3, Vec3] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("Kp", "Ki", "Kd", "tau_max_body", "reference_rate"):
@@ -64,6 +67,10 @@ class PidParams:
             if np.any(np.isnan(a)) or np.any(a < 0.0):
                 raise ValueError(f"PID {name} = {a.tolist()} must be >= 0 (one sign convention: see pid.py)")
             object.__setattr__(self, name, frozen(a))
+        ki = self.Ki.tolist()
+        object.__setattr__(self, "floats", (tuple(self.Kp.tolist()), tuple(ki), tuple(self.Kd.tolist()),
+                                            tuple(1.0 / k if k > 0.0 else 0.0 for k in ki),
+                                            tuple(self.tau_max_body.tolist()), tuple(self.reference_rate.tolist())))
 
     @classmethod
     def prototype(cls, **overrides: ArrayLike) -> PidParams:
@@ -145,9 +152,6 @@ class PidOutput:
     integral_force_body: Array
 
 
-Vec3 = tuple[float, float, float]
-
-
 def _three(a: ArrayLike) -> Vec3:
     x, y, z = np.asarray(a, dtype=float).reshape(3).tolist()
     return x, y, z
@@ -170,48 +174,60 @@ def _smoothed_reference(previous: Vec3 | None, target: Vec3, rate: Vec3, dt: flo
     return out[0], out[1], wrap_pi_scalar(out[2])
 
 
+def _minus_rt(c: float, s: float, v0: float, v1: float, v2: float) -> Vec3:
+    """−Rᵀ(ψ) v: tank → body."""
+    return -(c * v0 + s * v1), -(-s * v0 + c * v1), -v2
+
+
+def _minus_r(c: float, s: float, v0: float, v1: float, v2: float) -> Vec3:
+    """−R(ψ) v: body → tank."""
+    return -(c * v0 - s * v1), -(s * v0 + c * v1), -v2
+
+
 def step(state: PidState, measurement: PidInput, dt: float, params: PidParams) -> tuple[PidOutput, PidState]:
     """One controller tick of ``dt`` [s]: Eq. (5.17) in canonical form (module docstring).
 
     Returns (output, new state); ``state`` is not changed. The 3-vectors are handled as Python
-    floats: a tick is a few dozen flops, which numpy's per-call cost would multiply by ten.
+    floats, written out per axis: a tick is a few dozen flops, which numpy's (or even a list
+    comprehension's) per-call cost would multiply by ten.
     """
     if not (math.isfinite(dt) and dt > 0.0):
         raise ValueError(f"PID step dt = {dt!r} s must be finite and > 0")
     eta, nu = _three(measurement.eta_hat_tank), _three(measurement.nu_hat_body)
-    limit = params.tau_max_body.tolist() if measurement.tau_max_body is None else \
-        [abs(v) for v in _three(measurement.tau_max_body)]
+    (kp0, kp1, kp2), (ki0, ki1, ki2), (kd0, kd1, kd2), (iv0, iv1, iv2), limit, rate = params.floats
+    if measurement.tau_max_body is not None:
+        limit = tuple(abs(v) for v in _three(measurement.tau_max_body))  # type: ignore[assignment]
+    l0, l1, l2 = limit
     previous = None if state.eta_ref_tank is None else _three(state.eta_ref_tank)
-    ref = _smoothed_reference(previous, _three(measurement.eta_ref_tank), _three(params.reference_rate), dt)
-    e = (eta[0] - ref[0], eta[1] - ref[1], wrap_pi_scalar(eta[2] - ref[2]))
+    ref = _smoothed_reference(previous, _three(measurement.eta_ref_tank), rate, dt)
+    e0, e1, e2 = eta[0] - ref[0], eta[1] - ref[1], wrap_pi_scalar(eta[2] - ref[2])
     c, s = math.cos(eta[2]), math.sin(eta[2])
-    kp, ki, kd = params.Kp.tolist(), params.Ki.tolist(), params.Kd.tolist()
-    ki_inv = [1.0 / k if k > 0.0 else 0.0 for k in ki]
-
-    def minus_rt(v: Sequence[float]) -> list[float]:  # −Rᵀ(ψ̂) v: tank → body
-        return [-(c * v[0] + s * v[1]), -(-s * v[0] + c * v[1]), -v[2]]
-
-    def minus_r(v: Sequence[float]) -> list[float]:  # −R(ψ̂) v: body → tank
-        return [-(c * v[0] - s * v[1]), -(s * v[0] + c * v[1]), -v[2]]
-
-    p_force = minus_rt([k * x for k, x in zip(kp, e)])
-
-    def law(z: Sequence[float]) -> tuple[list[float], list[float]]:
-        integral_force = minus_rt([k * x for k, x in zip(ki, z)])
-        return [p + f - k * n for p, f, k, n in zip(p_force, integral_force, kd, nu)], integral_force
-
-    integral = state.integral.tolist()
-    tau_trial, _ = law([z + x * dt for z, x in zip(integral, e)])
+    n0, n1, n2 = nu
+    p0, p1, p2 = _minus_rt(c, s, kp0 * e0, kp1 * e1, kp2 * e2)
+    z0, z1, z2 = state.integral.tolist()
+    # the law with the trial integral z + e dt
+    f0, f1, f2 = _minus_rt(c, s, ki0 * (z0 + e0 * dt), ki1 * (z1 + e1 * dt), ki2 * (z2 + e2 * dt))
+    t0, t1, t2 = p0 + f0 - kd0 * n0, p1 + f1 - kd1 * n1, p2 + f2 - kd2 * n2
     # conditional integration: drop the body-frame part of this step's integral increment that
     # pushes an already saturated axis further out
-    d_force = minus_rt([k * x * dt for k, x in zip(ki, e)])
-    d_force = [0.0 if abs(t) > lim and _sign(d) == _sign(t) else d for d, t, lim in zip(d_force, tau_trial, limit)]
-    z = [zi + k * b for zi, k, b in zip(integral, ki_inv, minus_r(d_force))]
+    d0, d1, d2 = _minus_rt(c, s, ki0 * e0 * dt, ki1 * e1 * dt, ki2 * e2 * dt)
+    if abs(t0) > l0 and _sign(d0) == _sign(t0):
+        d0 = 0.0
+    if abs(t1) > l1 and _sign(d1) == _sign(t1):
+        d1 = 0.0
+    if abs(t2) > l2 and _sign(d2) == _sign(t2):
+        d2 = 0.0
+    b0, b1, b2 = _minus_r(c, s, d0, d1, d2)
+    z0, z1, z2 = z0 + iv0 * b0, z1 + iv1 * b1, z2 + iv2 * b2
     # and never more integral force than the saturation on any body axis
-    f_int = [_clip(f, -lim, lim) for f, lim in zip(minus_rt([k * x for k, x in zip(ki, z)]), limit)]
-    z = [k_inv * b if k > 0.0 else 0.0 for k, k_inv, b in zip(ki, ki_inv, minus_r(f_int))]
-    tau_raw, f_int = law(z)
-    tau = [_clip(t, -lim, lim) for t, lim in zip(tau_raw, limit)]
-    sat = (abs(tau_raw[0]) > limit[0], abs(tau_raw[1]) > limit[1], abs(tau_raw[2]) > limit[2])
-    out = PidOutput(np.array(tau), np.array(tau_raw), np.array(e), np.array(ref), sat, np.array(f_int))
-    return out, PidState(np.array(z), np.array(ref))
+    f0, f1, f2 = _minus_rt(c, s, ki0 * z0, ki1 * z1, ki2 * z2)
+    b0, b1, b2 = _minus_r(c, s, _clip(f0, -l0, l0), _clip(f1, -l1, l1), _clip(f2, -l2, l2))
+    z0 = iv0 * b0 if ki0 > 0.0 else 0.0
+    z1 = iv1 * b1 if ki1 > 0.0 else 0.0
+    z2 = iv2 * b2 if ki2 > 0.0 else 0.0
+    f0, f1, f2 = _minus_rt(c, s, ki0 * z0, ki1 * z1, ki2 * z2)
+    t0, t1, t2 = p0 + f0 - kd0 * n0, p1 + f1 - kd1 * n1, p2 + f2 - kd2 * n2
+    out = PidOutput(np.array((_clip(t0, -l0, l0), _clip(t1, -l1, l1), _clip(t2, -l2, l2))), np.array((t0, t1, t2)),
+                    np.array((e0, e1, e2)), np.array(ref), (abs(t0) > l0, abs(t1) > l1, abs(t2) > l2),
+                    np.array((f0, f1, f2)))
+    return out, PidState(np.array((z0, z1, z2)), np.array(ref))
