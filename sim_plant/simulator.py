@@ -7,8 +7,9 @@ One :meth:`Plant.step` advances dt (default 0.05 s, dissertation §3.2.2):
 2. RK4 of ẋ = f(t, x, τ_thr, params) (dynamics.py), the environment evaluated at the stages.
 3. The drives move towards the commands (rate-limited first-order lags, thrusters.py); so a
    command given at t acts on the thrust from t + dt on.
-4. The output at t + dt, with ν̇ the derivative there — which is also the next step's first
-   RK4 stage (reused: 3 new derivative evaluations per step).
+4. The output at t + dt, with ν̇ the derivative there at the drives' new state — which is also
+   the next step's first RK4 stage (reused: four derivative evaluations per step in all, the
+   output's ν̇ included).
 
 The state (:class:`PlantState`) is small, immutable and explicit: :attr:`Plant.state` and
 :meth:`Plant.restore` give lockstep runs, branching and bit-identical replays. Everything else

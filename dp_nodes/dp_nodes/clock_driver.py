@@ -115,8 +115,8 @@ class ClockDriver(DpNode):
                 out.append(f"{t.name}: {n_sub} of {len(want)} subscribers ({', '.join(want)})")
         waiting = sorted(n for n in self.expected_nodes if n != self.node_key and n not in self.ready_nodes)
         if waiting:
-            out.append(f"writers not yet matched to their readers in {', '.join(waiting)}")
-        out += self.unmatched_writers()
+            out.append(f"writers and readers not yet matched in {', '.join(waiting)}")
+        out += self.unmatched_endpoints()
         return out
 
     def poll(self) -> None:

@@ -60,7 +60,7 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
     k_plant = 0
     for k in range(n_ticks):
         t = k * tick_ns / NS
-        history.add(k_plant * dt_ns / NS, plant.eta())
+        history.add(k_plant * dt_ns / NS, plant.pose())
         frame = sample_frame(history, t, scenario.qualisys, rng)
         eta_hat, nu_hat, _, _ = obs.step(frame.eta, frame.valid, tau_prev)
         tau = ctrl.step(eta_hat, nu_hat)
@@ -84,10 +84,10 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
         for j in range(substeps):
             plant.step(rpm, az)
             k_plant += 1
-            eta = plant.eta()
+            pose = plant.pose()
             if j < substeps - 1:
-                history.add(k_plant * dt_ns / NS, eta)
+                history.add(k_plant * dt_ns / NS, pose)
             if record:
                 rec.t_truth.append(k_plant * dt_ns / NS)
-                rec.eta_truth.append(eta)
+                rec.eta_truth.append(np.array(pose))
     return rec

@@ -45,13 +45,17 @@ class TruthHistory:
         self.etas: deque[tuple[float, float, float]] = deque(maxlen=keep)
 
     def add(self, t_s: float, eta: Sequence[float] | Array) -> None:
-        x, y, psi = np.asarray(eta, dtype=float).reshape(3).tolist()
+        x, y, psi = np.asarray(eta, dtype=float).reshape(3).tolist() if isinstance(eta, np.ndarray) else eta
         self.times.append(float(t_s))
-        self.etas.append((x, y, psi))
+        self.etas.append((float(x), float(y), float(psi)))
 
     def at(self, t_s: float) -> Array:
         """Truth at ``t_s``, linear between the samples around it (clamped to the first and last);
         ψ interpolated on the unwrapped angle and wrapped to (−π, π]."""
+        return np.array(self.at_floats(t_s))
+
+    def at_floats(self, t_s: float) -> tuple[float, float, float]:
+        """:meth:`at` as three floats."""
         times, etas = self.times, self.etas
         if t_s <= times[0]:
             x, y, psi = etas[0]
@@ -65,7 +69,7 @@ class TruthHistory:
             a, b = etas[j], etas[j + 1]
             b_psi = a[2] + math.remainder(b[2] - a[2], 2.0 * math.pi)
             x, y, psi = a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b_psi - a[2])
-        return np.array([x, y, math.remainder(psi, 2.0 * math.pi)])
+        return x, y, math.remainder(psi, 2.0 * math.pi)
 
 
 def sample_frame(history: TruthHistory, t_s: float, params: QualisysParams, rng: np.random.Generator) -> MocapFrame:
@@ -76,7 +80,8 @@ def sample_frame(history: TruthHistory, t_s: float, params: QualisysParams, rng:
     lost = rng.random() < params.dropout_probability
     if lost:
         return MocapFrame(np.full(3, np.nan), seen_at, False, math.nan)
-    eta = history.at(seen_at)
-    eta = eta + noise * np.array([params.position_noise_m, params.position_noise_m, params.heading_noise_rad])
-    eta[2] = math.remainder(eta[2], 2.0 * math.pi)
-    return MocapFrame(eta, seen_at, True, float(np.hypot(noise[0], noise[1]) * params.position_noise_m))
+    x, y, psi = history.at_floats(seen_at)
+    n0, n1, n2 = noise.tolist()
+    sigma = params.position_noise_m
+    eta = np.array([x + n0 * sigma, y + n1 * sigma, math.remainder(psi + n2 * params.heading_noise_rad, 2.0 * math.pi)])
+    return MocapFrame(eta, seen_at, True, math.hypot(n0, n1) * sigma)

@@ -105,6 +105,7 @@ class DpNode(Node):
                                           qos_profile(self.graph.ack_qos),
                                           event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
         self._writers: list[tuple[Any, int, str]] = [(self._ack, 1, self.graph.ack_topic)]  # (writer, readers, topic)
+        self._readers: list[tuple[Any, str]] = []  # (reader, topic) that must be matched to the topic's writer
         self.ready = False
         self._ready_timer = self.create_timer(0.02, self._check_ready, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -134,21 +135,36 @@ class DpNode(Node):
         self._writers.append((writer, self.readers_of(key) + extra_readers, self.graph.topic(key).name))
         return writer
 
-    def unmatched_writers(self) -> list[str]:
+    def track_reader(self, reader: Any, key: str) -> Any:
+        """Count ``reader`` (of graph topic ``key``) among those that must be matched to the topic's
+        writer before this node reports ready, when the graph's publisher of it is in this run.
+
+        Discovery is not symmetric: a writer can match a reader before the reader knows the
+        writer, and what it sends until then is dropped at the reader; for a short run, the
+        retransmission may come too late. So each end waits for its own match.
+        """
+        t = self.graph.topic(key)
+        if t.publisher in self.run_nodes and t.publisher != self.node_key:
+            self._readers.append((reader, t.name))
+        return reader
+
+    def unmatched_endpoints(self) -> list[str]:
         return [f"{topic}: {w.get_subscription_count()} of {n} readers matched"
-                for w, n, topic in self._writers if w.get_subscription_count() < n]
+                for w, n, topic in self._writers if w.get_subscription_count() < n] + \
+            [f"{topic}: reader not yet matched to its writer" for r, topic in self._readers if r.get_publisher_count() < 1]
 
     def _check_ready(self) -> None:
-        """Once every writer reaches its readers, say so (once; the ack topic keeps it for a late reader)."""
-        if self.ready or self.unmatched_writers():
+        """Once every writer reaches its readers and every reader its writer, say so (once; the ack
+        topic keeps it for a late reader)."""
+        if self.ready or self.unmatched_endpoints():
             return
         self.ready = True
         self._ready_timer.cancel()
         self._ack.publish(ack_msg(self.node_key, READY_STEP, 0))
 
     def sub(self, key: str, callback: Callable[..., None], *, raw: bool = False) -> Any:
-        return self.sub_topic(self.graph.topic(key).name, self.graph.topic(key).type, callback,
-                              qos_profile(self.graph.topic(key).qos), raw=raw)
+        return self.track_reader(self.sub_topic(self.graph.topic(key).name, self.graph.topic(key).type, callback,
+                                                qos_profile(self.graph.topic(key).qos), raw=raw), key)
 
     def sub_topic(self, name: str, type_name: str, callback: Callable[..., None], qos: QoSProfile, *,
                   raw: bool = False) -> Any:

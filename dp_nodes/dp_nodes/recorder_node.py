@@ -83,7 +83,8 @@ class RecorderNode(DpNode):
                 t.name, "cdr", schemas[t.type], metadata={"offered_qos_profiles": qos_yaml(t.qos)})
             qos = qos_profile(t.qos)
             qos.depth = max(qos.depth, READER_DEPTH)
-            self.sub_topic(t.name, t.type, lambda data, info, key=key: self.on_message(key, data, info), qos, raw=True)
+            self.track_reader(self.sub_topic(t.name, t.type, lambda data, info, key=key: self.on_message(key, data, info),
+                                             qos, raw=True), key)
         self.writer.add_metadata("dp_run", run_metadata(self.scenario, args))
         self.closed = False
 

@@ -111,8 +111,9 @@ class RerunNode(DpNode):
                          else ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.VOLATILE)
         self.classes[key] = message_class(t.type)
-        return self.inbox.create_subscription(self.classes[key], t.name, _never_called, qos, raw=True,
-                                              event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+        return self.track_reader(self.inbox.create_subscription(
+            self.classes[key], t.name, _never_called, qos, raw=True,
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False)), key)
 
     def poll(self) -> int:
         """Take what the subscriptions hold, topic by topic in rounds of :data:`TAKE_PER_ROUND` (so

@@ -121,9 +121,9 @@ class PlantRunner:
     def step(self, rpm: Array, azimuth_rad: Array) -> None:
         self.plant.advance(rpm, azimuth_rad)
 
-    def eta(self) -> Array:
-        """The pose now (tank frame), without building the full output."""
-        return np.array(self.plant.eta, dtype=float)
+    def pose(self) -> tuple[float, float, float]:
+        """The pose now, x [m], y [m], ψ [rad] in the tank frame, without building the full output."""
+        return self.plant.eta
 
     def output(self) -> PlantOutput:
         return self.plant.output()

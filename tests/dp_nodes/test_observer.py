@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -212,6 +213,18 @@ def test_state_is_not_changed_in_place() -> None:
     assert np.array_equal(s1.vector(), before)
     with pytest.raises(ValueError):
         s1.eta[0] = 1.0
+    # a stepped state holds one read-only vector, its fields views of it: the same guarantees
+    _, s2 = ob.step(s1, ob.ObserverInput(np.array([0.2, 0.2, 0.3]), np.ones(3)), DT, p)
+    assert s2.packed is not None and np.array_equal(s2.vector(), s2.packed)
+    assert set(vars(s2)) == {f.name for f in dataclasses.fields(ob.ObserverState)}
+    before = s2.vector().copy()
+    out, _ = ob.step(s2, ob.ObserverInput(np.array([0.3, 0.2, 0.3]), np.ones(3)), DT, p)
+    assert np.array_equal(s2.vector(), before)
+    for a in (s2.packed, s2.xi, s2.eta_w, s2.eta, s2.bias, s2.nu, out.eta_hat_tank, out.nu_hat_body):
+        with pytest.raises(ValueError):
+            a[0] = 1.0
+    again = dataclasses.replace(s2, time_since_measurement_s=1.0)  # an ordinary instance again
+    assert again.packed is None and np.array_equal(again.vector(), before)
 
 
 def test_bypass_passes_the_measurement_through_with_a_filtered_velocity() -> None:

@@ -57,17 +57,28 @@ class BoxLeastSquares:
         self._lo_tol, self._hi_tol = self.lo - self._tol, self.hi + self._tol
         self._ata = a.T @ a
         self._a_max = float(np.abs(a).max())
+        # every KKT condition of every set as one affine map of b, "value ≤ threshold":
+        # −k ≤ −lo, k ≤ hi, state·∇ ≤ gtol (∇ = AᵀA k − Aᵀb; zero rows for the free unknowns)
+        grad_maps = np.einsum("ij,sjn->sin", self._ata, self._maps) - a.T
+        grad_offsets = self._offsets @ self._ata.T
+        st = self._states[:, :, None]
+        self._kkt_maps = np.concatenate([-self._maps, self._maps, st * grad_maps], axis=1)  # (S, 3m, n)
+        self._kkt_offsets = np.concatenate([-self._offsets, self._offsets, self._states * grad_offsets], axis=1)
+        self._kkt_limits = np.concatenate([np.broadcast_to(-self._lo_tol, (len(states), m)),
+                                           np.broadcast_to(self._hi_tol, (len(states), m)),
+                                           np.zeros((len(states), m))], axis=1)
+        self._m = m
 
     def solve(self, b: Array) -> Array | None:
         """The optimal k, or None when round-off leaves no active set satisfying the KKT
         conditions (the caller then falls back to a general solver)."""
         b = np.asarray(b, dtype=float)
-        k = self._maps @ b + self._offsets  # (S, m)
-        grad = k @ self._ata - b @ self.a  # Aᵀ(A k − b), (S, m)
-        gtol = 1e-9 * (max(abs(v) for v in b.tolist()) + 1.0) * self._a_max
+        v = self._kkt_maps @ b
+        v += self._kkt_offsets  # (S, 3m): [−k, k, state·∇]
+        m = self._m
         # free unknowns inside the box; at lo the gradient must not point down into it (≥ 0), at hi not up (≤ 0)
-        ok = ((k >= self._lo_tol) & (k <= self._hi_tol) & (self._free | (self._states * grad <= gtol))).all(axis=1)
-        k = k[ok]
+        v[:, 2 * m:] -= 1e-9 * (max(abs(x) for x in b.tolist()) + 1.0) * self._a_max
+        k = v[(v <= self._kkt_limits).all(axis=1), m:2 * m]
         if len(k) == 0:
             return None
         if len(k) > 1:

@@ -198,6 +198,14 @@ class _Prepared:
     has_unknown: NDArray[np.bool_]
     lo_finite: Array
     hi_finite: Array
+    # the same on floats for the per-call checks: the pseudo-inverse's bounds with their 1e-12
+    # margin, each bound with its "at the bound" tolerance (NaN for an infinite bound), and the
+    # unknown of each thruster (-1: none)
+    lo_check: list[float]
+    hi_check: list[float]
+    at_lo: list[tuple[float, float]]
+    at_hi: list[tuple[float, float]]
+    unknown_of: list[int]
 
 
 class FixedAngleAllocator:
@@ -239,7 +247,7 @@ class FixedAngleAllocator:
 
     def _prepared(self, failed: Sequence[bool] | None) -> _Prepared:
         """Per failure mask (cached): the matrices and bounds of :meth:`allocate`."""
-        key = None if failed is None else tuple(bool(f) for f in failed)
+        key = None if failed is None else tuple(map(bool, failed))
         if key not in self._cache:
             L, w, unknowns = self.columns(failed)
             p = self.params
@@ -264,10 +272,14 @@ class FixedAngleAllocator:
             for j, members in enumerate(unknowns):
                 member_of[members] = j
                 has_unknown[members] = True
+            lo_f, hi_f = np.where(np.isfinite(lo), lo, np.nan), np.where(np.isfinite(hi), hi, np.nan)
             self._cache[key] = _Prepared(
                 L, w, unknowns, np.asarray(np.linalg.pinv(L), dtype=float) if len(unknowns) else np.zeros((0, 3)), lo, hi, split,
                 BoxLeastSquares(L, lo, hi) if 0 < len(unknowns) <= MAX_UNKNOWNS else None, expand,
-                member_of, has_unknown, np.where(np.isfinite(lo), lo, np.nan), np.where(np.isfinite(hi), hi, np.nan))
+                member_of, has_unknown, lo_f, hi_f, (lo - 1e-12).tolist(), (hi + 1e-12).tolist(),
+                list(zip(lo_f.tolist(), (1e-12 + 1e-9 * np.abs(lo_f)).tolist())),
+                list(zip(hi_f.tolist(), (1e-12 + 1e-9 * np.abs(hi_f)).tolist())),
+                np.where(has_unknown, member_of, -1).tolist())
         return self._cache[key]
 
     def allocate(self, demand: ArrayLike, failed: Sequence[bool] | None = None) -> FixedAngleResult:
@@ -283,7 +295,7 @@ class FixedAngleAllocator:
         bounded_solve = False
         if finite and len(pr.unknowns):
             k = pr.pinv @ tau
-            if (k < lo - 1e-12).any() or (k > hi + 1e-12).any():
+            if any(v < lo or v > hi for v, lo, hi in zip(k.tolist(), pr.lo_check, pr.hi_check)):
                 exact = pr.box.solve(tau) if pr.box is not None else None
                 if exact is not None:
                     k = exact  # every active set of the few unknowns tried at once (box_lsq)
@@ -302,9 +314,9 @@ class FixedAngleAllocator:
         per_thr: tuple[bool, ...] = (False,) * self.n
         if bounded_solve:
             # NaN stands for an infinite bound, which is never "at the bound"
-            at_bound = ((np.abs(k - pr.lo_finite) <= 1e-12 + 1e-9 * np.abs(pr.lo_finite))
-                        | (np.abs(k - pr.hi_finite) <= 1e-12 + 1e-9 * np.abs(pr.hi_finite))).tolist()
-            per_thr = tuple(bool(h and at_bound[j]) for j, h in zip(pr.member_of.tolist(), pr.has_unknown.tolist()))
+            at_bound = [abs(v - lo) <= lo_tol or abs(v - hi) <= hi_tol
+                        for v, (lo, lo_tol), (hi, hi_tol) in zip(k.tolist(), pr.at_lo, pr.at_hi)]
+            per_thr = tuple(j >= 0 and at_bound[j] for j in pr.unknown_of)
         feasible = finite and max(abs(v) for v in residual.tolist()) <= 1e-9 * max(1.0, abs(t_x), abs(t_y), abs(t_n))
         return FixedAngleResult(signed, np.abs(signed), self.params.angles_rad.copy(), tx, ty, tau, allocated, residual,
                                 feasible, per_thr, time.perf_counter() - t0)

@@ -253,10 +253,9 @@ class ObserverState:
         """An initialised state from [ξ̂, η̂_w, η̂, b̂, ν̂] (15,), taken over (made read-only, not copied)."""
         x.setflags(write=False)
         s = object.__new__(cls)
-        for name, value in (("xi", x[_XI]), ("eta_w", x[_WAVE]), ("eta", x[_ETA]), ("bias", x[_BIAS]), ("nu", x[_NU]),
-                            ("initialised", True), ("time_since_measurement_s", time_since_measurement_s),
-                            ("last_eta", None), ("velocity_tank", None), ("packed", x)):
-            object.__setattr__(s, name, value)
+        s.__dict__.update(xi=x[_XI], eta_w=x[_WAVE], eta=x[_ETA], bias=x[_BIAS], nu=x[_NU], initialised=True,
+                          time_since_measurement_s=time_since_measurement_s, last_eta=None, velocity_tank=None,
+                          packed=x)  # every field, as __init__ would set them (frozen: not through __setattr__)
         return s
 
     def vector(self) -> Array:
