@@ -51,7 +51,6 @@ class BoxLeastSquares:
         self._maps = np.stack(maps)  # (S, m, n)
         self._offsets = np.stack(offsets)  # (S, m)
         self._states = np.stack(states)  # (S, m)
-        self._free = self._states == 0
         scale = np.abs(np.where(np.isfinite(self.lo), self.lo, 0.0)) + np.abs(np.where(np.isfinite(self.hi), self.hi, 0.0))
         self._tol = 1e-9 * np.maximum(scale, 1.0)
         self._lo_tol, self._hi_tol = self.lo - self._tol, self.hi + self._tol
