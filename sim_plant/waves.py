@@ -302,6 +302,8 @@ class WaveExcitation:
         self.direction_step_rad = TWO_PI / n_d
         self.t0_s = float(t0_s)
         self.h_s = float(half_step_s)
+        if self.BLOCK % self.CHUNK:
+            raise ValueError(f"WaveExcitation.BLOCK ({self.BLOCK}) must be a multiple of CHUNK ({self.CHUNK})")
         self.n_chunks = self.BLOCK // self.CHUNK
         e = (math.cos(c.going_to_rad), math.sin(c.going_to_rad))
         proj_ref = e[0] * reference_m[0] + e[1] * reference_m[1]

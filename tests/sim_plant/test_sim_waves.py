@@ -81,8 +81,10 @@ def test_excitation_equals_direct_sums(cfd_model):
     ref, probe = np.array([0.3, -1.2]), (2.0, 0.5)
     exc = WaveExcitation(c, table, reference_m=tuple(ref), probe_m=probe, t0_s=5.0, half_step_s=H)
     exc.pair(5000, 7)  # a later block and another direction first
+    first = exc.pair(1000, 3)  # and one chunk of two directions of a block the series spans
     j0, j1 = 900, 2300
     data, elev = exc.series(j0, j1)
+    assert first == data[1000 - j0, 3:5, 0:3].ravel().tolist()
     t = 5.0 + np.arange(j0, j1) * H
     for d in (0, 3, 11):
         np.testing.assert_allclose(data[:, d, 3:6], _direct_first_order(c, table, d, ref, t).real, rtol=0, atol=1e-9)
