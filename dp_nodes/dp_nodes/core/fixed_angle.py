@@ -182,8 +182,9 @@ class _Prepared:
     """What :meth:`FixedAngleAllocator.allocate` needs for one failure mask: L (3, m), member
     weights (n,), thrusters of each unknown, pinv(L), bounds of the unknowns, the k = S z map of
     the non-negative least-squares fallback (None when bounds need BVLS), the exact few-unknown
-    solver, thrust per thruster = expand @ k, each thruster's unknown, and the bounds with NaN
-    for infinite ones."""
+    solver, thrust per thruster = expand @ k; and, as floats for the per-call checks, the
+    pseudo-inverse's bounds with their 1e-12 margin, each bound with its "at the bound"
+    tolerance (NaN for an infinite bound, never at it) and each thruster's unknown (-1: none)."""
 
     L: Array
     w: Array
@@ -194,13 +195,6 @@ class _Prepared:
     split: Array | None
     box: BoxLeastSquares | None
     expand: Array
-    member_of: NDArray[np.int_]
-    has_unknown: NDArray[np.bool_]
-    lo_finite: Array
-    hi_finite: Array
-    # the same on floats for the per-call checks: the pseudo-inverse's bounds with their 1e-12
-    # margin, each bound with its "at the bound" tolerance (NaN for an infinite bound), and the
-    # unknown of each thruster (-1: none)
     lo_check: list[float]
     hi_check: list[float]
     at_lo: list[tuple[float, float]]
@@ -265,21 +259,18 @@ class FixedAngleAllocator:
                         cols.append(-e)
                 split = np.stack(cols, axis=1) if cols else np.zeros((0, 0))
             expand = np.zeros((self.n, len(unknowns)))  # signed thrust per thruster = expand @ k
+            unknown_of = [-1] * self.n
             for j, members in enumerate(unknowns):
                 expand[members, j] = w[members]
-            member_of = np.zeros(self.n, dtype=int)
-            has_unknown = np.zeros(self.n, dtype=bool)
-            for j, members in enumerate(unknowns):
-                member_of[members] = j
-                has_unknown[members] = True
+                for i in members:
+                    unknown_of[i] = j
             lo_f, hi_f = np.where(np.isfinite(lo), lo, np.nan), np.where(np.isfinite(hi), hi, np.nan)
             self._cache[key] = _Prepared(
                 L, w, unknowns, np.asarray(np.linalg.pinv(L), dtype=float) if len(unknowns) else np.zeros((0, 3)), lo, hi, split,
                 BoxLeastSquares(L, lo, hi) if 0 < len(unknowns) <= MAX_UNKNOWNS else None, expand,
-                member_of, has_unknown, lo_f, hi_f, (lo - 1e-12).tolist(), (hi + 1e-12).tolist(),
+                (lo - 1e-12).tolist(), (hi + 1e-12).tolist(),
                 list(zip(lo_f.tolist(), (1e-12 + 1e-9 * np.abs(lo_f)).tolist())),
-                list(zip(hi_f.tolist(), (1e-12 + 1e-9 * np.abs(hi_f)).tolist())),
-                np.where(has_unknown, member_of, -1).tolist())
+                list(zip(hi_f.tolist(), (1e-12 + 1e-9 * np.abs(hi_f)).tolist())), unknown_of)
         return self._cache[key]
 
     def allocate(self, demand: ArrayLike, failed: Sequence[bool] | None = None) -> FixedAngleResult:
@@ -295,7 +286,7 @@ class FixedAngleAllocator:
         bounded_solve = False
         if finite and len(pr.unknowns):
             k = pr.pinv @ tau
-            if any(v < lo or v > hi for v, lo, hi in zip(k.tolist(), pr.lo_check, pr.hi_check)):
+            if any(v < below or v > above for v, below, above in zip(k.tolist(), pr.lo_check, pr.hi_check)):
                 exact = pr.box.solve(tau) if pr.box is not None else None
                 if exact is not None:
                     k = exact  # every active set of the few unknowns tried at once (box_lsq)
@@ -314,8 +305,8 @@ class FixedAngleAllocator:
         per_thr: tuple[bool, ...] = (False,) * self.n
         if bounded_solve:
             # NaN stands for an infinite bound, which is never "at the bound"
-            at_bound = [abs(v - lo) <= lo_tol or abs(v - hi) <= hi_tol
-                        for v, (lo, lo_tol), (hi, hi_tol) in zip(k.tolist(), pr.at_lo, pr.at_hi)]
+            at_bound = [abs(v - lower) <= lo_tol or abs(v - upper) <= hi_tol
+                        for v, (lower, lo_tol), (upper, hi_tol) in zip(k.tolist(), pr.at_lo, pr.at_hi)]
             per_thr = tuple(j >= 0 and at_bound[j] for j in pr.unknown_of)
         feasible = finite and max(abs(v) for v in residual.tolist()) <= 1e-9 * max(1.0, abs(t_x), abs(t_y), abs(t_n))
         return FixedAngleResult(signed, np.abs(signed), self.params.angles_rad.copy(), tx, ty, tau, allocated, residual,

@@ -444,10 +444,10 @@ def step(state: ObserverState, measurement: ObserverInput, dt: float,
     """
     _check_dt(dt)
     y = np.asarray(measurement.eta_tank, dtype=float).reshape(3)
-    tau = np.asarray(measurement.tau_body, dtype=float).reshape(3)
-    tau_ok = all(math.isfinite(v) for v in tau.tolist())
+    tl = np.asarray(measurement.tau_body, dtype=float).reshape(3).tolist()
+    tau_ok = all(math.isfinite(v) for v in tl)
     if not tau_ok:
-        tau = np.zeros(3)
+        tl = [0.0, 0.0, 0.0]
     y0, y1, y2 = y.tolist()
     valid = bool(measurement.valid) and math.isfinite(y0) and math.isfinite(y1) and math.isfinite(y2)
     if not params.enabled:
@@ -460,7 +460,6 @@ def step(state: ObserverState, measurement: ObserverInput, dt: float,
         return _output(new, True, tau_ok, z), new
     x = state.vector() if state.packed is None else state.packed
     psi_total = float(x[8] + x[5])  # η̂_ψ + η̂_w,ψ
-    tl = tau.tolist()
     if valid:
         # unwrap the measured heading next to the estimate, so ỹ_ψ is the short way round
         psi_y = psi_total + wrap_pi_scalar(y2 - psi_total)
