@@ -1,6 +1,6 @@
 """Bag I/O of the DP node graph, the two figures of issue 4:
 
-1. recorder throughput: the real recorder process (dp_nodes.recorder_node, --mode realtime, so it
+1. recorder throughput: the real recorder process (dp_nodes.nodes.recorder_node, --mode realtime, so it
    answers no lockstep step) fed from this process, with rclpy, on the graph's own topics with their
    types, QoS and proportions, at 20x, 40x, 80x ... the graph's normal message rate (the sum of
    graph.yaml's rate_hz: messages per second at 1x real time), --seconds per level, each trial a
@@ -15,7 +15,7 @@
    recorder's (KEEP_LAST) reader queue dropped them; else the publisher's writer history did.
 2. `./dp view RUN --save OUT.rrd` for a 30-min run (test 29: 20 s build-up + 30 min, lockstep through
    the node graph, made once and cached in out/bench/bag_io/run30), best of 3: the subprocess's wall
-   time, as a user sees it, and the conversion function alone (dp_nodes.view.build_recording).
+   time, as a user sees it, and the conversion function alone (dp_nodes.view.cli.build_recording).
    Target <= 10 s.
 
 Run: ./dp python bench/bag_io.py [--seconds 3] [--trials 3] [--skip throughput|view] [--regen]
@@ -41,17 +41,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "dp_nodes"))
 
 import numpy as np  # noqa: E402
 from machine import machine  # noqa: E402
 from mcap.reader import make_reader  # noqa: E402
 
-from dp_nodes.bag_read import topic_counts  # noqa: E402
-from dp_nodes.graph import GraphConfig, QosSpec, load_graph  # noqa: E402
-from dp_nodes.lockstep import NS  # noqa: E402
-from dp_nodes.ros_env import child_env  # noqa: E402
-from dp_nodes.scenario import resolve_scenario  # noqa: E402
+from dp_nodes.bags.read import topic_counts  # noqa: E402
+from dp_nodes.config.graph import GraphConfig, QosSpec, load_graph  # noqa: E402
+from dp_nodes.config.scenario import resolve_scenario  # noqa: E402
+from dp_nodes.launch.ros_env import child_env  # noqa: E402
+from dp_nodes.loop.lockstep import NS  # noqa: E402
 
 REFERENCE_BAG = REPO / "bags" / "test29" / "bag" / "bag_0.mcap"
 TEMPLATES_PER_TOPIC = 64
@@ -87,7 +86,7 @@ def templates(graph: GraphConfig) -> dict[str, list[bytes]]:
     """Per topic key, real payloads of the reference run re-serialised with today's classes."""
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from dp_nodes.node_common import message_class
+    from dp_nodes.nodes.node_common import message_class
 
     by_name = {t.name: t for t in graph.topics.values()}
     raw: dict[str, list[bytes]] = {k: [] for k in graph.topics}
@@ -143,14 +142,14 @@ def start_recorder(out: Path, env: dict[str, str], scenario: Path, graph_file: P
     out.mkdir(parents=True)
     log = out / "recorder.log"
     with open(log, "wb") as fh:
-        proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.recorder_node", "--scenario", str(scenario),
+        proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.nodes.recorder_node", "--scenario", str(scenario),
                                  "--graph", str(graph_file), "--mode", "realtime", "--out", str(out)],
                                 stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True)
     return proc, log
 
 
 def stop_process(proc: subprocess.Popen, grace_s: float = 10.0) -> int:
-    """SIGINT, then SIGTERM, then SIGKILL, to this one PID (as dp_nodes.runner.stop)."""
+    """SIGINT, then SIGTERM, then SIGKILL, to this one PID (as dp_nodes.launch.runner.stop)."""
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
         if proc.poll() is not None:
             break
@@ -315,7 +314,7 @@ def probe_main(out: Path, graph_file: Path) -> int:
     raw, notes stamps only): did the transport deliver the messages the recorder lacks?"""
     import rclpy
 
-    from dp_nodes.node_common import message_class, qos_profile
+    from dp_nodes.nodes.node_common import message_class, qos_profile
 
     graph = load_graph(graph_file)
     rclpy.init()
@@ -347,7 +346,7 @@ def _stamp(data: bytes) -> int:
 def throughput(args: argparse.Namespace, env: dict[str, str]) -> None:
     import rclpy
 
-    from dp_nodes.node_common import message_class, qos_profile
+    from dp_nodes.nodes.node_common import message_class, qos_profile
 
     graph = load_graph(args.graph)
     base = normal_rate(graph)
@@ -499,7 +498,7 @@ def thirty_min_bag(out: Path, env: dict[str, str], regen: bool) -> tuple[Path, s
     if run.exists():
         shutil.rmtree(run)
     t0 = time.monotonic()
-    proc = subprocess.run([sys.executable, "-m", "dp_nodes.runner", "test29", "--duration", repr(duration),
+    proc = subprocess.run([sys.executable, "-m", "dp_nodes.launch.runner", "test29", "--duration", repr(duration),
                            "--out", str(run), "--quiet"], env=env, capture_output=True, text=True)
     if proc.returncode not in (0, 1):
         sys.exit(f"bag_io: the 30-min graph run failed ({proc.returncode}):\n{proc.stderr}")
@@ -528,10 +527,10 @@ def view_time(args: argparse.Namespace, env: dict[str, str]) -> None:
     starts = []
     for _ in range(3):  # what of it is ./dp's check, Python's start and the imports
         t0 = time.perf_counter()
-        subprocess.run([str(REPO / "dp"), "python", "-c", "import dp_nodes.view"], env=env, check=True, cwd=REPO)
+        subprocess.run([str(REPO / "dp"), "python", "-c", "import dp_nodes.view.cli"], env=env, check=True, cwd=REPO)
         starts.append(time.perf_counter() - t0)
     t0 = time.perf_counter()
-    from dp_nodes.view import build_recording  # rerun's import, once, apart
+    from dp_nodes.view.cli.cli import build_recording  # rerun's import, once, apart
 
     t_import = time.perf_counter() - t0
     fns, fn_others = [], []
@@ -547,7 +546,7 @@ def view_time(args: argparse.Namespace, env: dict[str, str]) -> None:
           f"(runs {', '.join(f'{w:.2f}' for w in walls)}; other processes {others[walls.index(min(walls))]:.1f} cores "
           f"meanwhile) (target <= {VIEW_TARGET_S:.0f} s: {met}), of which start-up (./dp, Python, imports) "
           f"{min(starts):.2f} s; build_recording alone: {min(fns):.2f} s (runs {', '.join(f'{w:.2f}' for w in fns)}; "
-          f"other processes {fn_others[fns.index(min(fns))]:.1f} cores; importing dp_nodes.view/rerun {t_import:.2f} s once)")
+          f"other processes {fn_others[fns.index(min(fns))]:.1f} cores; importing dp_nodes.view.cli/rerun {t_import:.2f} s once)")
 
 
 def main() -> None:

@@ -2,7 +2,7 @@
 JONSWAP Hs 0.04 m, Tp 0.92 s, beam, after a 20 s build-up), as issue 3 asks:
 
 1. lockstep, every node its own process over DDS: sim time / wall time (target >= 20x);
-2. the same closed loop in one process without DDS (dp_nodes.inprocess): target >= 500x;
+2. the same closed loop in one process without DDS (dp_nodes.loop.inprocess): target >= 500x;
 3. --realtime: measurement -> set-point latency p50 / p99 over a 60 s run (target p99 < 5 ms),
    from the bag's publish times (the senders' wall clocks) of the motion-capture frame and of the
    actuator set-points of the same tick; as ./dp run --realtime runs it (CPU wake-up latency
@@ -26,13 +26,12 @@ import numpy as np
 from mcap.reader import make_reader
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "dp_nodes"))
 
 from machine import machine  # noqa: E402
 
-from dp_nodes.inprocess import run_inprocess  # noqa: E402
-from dp_nodes.ros_env import child_env  # noqa: E402
-from dp_nodes.scenario import load_scenario  # noqa: E402
+from dp_nodes.config.scenario import load_scenario  # noqa: E402
+from dp_nodes.launch.ros_env import child_env  # noqa: E402
+from dp_nodes.loop.inprocess import run_inprocess  # noqa: E402
 
 PROTOTYPE_SPEED = 3.0 / 7.0
 RAMP_S = 20.0
@@ -42,7 +41,7 @@ def run_graph(out: Path, duration_s: float, *extra: str) -> dict:
     env = child_env(dict(os.environ), domain_id=90)
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
     t0 = time.monotonic()
-    proc = subprocess.run([sys.executable, "-m", "dp_nodes.runner", "test29", "--duration", repr(duration_s),
+    proc = subprocess.run([sys.executable, "-m", "dp_nodes.launch.runner", "test29", "--duration", repr(duration_s),
                            "--out", str(out), "--quiet", *extra], env=env, capture_output=True, text=True)
     wall = time.monotonic() - t0
     if proc.returncode not in (0, 1):

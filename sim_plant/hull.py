@@ -148,7 +148,3 @@ def coriolis_added_mass_load(nu_r: ArrayLike, am: AddedMass) -> Array:
     return _stack(coriolis_added_mass_xyz(n[..., 0], n[..., 1], n[..., 2], am))
 
 
-def rotation_tank_from_body(psi_rad: float) -> Array:
-    """R(ψ) of Eq. (3.2): body → tank coordinates, ψ counter-clockwise from tank +x."""
-    c, s = math.cos(psi_rad), math.sin(psi_rad)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

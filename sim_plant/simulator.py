@@ -27,6 +27,8 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from static_tool.kinematics import wrap_pi_scalar
+
 from .dynamics import PlantParams, WaveTerm, WindTerm, plant_derivative, plant_loads
 from .environment import EnvironmentSpec
 from .integrators import rk4_step
@@ -179,7 +181,7 @@ class Plant:
         vx, vy = env.water_velocity_tank_m_s
         self._current_speed = math.hypot(vx, vy)
         self._current_dir = math.atan2(vy, vx) if self._current_speed > 0.0 else env.current.going_to_rad
-        self._wind_to = math.remainder(env.wind.from_rad + math.pi, 2.0 * math.pi)
+        self._wind_to = wrap_pi_scalar(env.wind.from_rad + math.pi)
 
         n = tp.count
         rpm = [0.0] * n if rpm0 is None else [float(v) for v in np.asarray(rpm0, dtype=float).reshape(n)]

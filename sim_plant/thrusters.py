@@ -20,8 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from static_tool.kinematics import TWO_PI, wrap_2pi, wrap_neg_pi, wrap_neg_pi_scalar
+
 Array = NDArray[np.float64]
-TWO_PI = 2.0 * math.pi
 LOSS_GRID = 1440  # samples of a loss factor over 360° (0.25°); losses are piecewise linear in β
 
 
@@ -87,11 +88,6 @@ def rpm_for_thrust(thrust_n: ArrayLike, params: ThrusterParams, *, saturate: boo
     return np.asarray(n, dtype=float)
 
 
-def wrap_angle(theta: ArrayLike) -> Array:
-    """Angle wrapped onto [−π, π) [rad]."""
-    return np.asarray(np.mod(np.asarray(theta, dtype=float) + math.pi, TWO_PI) - math.pi, dtype=float)
-
-
 def actuator_state_between(rpm0: ArrayLike, azimuth0_rad: ArrayLike, rpm1: ArrayLike, azimuth1_rad: ArrayLike,
                            fraction: float) -> tuple[Array, Array]:
     """Actual (rpm, azimuth [rad]) at ``fraction`` ∈ [0, 1] of the way between two samples of the
@@ -103,8 +99,8 @@ def actuator_state_between(rpm0: ArrayLike, azimuth0_rad: ArrayLike, rpm1: Array
         raise ValueError(f"fraction {fraction} is not in [0, 1]")
     n0, n1 = np.asarray(rpm0, dtype=float), np.asarray(rpm1, dtype=float)
     b0 = np.asarray(azimuth0_rad, dtype=float)
-    turn = wrap_angle(np.asarray(azimuth1_rad, dtype=float) - b0)
-    return n0 + fraction * (n1 - n0), wrap_angle(b0 + fraction * turn)
+    turn = wrap_neg_pi(np.asarray(azimuth1_rad, dtype=float) - b0)
+    return n0 + fraction * (n1 - n0), wrap_neg_pi(b0 + fraction * turn)
 
 
 def rate_limited_lag(value: ArrayLike, target: ArrayLike, dt_s: float, time_constant_s: ArrayLike,
@@ -133,15 +129,15 @@ def actuator_step(rpm: ArrayLike, azimuth_rad: ArrayLike, rpm_command: ArrayLike
     target = np.clip(np.asarray(rpm_command, dtype=float), params.rpm_min, params.rpm_max)
     n = rate_limited_lag(rpm, target, dt_s, params.rpm_time_constant_s, params.rpm_rate_rpm_s)
     beta = np.asarray(azimuth_rad, dtype=float)
-    err = wrap_angle(np.asarray(azimuth_command_rad, dtype=float) - beta)
-    turned = wrap_angle(rate_limited_lag(beta, beta + err, dt_s, params.azimuth_time_constant_s,
+    err = wrap_neg_pi(np.asarray(azimuth_command_rad, dtype=float) - beta)
+    turned = wrap_neg_pi(rate_limited_lag(beta, beta + err, dt_s, params.azimuth_time_constant_s,
                                          params.azimuth_rate_rad_s))
     return n, np.where(params.azimuthing, turned, params.fixed_azimuth_rad)
 
 
 def loss_factor(azimuth_rad: ArrayLike, params: ThrusterParams) -> Array:
     """Interaction-loss factor of each thruster at its thrust direction (1 without losses) [-]."""
-    beta = np.mod(np.asarray(azimuth_rad, dtype=float), TWO_PI)
+    beta = wrap_2pi(azimuth_rad)
     grid = np.arange(LOSS_GRID + 1) * (TWO_PI / LOSS_GRID)
     table = np.hstack([params.loss_factor, params.loss_factor[:, :1]])
     return np.array([np.interp(b, grid, row) for b, row in zip(np.broadcast_to(beta, (params.count,)), table)])
@@ -201,7 +197,7 @@ class ActuatorBank:
                 n_out.append(rpm[i] + (lim if d > lim else -lim if d < -lim else d))
             if self.az[i]:
                 b = beta[i]
-                d = ((beta_cmd[i] - b + math.pi) % TWO_PI - math.pi) * self.az_gain[i]
+                d = wrap_neg_pi_scalar(beta_cmd[i] - b) * self.az_gain[i]
                 lim = self.az_step[i]
                 b_out.append((b + (lim if d > lim else -lim if d < -lim else d) + math.pi) % TWO_PI - math.pi)
             else:

@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
 from .errors import AllocationError
+from .kinematics import angle_offset, wrap_2pi
 from .power_bound import PowerBound
 from .regions import ThrustRegion, Zone
 from .thrust import power_kw
@@ -395,7 +396,7 @@ class QpAllocator:
 
     def _table_capacity(self, theta: Array, rows: int | NDArray[np.intp]) -> Array:
         """The loss table of actuator(s) ``rows`` read at ``theta`` [rad], linearly interpolated."""
-        pos = np.mod(theta, 2.0 * math.pi) / self._grid_step
+        pos = wrap_2pi(theta) / self._grid_step
         i0 = np.minimum(pos.astype(int), self._loss_table.shape[1] - 2)
         w = pos - i0
         return np.asarray(self._loss_table[rows, i0] * (1.0 - w) + self._loss_table[rows, i0 + 1] * w, dtype=float)
@@ -404,9 +405,9 @@ class QpAllocator:
         """Exact available thrust of each actuator in the direction of its force in ``u`` [N]
         (unit ventilation); for a rotating unit the continuous loss is read from a 0.01° table."""
         t = u.reshape(self.n, 2)
-        theta = np.mod(np.arctan2(t[:, 1], t[:, 0]), 2.0 * math.pi)
+        theta = wrap_2pi(np.arctan2(t[:, 1], t[:, 0]))
         rot_cap = self._continuous_capacity(theta)
-        off = np.abs(np.mod(theta[:, None] - self._sector_centre + math.pi, 2.0 * math.pi) - math.pi)
+        off = np.abs(angle_offset(theta[:, None], self._sector_centre))
         rot_cap = np.where(np.any(off < self._sector_half, axis=1), 0.0, rot_cap)
         along = np.einsum("ij,ij->i", t, self._axis)
         seg_cap = np.where(along >= 0.0, self._seg_cap[:, 0], self._seg_cap[:, 1])

@@ -18,20 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .kinematics import TWO_PI, angle_offset, wrap_2pi
 from .vessel import Skeg, Thruster, Vessel
 
 Array = NDArray[np.float64]
-TWO_PI = 2.0 * math.pi
-
-
-def wrap(theta: ArrayLike) -> Array:
-    """Angle wrapped onto [0, 2π)."""
-    return np.mod(np.asarray(theta, dtype=float), TWO_PI)
-
-
-def angle_offset(theta: ArrayLike, centre: float) -> Array:
-    """Signed offset of ``theta`` from ``centre`` wrapped onto [-π, π)."""
-    return np.mod(np.asarray(theta, dtype=float) - centre + math.pi, TWO_PI) - math.pi
 
 
 @dataclass(frozen=True)
@@ -121,7 +111,7 @@ def dead_flushing_loss(vessel: Vessel, i: int, j: int) -> AngularLoss | None:
 
     return AngularLoss(
         f"flushes dead {other.name}",
-        tuple(float(a) for a in wrap([centre - phi, centre, centre + phi])),
+        tuple(float(a) for a in wrap_2pi([centre - phi, centre, centre + phi])),
         evaluate,
         cartesian=True,
     )
@@ -157,7 +147,7 @@ def skeg_loss(vessel: Vessel, i: int, skeg: Skeg) -> AngularLoss | None:
     ys = np.array([p[1] for p in pts])
 
     def evaluate(theta: Array) -> Array:
-        return np.interp(wrap(theta), xs, ys)
+        return np.interp(wrap_2pi(theta), xs, ys)
 
     return AngularLoss(f"skeg at x={skeg.x_m:g}", tuple(float(x) for x in xs[1:-1]), evaluate)
 
@@ -169,6 +159,6 @@ def table_loss(name: str, angle_deg: Sequence[float], factor: Sequence[float]) -
     rad = np.deg2rad(a)
 
     def evaluate(theta: Array) -> Array:
-        return np.interp(np.rad2deg(wrap(theta)), a, f, period=360.0)
+        return np.interp(np.rad2deg(wrap_2pi(theta)), a, f, period=360.0)
 
-    return AngularLoss(name, tuple(float(x) for x in wrap(rad)), evaluate)
+    return AngularLoss(name, tuple(float(x) for x in wrap_2pi(rad)), evaluate)

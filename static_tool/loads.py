@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .dnv_tables import G_M_S2, RHO_AIR_KG_M3, RHO_SEA_KG_M3, TP_OVER_TZ
 from .errors import InputError
+from .kinematics import wrap_2pi
 from .tables import read_angle_table, read_table
 from .vessel import Hull
 
@@ -27,7 +28,7 @@ Array = NDArray[np.float64]
 
 def fold_direction(beta_rad: ArrayLike) -> Array:
     """DNV ``dir``: β folded onto [0, π] (β for β ≤ π, 2π − β otherwise) [rad]."""
-    b = np.mod(np.asarray(beta_rad, dtype=float), 2.0 * np.pi)
+    b = wrap_2pi(beta_rad)
     return np.where(b <= np.pi, b, 2.0 * np.pi - b)
 
 
@@ -117,7 +118,7 @@ class CoefficientTable:
 
     def coefficients(self, beta_rad: ArrayLike) -> Array:
         """(cx, cy, cn) interpolated periodically at ``beta_rad``."""
-        b = np.rad2deg(np.mod(np.asarray(beta_rad, dtype=float), 2 * np.pi))
+        b = np.rad2deg(wrap_2pi(beta_rad))
         cols = [np.interp(b, self.angle_deg, c, period=360.0) for c in (self.cx, self.cy, self.cn)]
         return np.stack(cols, axis=-1)
 
@@ -157,7 +158,7 @@ class WaveDriftTable:
         return cls(angles, tps, grid, path)
 
     def load(self, hs_m: float, tp_s: float, beta_rad: ArrayLike) -> Array:
-        b = np.rad2deg(np.mod(np.asarray(beta_rad, dtype=float), 2 * np.pi))
+        b = np.rad2deg(wrap_2pi(beta_rad))
         if hs_m == 0.0:
             return np.zeros(b.shape + (3,))
         if len(self.tp_s) == 1:

@@ -24,17 +24,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .interactions import (
-    TWO_PI,
-    AngularLoss,
-    Sector,
-    angle_offset,
-    dead_flushing_loss,
-    forbidden_sectors,
-    skeg_loss,
-    table_loss,
-    wrap,
-)
+from .interactions import AngularLoss, Sector, dead_flushing_loss, forbidden_sectors, skeg_loss, table_loss
+from .kinematics import TWO_PI, angle_offset, wrap_2pi
 from .tables import read_angle_table
 from .thrust import MISC_LOSS, nominal_thrust_n, rudder_coefficients, rudder_fan
 from .vessel import Thruster, Vessel
@@ -116,7 +107,7 @@ class ThrustRegion:
         Tunnels and shaft lines have capacity only along their axis (any other angle gives 0);
         a shaft line with a rudder has the §3.10 fan ahead.
         """
-        th = wrap(theta)
+        th = wrap_2pi(theta)
         if self.dead:
             return np.zeros_like(th)
         t = self.thruster
@@ -154,7 +145,7 @@ def allowed_arcs(sectors: Sequence[Sector]) -> list[tuple[float, float]] | None:
     """Allowed thrust-angle arcs as (start, length) counter-clockwise; ``None`` = full circle."""
     if not sectors:
         return None
-    spans = sorted((wrap(s.centre_rad - s.half_width_rad).item(), 2 * s.half_width_rad) for s in sectors)
+    spans = sorted((wrap_2pi(s.centre_rad - s.half_width_rad).item(), 2 * s.half_width_rad) for s in sectors)
     # merge overlapping forbidden spans on the circle, starting from the first one
     merged: list[list[float]] = []
     for start, length in spans:

@@ -27,6 +27,7 @@ from .dnv_tables import (
     RUDDER_K1,
     TP_OVER_TZ,
 )
+from .kinematics import wrap_neg_pi
 from .vessel import Hull, Thruster
 
 Array = NDArray[np.float64]
@@ -62,7 +63,7 @@ def ventilation_factor(
     matters. PLF uses the maximum nominal thrust of the unit (both DNV implementations do).
     With ``hs_m == 0`` the wave term is dropped (σ from loading alone).
     """
-    d = np.abs(np.mod(np.asarray(wave_dir_rad, dtype=float) + np.pi, 2 * np.pi) - np.pi)
+    d = np.abs(wrap_neg_pi(wave_dir_rad))
     xi = hull.draft_m - thruster.z_m
     t_nom = max(nominal_thrust_n(thruster), nominal_thrust_n(thruster, reverse=True))
     plf = math.sqrt(t_nom / thruster.diameter_m**3) / KV3

@@ -22,7 +22,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
-from dp_nodes.ros_env import child_env
+from dp_nodes.launch.ros_env import child_env
 from tests.msg_values import Filler, assert_same, differs_from_default, msg_class
 
 # rosidl_parser's lark-parser 0.12 imports sre_parse (deprecated in 3.11) when a type support first loads

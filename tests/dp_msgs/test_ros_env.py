@@ -1,4 +1,4 @@
-"""dp_nodes.ros_env.child_env: what a node process started by a runner gets.
+"""dp_nodes.launch.ros_env.child_env: what a node process started by a runner gets.
 
 Needs the built workspace (``./dp setup``), whose env file these tests also check.
 """
@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from dp_nodes import ros_env
-from dp_nodes.ros_env import child_env, find_env_file, read_env_file
+from dp_nodes.launch import ros_env
+from dp_nodes.launch.ros_env import child_env, find_env_file, read_env_file
 
 GUARD = "_ROS_WHEELS_BOOTSTRAP_COMPLETE"
 VENV_LIB = str(Path(sys.prefix) / "lib")
@@ -82,7 +82,7 @@ def test_a_malformed_env_file_line_is_reported_with_the_file(tmp_path):
 def test_a_plain_venv_python_child_with_a_scrubbed_guard_imports_the_workspace():
     # the gotcha of the wheels: the guard inherited, LD_LIBRARY_PATH lost
     base = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), GUARD: "1", "ROS_DOMAIN_ID": "7"}
-    code = "import rclpy, dp_msgs.msg, dp_nodes.ros_env; print(rclpy.get_rmw_implementation_identifier())"
+    code = "import rclpy, dp_msgs.msg, dp_nodes.launch.ros_env; print(rclpy.get_rmw_implementation_identifier())"
     out = subprocess.run([sys.executable, "-c", code], env=child_env(base), capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "rmw_fastrtps_cpp"

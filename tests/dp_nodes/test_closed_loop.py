@@ -1,4 +1,4 @@
-"""The closed loop in one process (dp_nodes.inprocess): invariants of the whole scenario."""
+"""The closed loop in one process (dp_nodes.loop.inprocess): invariants of the whole scenario."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from dp_nodes.inprocess import run_inprocess
-from dp_nodes.scenario import load_scenario
+from dp_nodes.config.scenario import load_scenario
+from dp_nodes.loop.inprocess import run_inprocess
 
 QUIET = ["qualisys.position_noise_m=0.0", "qualisys.heading_noise_deg=0.0", "qualisys.dropout_probability=0.0"]
 

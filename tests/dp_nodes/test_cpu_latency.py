@@ -7,7 +7,7 @@ import os
 import struct
 from pathlib import Path
 
-from dp_nodes.cpu_latency import CpuLatencyRequest
+from dp_nodes.launch.cpu_latency import CpuLatencyRequest
 
 
 def test_the_request_is_written_and_held_until_released(tmp_path: Path) -> None:

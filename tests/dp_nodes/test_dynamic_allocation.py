@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
+from dp_nodes.config.sections import read_dynamic_allocation
 from dp_nodes.core.dynamic_allocation import AllocatorState, DynamicAllocationParams, DynamicAllocator
 from static_tool import QpAllocator, builtin_vessel_path, load_vessel
 from static_tool.errors import InputError
@@ -199,10 +200,10 @@ def test_never_raises_on_bad_demands(limited: DynamicAllocator) -> None:
 
 
 def test_from_mapping() -> None:
-    p = DynamicAllocationParams.from_mapping({"slew_deg_s": {"Thr1": 45, "Thr2": 45}, "thrust_rate_n_s": 2.0},
+    p = read_dynamic_allocation({"slew_deg_s": {"Thr1": 45, "Thr2": 45}, "thrust_rate_n_s": 2.0},
                                              "scenario.yaml", "allocation", VESSEL)
     assert np.degrees(p.slew_rad_s).tolist() == pytest.approx([45, 45, 90, 90])
     assert p.thrust_rate_n_s.tolist() == [2.0] * 4
     with pytest.raises(InputError) as exc:
-        DynamicAllocationParams.from_mapping({"thrust_rate_n_s": {"Thr9": 1.0}}, "scenario.yaml", "allocation", VESSEL)
+        read_dynamic_allocation({"thrust_rate_n_s": {"Thr9": 1.0}}, "scenario.yaml", "allocation", VESSEL)
     assert exc.value.field == "allocation.thrust_rate_n_s.Thr9"

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from dp_nodes.config.sections import read_fixed_angle
 from dp_nodes.core.fixed_angle import STAND_ANGLES_DEG, FixedAngleAllocator, FixedAngleParams
 from static_tool import builtin_vessel_path, load_vessel
 from static_tool.errors import InputError
@@ -93,14 +94,14 @@ def test_never_raises_on_a_non_finite_demand() -> None:
 
 
 def test_from_mapping() -> None:
-    p = FixedAngleParams.from_mapping({"angles_deg": {"Thr1": 40, "Thr2": 320}, "weights": {"Thr3": 2, "Thr4": 2}},
+    p = read_fixed_angle({"angles_deg": {"Thr1": 40, "Thr2": 320}, "weights": {"Thr3": 2, "Thr4": 2}},
                                       "test27.yaml", "allocation", VESSEL)
     assert np.degrees(p.angles_rad[:2]).tolist() == pytest.approx([40.0, 320.0])
     assert p.weights[2:].tolist() == [0.5, 0.5] and p.group[2] == p.group[3] >= 0
     with pytest.raises(InputError) as exc:
-        FixedAngleParams.from_mapping({"angles_deg": {"Thr1": 40}}, "test27.yaml", "allocation", VESSEL)
+        read_fixed_angle({"angles_deg": {"Thr1": 40}}, "test27.yaml", "allocation", VESSEL)
     assert exc.value.field == "allocation.angles_deg.Thr2"
     with pytest.raises(InputError) as exc:
-        FixedAngleParams.from_mapping({"angles_deg": {"Thr1": 40, "Thr2": 320}, "lumped": [["Thr1", "Thr3"]]},
+        read_fixed_angle({"angles_deg": {"Thr1": 40, "Thr2": 320}, "lumped": [["Thr1", "Thr3"]]},
                                       "test27.yaml", "allocation", VESSEL)
     assert exc.value.field == "allocation.lumped[0]"

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 import yaml
 
-from dp_nodes.graph import GRAPH_FILE, load_graph
-from dp_nodes.lockstep import NS, AnswerBook, TickInputs, expected_count
+from dp_nodes.config.graph import GRAPH_FILE, load_graph
+from dp_nodes.loop.lockstep import NS, AnswerBook, TickInputs, expected_count
 from static_tool.errors import InputError
 
 STEP = NS // 10

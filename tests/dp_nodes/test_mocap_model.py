@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from dp_nodes.mocap_model import HISTORY_S, TruthHistory
+from dp_nodes.loop.mocap_model import HISTORY_S, TruthHistory
 
 
 def test_interpolates_linearly_and_the_heading_the_short_way_round() -> None:

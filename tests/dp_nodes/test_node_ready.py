@@ -13,8 +13,8 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from dp_nodes.graph import load_graph
-from dp_nodes.node_common import DpNode, message_class, parse_args, qos_profile
+from dp_nodes.config.graph import load_graph
+from dp_nodes.nodes.node_common import DpNode, message_class, parse_args, qos_profile
 
 GRAPH = load_graph()
 

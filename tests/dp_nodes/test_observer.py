@@ -7,14 +7,18 @@ import math
 
 import numpy as np
 import pytest
+from msv_model import MSV_DAMPING, MSV_MASS
 
+from dp_nodes.config.sections import read_observer
 from dp_nodes.core import observer as ob
-from dp_nodes.core.yaml_fields import R_tank_from_body, wrap_pi
 from static_tool.errors import InputError
+from static_tool.kinematics import R_tank_from_body, wrap_pi
 
 DT = 0.1        # Qualisys rate, 10 Hz
 SUB = 4         # RK4 steps of the truth per sample
 BIAS = np.array([0.2, -0.3, 0.05])   # constant environmental force in the tank frame [N, N, N·m]
+
+MSV = {"mass": MSV_MASS, "damping": MSV_DAMPING}  # the vessel file's, as the scenario reader gives them
 
 
 def wave_motion(t: float) -> np.ndarray:
@@ -89,7 +93,7 @@ def test_wave_filter_poles_are_the_notch_and_low_pass_design() -> None:
     """Per DOF, without the ν and bias loops (K3 = K4 = 0), the (ξ̂, η̂_w, η̂) error dynamics have
     the characteristic polynomial (s² + 2ζ_n ω0 s + ω0²)(s + ω_c) (Fossen 2021 gain design)."""
     lam, w0, zeta, ratio = 0.1, 4.0, 0.8, 1.23
-    p = ob.ObserverParams.design(wave_damping=lam, wave_peak_rad_s=w0, notch_damping=zeta, cutoff_ratio=ratio,
+    p = ob.ObserverParams.design(**MSV, wave_damping=lam, wave_peak_rad_s=w0, notch_damping=zeta, cutoff_ratio=ratio,
                                  K3=0.0, K4=0.0)
     A, _ = ob.continuous_system(p, 0.7, inject=True)
     for i in range(3):
@@ -102,7 +106,7 @@ def test_wave_filter_poles_are_the_notch_and_low_pass_design() -> None:
 def test_notch_depth_at_the_wave_peak() -> None:
     """|η̂/y| at ω0 is ω_c λ / (ζ_n √(ω0² + ω_c²)) and → 1 at low frequency (K3 = K4 = 0)."""
     lam, w0, zeta, ratio = 0.1, 5.0, 1.0, 1.23
-    p = ob.ObserverParams.design(wave_damping=lam, wave_peak_rad_s=w0, notch_damping=zeta, cutoff_ratio=ratio,
+    p = ob.ObserverParams.design(**MSV, wave_damping=lam, wave_peak_rad_s=w0, notch_damping=zeta, cutoff_ratio=ratio,
                                  K3=0.0, K4=0.0)
     A, B = ob.continuous_system(p, 0.0, inject=True)
     idx = [0, 3, 6]
@@ -122,7 +126,7 @@ def test_a_step_is_the_trapezoidal_rule_of_the_continuous_system(valid: bool) ->
     implicit trapezoidal rule x⁺ = (I − A dt/2)⁻¹((I + A dt/2) x + dt B u) with ψ frozen at the
     measured heading (valid) or the estimated one (dead reckoning), for any state and heading."""
     rng = np.random.default_rng(7)
-    for p in (ob.ObserverParams.design(), ob.ObserverParams.design(K3=(300.0, 900.0, 50.0), K4=(800.0, 2500.0, 90.0),
+    for p in (ob.ObserverParams.design(**MSV), ob.ObserverParams.design(**MSV, K3=(300.0, 900.0, 50.0), K4=(800.0, 2500.0, 90.0),
                                                                    wave_peak_rad_s=(4.0, 5.5, 6.0))):
         for dt in (0.1, 0.37):
             for _ in range(20):
@@ -141,7 +145,7 @@ def test_a_step_is_the_trapezoidal_rule_of_the_continuous_system(valid: bool) ->
 
 
 def test_converges_on_a_known_truth_and_separates_the_wave_motion() -> None:
-    p = ob.ObserverParams.design()
+    p = ob.ObserverParams.design(**MSV)
     rows = simulate(p, 200.0)
     eta_err, nu_err, bias_err, wave_err, wave = errors(rows, 100.0)
     wave_rms = rms(wave)
@@ -158,7 +162,7 @@ def test_converges_on_a_known_truth_and_separates_the_wave_motion() -> None:
 
 
 def test_bias_estimate_converges_without_waves() -> None:
-    p = ob.ObserverParams.design()
+    p = ob.ObserverParams.design(**MSV)
     rows = simulate(p, 150.0, wave=False, noise=False)
     _, nu_err, bias_err, _, _ = errors(rows, 100.0)
     assert np.all(np.max(np.abs(bias_err), axis=0) < [0.02, 0.02, 0.003])
@@ -166,7 +170,7 @@ def test_bias_estimate_converges_without_waves() -> None:
 
 
 def test_dead_reckons_over_dropouts_and_no_nan_enters_the_state() -> None:
-    p = ob.ObserverParams.design()
+    p = ob.ObserverParams.design(**MSV)
     rows = simulate(p, 160.0, dropout=(120.0, 123.0))
     during = [r for r in rows if 120.0 <= r[0] < 123.0]
     assert during and all(not r[4].measurement_used and r[4].dead_reckoning for r in during)
@@ -184,7 +188,7 @@ def test_dead_reckons_over_dropouts_and_no_nan_enters_the_state() -> None:
 def test_heading_wraps_through_plus_minus_pi() -> None:
     """The vessel holds a heading of 180° ± 3°: the measured ψ jumps between +π and −π every
     few seconds; the estimate must follow the short way round, without velocity spikes."""
-    p = ob.ObserverParams.design()
+    p = ob.ObserverParams.design(**MSV)
     rows = simulate(p, 120.0, psi0=math.pi - 0.02, psi_ref=math.pi, wave=False)
     jumps = sum(1 for a, b in zip(rows[:-1], rows[1:]) if abs(b[3][2] - a[3][2]) > math.pi)
     assert jumps >= 1
@@ -196,7 +200,7 @@ def test_heading_wraps_through_plus_minus_pi() -> None:
 
 
 def test_nan_tau_is_not_used() -> None:
-    p = ob.ObserverParams.design()
+    p = ob.ObserverParams.design(**MSV)
     s = ob.ObserverState.initial()
     _, s = ob.step(s, ob.ObserverInput(np.zeros(3), np.zeros(3)), DT, p)
     out, s = ob.step(s, ob.ObserverInput(np.array([0.01, 0.0, 0.0]), np.array([np.nan, 1.0, 0.0])), DT, p)
@@ -205,7 +209,7 @@ def test_nan_tau_is_not_used() -> None:
 
 
 def test_state_is_not_changed_in_place() -> None:
-    p = ob.ObserverParams.design()
+    p = ob.ObserverParams.design(**MSV)
     s0 = ob.ObserverState.initial()
     _, s1 = ob.step(s0, ob.ObserverInput(np.array([0.1, 0.2, 0.3]), np.zeros(3)), DT, p)
     before = s1.vector().copy()
@@ -230,7 +234,7 @@ def test_state_is_not_changed_in_place() -> None:
 def test_bypass_passes_the_measurement_through_with_a_filtered_velocity() -> None:
     """Observer off (test 27): η̂ is the measurement; ν̂ → Rᵀ(ψ)·η̇ for a steady drift, also
     across a heading wrap and a dropout."""
-    p = ob.ObserverParams.design(enabled=False, bypass_velocity_time_s=0.3)
+    p = ob.ObserverParams.design(**MSV, enabled=False, bypass_velocity_time_s=0.3)
     v_tank = np.array([0.02, -0.01, 0.004])
     s = ob.ObserverState.initial()
     psi0 = math.pi - 0.02
@@ -249,19 +253,18 @@ def test_bypass_passes_the_measurement_through_with_a_filtered_velocity() -> Non
 
 
 def test_from_mapping_reads_the_section_and_refuses_the_printed_sign(tmp_path) -> None:
-    p = ob.ObserverParams.from_mapping({"wave_peak_rad_s": 4.0, "K4": [1000, 1200, 900], "enabled": False},
-                                       "scenario.yaml")
+    p = read_observer({"wave_peak_rad_s": 4.0, "K4": [1000, 1200, 900], "enabled": False}, "scenario.yaml", "observer", **MSV)
     assert not p.enabled and p.K4.tolist() == [1000.0, 1200.0, 900.0]
     k11, k12, k2 = ob.wave_filter_gains(ob.DEFAULT_WAVE_DAMPING, 4.0, 1.23 * 4.0)
     assert np.allclose(p.K11, k11) and np.allclose(p.K12, k12) and np.allclose(p.K2, k2)
     with pytest.raises(InputError) as exc:
-        ob.ObserverParams.from_mapping({"damping_matrix": [-1.457, -1.333, -3.495]}, "scenario.yaml")
+        read_observer({"damping_matrix": [-1.457, -1.333, -3.495]}, "scenario.yaml", "observer", **MSV)
     assert exc.value.source == "scenario.yaml" and exc.value.field == "observer.damping_matrix"
     with pytest.raises(InputError) as exc:
-        ob.ObserverParams.from_mapping({"notch_damping": 0.2, "wave_damping": 0.3}, "s.yaml")
+        read_observer({"notch_damping": 0.2, "wave_damping": 0.3}, "s.yaml", "observer", **MSV)
     assert exc.value.field == "observer.notch_damping"
     with pytest.raises(InputError) as exc:
-        ob.ObserverParams.from_mapping({"K3": [1, 2]}, "s.yaml")
+        read_observer({"K3": [1, 2]}, "s.yaml", "observer", **MSV)
     assert exc.value.field == "observer.K3"
     with pytest.raises(InputError):
-        ob.ObserverParams.from_mapping({"K2x": 1.0}, "s.yaml")
+        read_observer({"K2x": 1.0}, "s.yaml", "observer", **MSV)

@@ -7,14 +7,15 @@ import math
 import numpy as np
 import pytest
 import yaml
+from msv_model import MSV_DAMPING, MSV_MASS
 
+from dp_nodes.config.sections import read_controller
 from dp_nodes.core import pid
-from dp_nodes.core.observer import MSV_1TO36_DAMPING, MSV_1TO36_MASS
-from dp_nodes.core.yaml_fields import R_tank_from_body, wrap_pi
 from static_tool.errors import InputError
+from static_tool.kinematics import R_tank_from_body, wrap_pi
 
 DT = 0.1
-MINV = np.linalg.inv(MSV_1TO36_MASS)
+MINV = np.linalg.inv(MSV_MASS)
 
 
 def closed_loop(params: pid.PidParams, ref: np.ndarray, x0: np.ndarray, duration: float,
@@ -23,7 +24,7 @@ def closed_loop(params: pid.PidParams, ref: np.ndarray, x0: np.ndarray, duration
     perfect state feedback; RK4, two steps per control tick. Returns (times, states, outputs)."""
     def f(x: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
         R = R_tank_from_body(x[2])
-        return np.concatenate([R @ x[3:], MINV @ (-MSV_1TO36_DAMPING @ x[3:] + R.T @ disturbance_tank(t) + tau)])
+        return np.concatenate([R @ x[3:], MINV @ (-MSV_DAMPING @ x[3:] + R.T @ disturbance_tank(t) + tau)])
 
     x = x0.astype(float).copy()
     state = pid.PidState.initial()
@@ -148,12 +149,12 @@ def test_reference_rate_limit_and_first_reference() -> None:
 
 def test_from_mapping() -> None:
     raw = yaml.safe_load("kp: 50\nki: [1, 2, 3]\ntau_max: [3.0, 3.0, .inf]\nreference_rate_deg_s: 2.0\n")
-    p = pid.PidParams.from_mapping(raw, "scenario.yaml")
+    p = read_controller(raw, "scenario.yaml")
     assert p.Kp.tolist() == [50.0] * 3 and p.Ki.tolist() == [1.0, 2.0, 3.0]
     assert p.Kd.tolist() == list(pid.PROTOTYPE_KD)
     assert p.tau_max_body[2] == math.inf and p.reference_rate[2] == pytest.approx(math.radians(2.0))
     with pytest.raises(InputError) as exc:
-        pid.PidParams.from_mapping({"kd": [70, -1, 100]}, "scenario.yaml")
+        read_controller({"kd": [70, -1, 100]}, "scenario.yaml")
     assert exc.value.field == "controller.kd[1]" and exc.value.value == -1
     with pytest.raises(InputError):
-        pid.PidParams.from_mapping({"kp_x": 1}, "scenario.yaml")
+        read_controller({"kp_x": 1}, "scenario.yaml")

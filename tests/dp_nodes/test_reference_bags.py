@@ -12,11 +12,11 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.rosbag2 import Reader
 
-from dp_nodes.graph import load_graph
-from dp_nodes.inprocess import run_inprocess
-from dp_nodes.lockstep import NS
-from dp_nodes.scenario import load_scenario
-from dp_nodes.summary import summarise
+from dp_nodes.config.graph import load_graph
+from dp_nodes.config.scenario import load_scenario
+from dp_nodes.loop.inprocess import run_inprocess
+from dp_nodes.loop.lockstep import NS
+from dp_nodes.loop.summary import summarise
 
 BAGS = Path(__file__).resolve().parents[2] / "bags"
 RUNS = ("test21", "test29", "test30")

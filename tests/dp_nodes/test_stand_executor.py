@@ -18,7 +18,7 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import Int64
 from std_srvs.srv import Trigger
 
-from dp_nodes.stand_executor import StandExecutor
+from dp_nodes.nodes.stand_executor import StandExecutor
 
 QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
 

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from dp_nodes.core.yaml_fields import wrap_pi, wrap_pi_scalar
+from static_tool.kinematics import wrap_pi, wrap_pi_scalar
 
 
 def test_wrap_pi_scalar_equals_wrap_pi_bit_for_bit() -> None:

@@ -13,12 +13,11 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "dp_nodes"))
 _DOMAINS = itertools.count(20 + os.getpid() % 40)
 
 
 def runner_env() -> dict[str, str]:
-    from dp_nodes.ros_env import child_env
+    from dp_nodes.launch.ros_env import child_env
 
     env = child_env(dict(os.environ), domain_id=next(_DOMAINS))
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -38,7 +37,7 @@ def run_graph(tmp_path):
     def run(scenario: str | None, *args: str, out: Path | None = None, timeout: float = 600.0):
         out = out or tmp_path / "run"
         first = [] if scenario is None else [scenario]
-        proc = subprocess.run([sys.executable, "-m", "dp_nodes.runner", *first, "--out", str(out), *args],
+        proc = subprocess.run([sys.executable, "-m", "dp_nodes.launch.runner", *first, "--out", str(out), *args],
                               capture_output=True, text=True, env=runner_env(), timeout=timeout, cwd=REPO)
         return proc, out
 

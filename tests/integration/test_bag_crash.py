@@ -14,9 +14,9 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from dp_nodes.bag_files import has_summary, repair
-from dp_nodes.graph import load_graph
-from dp_nodes.lockstep import NS
+from dp_nodes.bags.files import has_summary, repair
+from dp_nodes.config.graph import load_graph
+from dp_nodes.loop.lockstep import NS
 
 pytestmark = pytest.mark.slow
 REPO = Path(__file__).resolve().parents[2]
@@ -24,7 +24,7 @@ REPO = Path(__file__).resolve().parents[2]
 
 def test_sigkill_of_the_recorder_leaves_a_repairable_bag_with_every_message_up_to_the_last_chunk(tmp_path, graph_env):
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.runner", "test21", "--out", str(out)],
+    proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=graph_env, cwd=REPO)
     try:
         plant_log = out / "logs" / "plant.log"

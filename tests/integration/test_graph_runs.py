@@ -18,10 +18,10 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from dp_nodes.graph import load_graph
-from dp_nodes.inprocess import run_inprocess
-from dp_nodes.lockstep import NS
-from dp_nodes.scenario import load_scenario
+from dp_nodes.config.graph import load_graph
+from dp_nodes.config.scenario import load_scenario
+from dp_nodes.loop.inprocess import run_inprocess
+from dp_nodes.loop.lockstep import NS
 
 pytestmark = pytest.mark.slow
 REPO = Path(__file__).resolve().parents[2]
@@ -115,7 +115,7 @@ def test_the_bag_is_a_ros2_bag_for_an_independent_reader(run_graph):
 
 def test_a_node_killed_mid_run_makes_the_runner_exit_2_naming_it(tmp_path, graph_env):
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.runner", "test25", "--out", str(out)],
+    proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test25", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=graph_env, cwd=REPO)
     try:
         deadline = time.monotonic() + 60
@@ -175,7 +175,7 @@ def test_realtime_mode_runs_at_wall_clock_speed(run_graph):
 
 
 def test_the_graph_computes_exactly_what_the_same_loop_computes_in_one_process(run_graph):
-    """Seven processes over DDS in lockstep and dp_nodes.inprocess (same cores, no DDS) agree to the
+    """Seven processes over DDS in lockstep and dp_nodes.loop.inprocess (same cores, no DDS) agree to the
     bit: the graph adds transport, never a different order of evaluation or a lost message.
     (Both with one BLAS thread, see tests/conftest.py.)"""
     assert os.environ.get("OPENBLAS_NUM_THREADS") == "1"

@@ -23,8 +23,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rerun.chunk import RrdReader
 
-from dp_nodes.graph import load_graph
-from dp_nodes.rerun_log import TOPIC_KEYS, TRUTH_EVERY
+from dp_nodes.config.graph import load_graph
+from dp_nodes.view.cli.rerun_log import TOPIC_KEYS, TRUTH_EVERY
 
 REPO = Path(__file__).resolve().parents[2]
 RERUN = Path(sys.executable).with_name("rerun")
@@ -41,7 +41,7 @@ def _start(out: Path, env: dict[str, str], *args: str) -> tuple[subprocess.Popen
     err = out.parent / f"{out.name}.stderr"
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(err, "w") as fh:
-        proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.runner", "test21", "--out", str(out), "--rerun", *args],
+        proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--out", str(out), "--rerun", *args],
                                 stdout=subprocess.PIPE, stderr=fh, text=True, env=env, cwd=REPO)
     return proc, err
 
@@ -150,7 +150,7 @@ def test_dp_run_rerun_streams_the_view_recording_live_and_saves_it(tmp_path, gra
 
     # the same recording as ./dp view makes from the bag: blueprint, entities, times and values
     view = tmp_path / "view.rrd"
-    v = subprocess.run([sys.executable, "-m", "dp_nodes.view", str(out), "--save", str(view)], capture_output=True,
+    v = subprocess.run([sys.executable, "-m", "dp_nodes.view.cli", str(out), "--save", str(view)], capture_output=True,
                        text=True, env=env, cwd=REPO, timeout=120)
     assert v.returncode == 0, v.stderr
     assert _blueprint_origins(view) == origins

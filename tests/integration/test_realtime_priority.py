@@ -15,7 +15,7 @@ from pathlib import Path
 
 from conftest import REPO, runner_env
 
-from dp_nodes.cpu_latency import DEVICE
+from dp_nodes.launch.cpu_latency import DEVICE
 
 CHAIN = ("qualisys", "observer", "controller", "allocator", "actuator_bridge")
 
@@ -42,7 +42,7 @@ def _fifo_allowed() -> bool:
 
 def test_chain_threads_are_real_time_in_realtime_mode(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.runner", "test21", "--realtime", "--duration", "10",
+    proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--realtime", "--duration", "10",
                              "--out", str(out), "--quiet"], env=runner_env(), cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

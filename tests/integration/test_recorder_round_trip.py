@@ -25,9 +25,9 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import deserialize_message
 
-from dp_nodes.graph import load_graph
-from dp_nodes.node_common import message_class, qos_profile
-from dp_nodes.scenario import resolve_scenario
+from dp_nodes.config.graph import load_graph
+from dp_nodes.config.scenario import resolve_scenario
+from dp_nodes.nodes.node_common import message_class, qos_profile
 from tests.msg_values import Filler, assert_same, differs_from_default
 
 pytestmark = [pytest.mark.slow,
@@ -75,7 +75,7 @@ def _same_as_decoded(orig: Any, dec: Any, where: str) -> None:
 def test_every_recorded_type_comes_back_from_the_bag_exactly(tmp_path, graph_env, monkeypatch):
     graph = load_graph()
     out = tmp_path / "rec"
-    rec = subprocess.Popen([sys.executable, "-m", "dp_nodes.recorder_node", "--scenario", str(resolve_scenario("test21")),
+    rec = subprocess.Popen([sys.executable, "-m", "dp_nodes.nodes.recorder_node", "--scenario", str(resolve_scenario("test21")),
                             "--mode", "realtime", "--out", str(out)], env=graph_env, cwd=REPO,
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")

@@ -13,7 +13,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from dp_nodes.lockstep import NS
+from dp_nodes.loop.lockstep import NS
 
 pytestmark = pytest.mark.slow
 SECONDS = 20

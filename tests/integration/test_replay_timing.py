@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from dp_nodes.replay_node import PLAYBACK_WAIT_S
+from dp_nodes.nodes.replay_node import PLAYBACK_WAIT_S
 
 pytestmark = pytest.mark.slow
 REPO = Path(__file__).resolve().parents[2]
@@ -42,7 +42,7 @@ def _play(tmp_path: Path, env: dict[str, str], rate: float) -> tuple[list[tuple[
     try:
         assert listener.stdout is not None and listener.stdout.readline().strip() == "ready"
         out = tmp_path / f"play_{rate:g}"
-        proc = subprocess.run([sys.executable, "-m", "dp_nodes.runner", "--replay", str(BAG), "--topics", "/qualisys/pose",
+        proc = subprocess.run([sys.executable, "-m", "dp_nodes.launch.runner", "--replay", str(BAG), "--topics", "/qualisys/pose",
                                "/sim/truth", "--rate", repr(rate), "--duration", repr(SECONDS), "--out", str(out)],
                               capture_output=True, text=True, env=env, timeout=120, cwd=REPO)
         assert proc.returncode == 0, proc.stderr
@@ -70,7 +70,7 @@ def test_playback_keeps_the_recorded_timing_within_5_ms_p99(tmp_path, graph_env,
 
 def test_looped_playback_starts_again_until_ctrl_c(tmp_path, graph_env):
     out = tmp_path / "loop"
-    proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.runner", "--replay", str(BAG), "--topics", "/qualisys/pose",
+    proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "--replay", str(BAG), "--topics", "/qualisys/pose",
                              "--rate", "10", "--duration", "2", "--loop", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=graph_env, cwd=REPO)
     try:

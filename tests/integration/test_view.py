@@ -20,7 +20,7 @@ def test_view_writes_a_verified_rrd_with_every_blueprint_entity(run_graph, tmp_p
     assert proc.returncode in (0, 1), proc.stderr
     rrd = tmp_path / "run.rrd"
     env = dict(graph_env, CI="1")
-    v = subprocess.run([sys.executable, "-m", "dp_nodes.view", str(out), "--save", str(rrd)], capture_output=True,
+    v = subprocess.run([sys.executable, "-m", "dp_nodes.view.cli", str(out), "--save", str(rrd)], capture_output=True,
                        text=True, env=env, cwd=REPO)
     assert v.returncode == 0, v.stderr
     rerun_cli = Path(sys.executable).with_name("rerun")

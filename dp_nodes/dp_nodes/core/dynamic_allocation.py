@@ -65,11 +65,10 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
 from static_tool.allocation import QpAllocator, balance_matrix, power_weight
-from static_tool.fields import FieldReader
 from static_tool.regions import ThrustRegion, Zone, build_regions
 from static_tool.vessel import Vessel
 
-from .yaml_fields import frozen, per_thruster, scalar
+from .arrays import frozen
 
 Array = NDArray[np.float64]
 #: static_tool's region level: 2 takes a thruster's measured ``thrust_n`` (e.g. the drive model's
@@ -137,35 +136,6 @@ class DynamicAllocationParams:
     def unlimited(cls, n: int, change_weight: float = 0.0) -> DynamicAllocationParams:
         """No rate limits (every zone combination is solved: static_tool's stage-1 QP)."""
         return cls(np.full(n, math.inf), np.full(n, math.inf), change_weight)
-
-    @classmethod
-    def from_mapping(cls, raw: object, source: str, path: str, vessel: Vessel) -> DynamicAllocationParams:
-        """Read the QP allocation section (all optional)::
-
-            slew_deg_s: 90                    # one number or {thruster: number}; .inf = none
-            thrust_rate_n_s: {Thr1: 1.5, ...} # default capacity / full_thrust_ramp_s
-            full_thrust_ramp_s: 3.33
-            change_weight: 0.0
-
-        Raises
-        ------
-        InputError
-            Naming ``source``, the field and the value.
-        """
-        r = FieldReader(source)
-        obj = r.section(raw, path, {"slew_deg_s", "thrust_rate_n_s", "full_thrust_ramp_s", "change_weight"})
-        names = [t.name for t in vessel.thrusters]
-        slew = per_thruster(r, obj, "slew_deg_s", path, names, default=DEFAULT_SLEW_DEG_S, positive=True,
-                            allow_inf=True)
-        ramp = scalar(r, obj, "full_thrust_ramp_s", path, default=DEFAULT_FULL_THRUST_RAMP_S, positive=True)
-        caps = capacities_n(vessel)
-        if "thrust_rate_n_s" in obj:
-            rate = per_thruster(r, obj, "thrust_rate_n_s", path, names, default=math.nan, positive=True,
-                                allow_inf=True)
-            rate = np.where(np.isnan(rate), caps / ramp, rate)
-        else:
-            rate = caps / ramp
-        return cls(rate, np.radians(slew), scalar(r, obj, "change_weight", path, default=0.0, minimum=0.0))
 
 
 def capacities_n(vessel: Vessel) -> Array:

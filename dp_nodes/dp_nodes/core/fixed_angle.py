@@ -33,11 +33,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import lsq_linear, nnls
 
-from static_tool.fields import FieldReader
 from static_tool.vessel import Vessel
 
+from .arrays import frozen
 from .box_lsq import MAX_UNKNOWNS, BoxLeastSquares
-from .yaml_fields import frozen, per_thruster
 
 Array = NDArray[np.float64]
 
@@ -107,53 +106,6 @@ class FixedAngleParams:
         hi = np.array([(max_thrust_n or {}).get(n, math.inf) for n in names], dtype=float)
         lo = np.where(np.isfinite(hi) & (lo < 0), -hi, lo)
         return cls(angles, tuple(group), w, lo, hi)
-
-    @classmethod
-    def from_mapping(cls, raw: object, source: str, path: str, vessel: Vessel) -> FixedAngleParams:
-        """Read the stand allocation section::
-
-            angles_deg: {Thr1: 315, Thr2: 252}     # every rotating thruster (thrust angle, CCW from +x)
-            lumped: [[Thr3, Thr4]]                  # default: all tunnels in one group
-            weights: {Thr3: 0.5, Thr4: 0.5}         # split within a group (default equal)
-            max_thrust_n: {Thr1: 5.0, ...}          # optional capacities [N] (default none)
-
-        Raises
-        ------
-        InputError
-            Naming ``source``, the field and the value.
-        """
-        r = FieldReader(source)
-        obj = r.section(raw, path, {"angles_deg", "lumped", "weights", "max_thrust_n"})
-        names = [t.name for t in vessel.thrusters]
-        rot = [t.name for t in vessel.thrusters if t.rotates]
-        if rot and "angles_deg" not in obj:
-            raise r.fail(f"{path}.angles_deg", "<missing>", f"give the fixed angle of {', '.join(rot)}")
-        if rot:
-            r.mapping(obj["angles_deg"], f"{path}.angles_deg")
-        ang = per_thruster(r, obj, "angles_deg", path, rot) if rot else np.zeros(0)
-        lumped = None
-        if "lumped" in obj:
-            lumped = []
-            for gi, g in enumerate(r.items(obj, "lumped", path, required=True)):
-                where = f"{path}.lumped[{gi}]"
-                if not isinstance(g, list) or not g:
-                    raise r.fail(where, g, "expected a list of thruster names")
-                for n in g:
-                    if n not in names:
-                        raise r.fail(where, n, f"no thruster of that name (have: {', '.join(names)})")
-                    if n in rot:
-                        raise r.fail(where, n, "a rotating thruster has its own fixed angle and cannot be lumped")
-                lumped.append([str(n) for n in g])
-        weights = None
-        if "weights" in obj:
-            w = per_thruster(r, obj, "weights", path, names, default=1.0, positive=True)
-            weights = dict(zip(names, w.tolist()))
-        caps = None
-        if "max_thrust_n" in obj:
-            c = per_thruster(r, obj, "max_thrust_n", path, names, default=math.inf, positive=True, allow_inf=True)
-            caps = dict(zip(names, c.tolist()))
-        return cls.for_vessel(vessel, {n: math.radians(a) for n, a in zip(rot, ang)}, lumped=lumped,
-                              weights=weights, max_thrust_n=caps)
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,54 +22,28 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from static_tool.fields import FieldReader
+from static_tool.kinematics import wrap_pi, wrap_pi_scalar
 
-from .yaml_fields import frozen, scalar, wrap_pi, wrap_pi_scalar
+from .arrays import frozen
 
 Array = NDArray[np.float64]
 
-MODEL_RADIUS_LIMIT_M = 0.14                  # Table 7.3, 1:36 (5 m full scale)
-MODEL_HEADING_LIMIT_RAD = math.radians(3.0)  # Table 7.3
 
 
 @dataclass(frozen=True, eq=False)
 class IndicatorParams:
-    """Reference pose (tank: x [m], y [m], ψ [rad]), limits, the evaluation start [s] and the total
+    """Reference pose (tank: x [m], y [m], ψ [rad]), limits (radius [m], heading [rad]; the
+    scenario's ``evaluation:`` section gives them), the evaluation start [s] and the total
     installed power [W] for the power ratio (None: not computed)."""
 
     eta_ref_tank: Array
-    radius_limit_m: float = MODEL_RADIUS_LIMIT_M
-    heading_limit_rad: float = MODEL_HEADING_LIMIT_RAD
+    radius_limit_m: float
+    heading_limit_rad: float
     start_s: float = 0.0
     max_total_power_w: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "eta_ref_tank", frozen(np.asarray(self.eta_ref_tank, dtype=float).reshape(3)))
-
-    @classmethod
-    def from_mapping(cls, raw: object, source: str, path: str, eta_ref_tank: ArrayLike,
-                     max_total_power_w: float | None = None) -> IndicatorParams:
-        """Read an ``evaluation:`` section (``radius_limit_m``, ``heading_limit_deg``, ``start_s``,
-        ``max_total_power_w``; all optional).
-
-        Raises
-        ------
-        InputError
-            Naming ``source``, the field and the value.
-        """
-        r = FieldReader(source)
-        obj = r.section(raw, path, {"radius_limit_m", "heading_limit_deg", "start_s", "max_total_power_w"})
-        power = max_total_power_w
-        if "max_total_power_w" in obj:
-            power = scalar(r, obj, "max_total_power_w", path, positive=True)
-        return cls(
-            np.asarray(eta_ref_tank, dtype=float),
-            r.number(obj, "radius_limit_m", path, default=MODEL_RADIUS_LIMIT_M, positive=True),
-            math.radians(r.number(obj, "heading_limit_deg", path, default=math.degrees(MODEL_HEADING_LIMIT_RAD),
-                                  positive=True)),
-            r.number(obj, "start_s", path, default=0.0, minimum=0.0),
-            power,
-        )
 
 
 @dataclass(frozen=True, eq=False)

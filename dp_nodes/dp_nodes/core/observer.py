@@ -43,20 +43,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from static_tool.fields import FieldReader
+from static_tool.kinematics import R_tank_from_body, wrap_pi, wrap_pi_scalar
 
-from .yaml_fields import R_tank_from_body, frozen, matrix3, vector, wrap_pi, wrap_pi_scalar
+from .arrays import frozen
 
 Array = NDArray[np.float64]
-
-#: M = M_RB + M_A of the 1:36 MSV [kg, kg, kg·m²]: m 239.1, I_z 132.0 (Table 3.1) plus the Aqwa
-#: added mass A11 13, A22 157, A26 = A62 24, A66 72 (Table 3.4; msv_1to36.md). ASSUMPTION: x_g = 0
-#: (no m·x_g coupling in M_RB; the thesis does not print the centre of gravity).
-MSV_1TO36_MASS = np.array([[239.1 + 13.0, 0.0, 0.0], [0.0, 239.1 + 157.0, 24.0], [0.0, 24.0, 132.0 + 72.0]])
-#: Linear damping D (canonical positive sign) of the 1:36 MSV, CFD column of msv_1to36.md in SI
-#: (r in rad/s, our reading of the thesis' deg/s units): X_u −1.457, Y_v −1.333, Y_r 1.891,
-#: N_v −4.502, N_r −3.495 → D = −[[X_u, 0, 0], [0, Y_v, Y_r], [0, N_v, N_r]].
-MSV_1TO36_DAMPING = np.array([[1.457, 0.0, 0.0], [0.0, 1.333, -1.891], [0.0, 4.502, 3.495]])
 
 # Defaults: the prototype simulator's observer input (msv_1to36.md, "Parameters the prototype
 # simulator used"), the only set given in SI at model scale. The thesis' Eq. (5.15) K4 =
@@ -127,83 +118,23 @@ class ObserverParams:
         object.__setattr__(self, "mass_inv", frozen(np.linalg.inv(self.mass)))
 
     @classmethod
-    def design(cls, *, mass: ArrayLike = MSV_1TO36_MASS, damping: ArrayLike = MSV_1TO36_DAMPING,
+    def design(cls, *, mass: ArrayLike, damping: ArrayLike,
                wave_damping: ArrayLike = DEFAULT_WAVE_DAMPING, wave_peak_rad_s: ArrayLike = DEFAULT_WAVE_PEAK_RAD_S,
                notch_damping: ArrayLike = DEFAULT_NOTCH_DAMPING, cutoff_ratio: float = DEFAULT_CUTOFF_RATIO,
                K3: ArrayLike = DEFAULT_K3, K4: ArrayLike = DEFAULT_K4, bias_time_s: ArrayLike = DEFAULT_BIAS_TIME_S,
                enabled: bool = True,
                bypass_velocity_time_s: float = DEFAULT_BYPASS_VELOCITY_TIME_S) -> ObserverParams:
-        """Parameters with the wave-filter gains computed from λ, ω0, ω_c = ``cutoff_ratio``·ω0 and ζ_n."""
+        """Parameters with the wave-filter gains computed from λ, ω0, ω_c = ``cutoff_ratio``·ω0 and ζ_n.
+
+        ``mass`` (M = M_RB + M_A) and ``damping`` (D, positive) are the vessel's, from its file
+        (the plant model's ``mass_matrix`` and ``damping.linear_matrix()``): never numbers in code.
+        """
         w0 = np.broadcast_to(np.asarray(wave_peak_rad_s, dtype=float), (3,))
         k11, k12, k2 = wave_filter_gains(wave_damping, w0, cutoff_ratio * w0, notch_damping)
         return cls(np.asarray(mass, dtype=float), np.asarray(damping, dtype=float),
                    np.broadcast_to(np.asarray(wave_damping, dtype=float), (3,)), w0, k11, k12, k2,
                    np.broadcast_to(np.asarray(K3, dtype=float), (3,)), np.broadcast_to(np.asarray(K4, dtype=float), (3,)),
                    np.broadcast_to(np.asarray(bias_time_s, dtype=float), (3,)), enabled, bypass_velocity_time_s)
-
-    @classmethod
-    def from_mapping(cls, raw: object, source: str, path: str = "observer", *, mass: ArrayLike | None = None,
-                     damping: ArrayLike | None = None) -> ObserverParams:
-        """Read an ``observer:`` section. All fields are optional::
-
-            enabled: true                 # false = pass-through (test 27, "no observer")
-            mass_matrix: [[..], [..], [..]]   # M = M_RB + M_A; default ``mass`` or the 1:36 MSV
-            damping_matrix: [[..], ...]   # D, positive (-D ν is the damping force)
-            wave_damping: 0.3             # λ (one number or [x, y, ψ])
-            wave_peak_rad_s: 5.0          # ω0
-            notch_damping: 1.0            # ζ_n
-            cutoff_ratio: 1.23            # ω_c / ω0
-            K11: [..], K12: [..], K2: [..]   # override the computed wave-filter gains
-            K3: [700, 1100, 1100]
-            K4: 2000
-            bias_time_constant_s: 1000
-            bypass_velocity_time_s: 0.5
-
-        Raises
-        ------
-        InputError
-            Naming ``source``, the field and the value, e.g. for a damping matrix with the
-            dissertation's negative sign or a notch damping not above λ.
-        """
-        r = FieldReader(source)
-        obj = r.section(raw, path, {"enabled", "mass_matrix", "damping_matrix", "wave_damping", "wave_peak_rad_s",
-                                    "notch_damping", "cutoff_ratio", "K11", "K12", "K2", "K3", "K4",
-                                    "bias_time_constant_s", "bypass_velocity_time_s"})
-        m = matrix3(r, obj, "mass_matrix", path, default=np.asarray(MSV_1TO36_MASS if mass is None else mass))
-        d = matrix3(r, obj, "damping_matrix", path, default=np.asarray(MSV_1TO36_DAMPING if damping is None else damping))
-        where_m = f"{path}.mass_matrix" if "mass_matrix" in obj else f"{path}.mass_matrix (default)"
-        if not np.allclose(m, m.T, rtol=1e-9, atol=1e-12) or np.min(np.linalg.eigvalsh(0.5 * (m + m.T))) <= 0.0:
-            raise r.fail(where_m, m.tolist(), "must be symmetric positive definite")
-        where_d = f"{path}.damping_matrix" if "damping_matrix" in obj else f"{path}.damping_matrix (default)"
-        if np.min(np.linalg.eigvalsh(0.5 * (d + d.T))) < 0.0:
-            raise r.fail(where_d, d.tolist(), "must be dissipative (symmetric part positive semidefinite): the damping "
-                         "force is -D nu, so D holds -X_u, -Y_v, ... (the dissertation prints the negative derivatives)")
-        lam = vector(r, obj, "wave_damping", path, 3, default=DEFAULT_WAVE_DAMPING, positive=True)
-        w0 = vector(r, obj, "wave_peak_rad_s", path, 3, default=DEFAULT_WAVE_PEAK_RAD_S, positive=True)
-        zeta = vector(r, obj, "notch_damping", path, 3, default=DEFAULT_NOTCH_DAMPING, positive=True)
-        for i in range(3):
-            if zeta[i] <= lam[i]:
-                raise r.fail(f"{path}.notch_damping", zeta.tolist(), f"must exceed wave_damping ({lam.tolist()}) "
-                             "for a notch (Fossen 2021)")
-        ratio = r.number(obj, "cutoff_ratio", path, default=DEFAULT_CUTOFF_RATIO, positive=True)
-        if ratio <= 1.0:
-            raise r.fail(f"{path}.cutoff_ratio", ratio, "must be > 1 (omega_c above omega_0, Fossen 2021)")
-        k11, k12, k2 = wave_filter_gains(lam, w0, ratio * w0, zeta)
-        return cls(
-            mass=m,
-            damping=d,
-            wave_damping=lam,
-            wave_peak_rad_s=w0,
-            K11=vector(r, obj, "K11", path, 3, default=k11),
-            K12=vector(r, obj, "K12", path, 3, default=k12),
-            K2=vector(r, obj, "K2", path, 3, default=k2, minimum=0.0),
-            K3=vector(r, obj, "K3", path, 3, default=DEFAULT_K3, minimum=0.0),
-            K4=vector(r, obj, "K4", path, 3, default=DEFAULT_K4, minimum=0.0),
-            bias_time_s=vector(r, obj, "bias_time_constant_s", path, 3, default=DEFAULT_BIAS_TIME_S, positive=True),
-            enabled=r.flag(obj, "enabled", path, default=True),
-            bypass_velocity_time_s=r.number(obj, "bypass_velocity_time_s", path,
-                                            default=DEFAULT_BYPASS_VELOCITY_TIME_S, positive=True),
-        )
 
 
 @dataclass(frozen=True, eq=False)

@@ -34,9 +34,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from static_tool.fields import FieldReader
+from static_tool.kinematics import wrap_pi_scalar
 
-from .yaml_fields import frozen, scalar, vector, wrap_pi_scalar
+from .arrays import frozen
 
 Array = NDArray[np.float64]
 
@@ -78,34 +78,6 @@ class PidParams:
         base: dict[str, ArrayLike] = dict(Kp=PROTOTYPE_KP, Ki=PROTOTYPE_KI, Kd=PROTOTYPE_KD)
         base.update(overrides)
         return cls(**base)  # type: ignore[arg-type]
-
-    @classmethod
-    def from_mapping(cls, raw: object, source: str, path: str = "controller") -> PidParams:
-        """Read a ``controller:`` section (every field optional, defaults = prototype)::
-
-            kp: [80, 80, 80]        # N/m, N/m, N·m/rad (one number or [x, y, ψ])
-            ki: [0.3, 0.3, 0.1]     # N/(m·s), N/(m·s), N·m/(rad·s)
-            kd: [70, 100, 100]      # N·s/m, N·s/m, N·m·s/rad
-            tau_max: [.inf, .inf, .inf]      # body-frame saturation for the anti-windup [N, N, N·m]
-            reference_rate_m_s: .inf         # reference smoothing, x and y
-            reference_rate_deg_s: .inf       # reference smoothing, heading
-
-        Raises
-        ------
-        InputError
-            Naming ``source``, the field and the value (negative gain, wrong length, …).
-        """
-        r = FieldReader(source)
-        obj = r.section(raw, path, {"kp", "ki", "kd", "tau_max", "reference_rate_m_s", "reference_rate_deg_s"})
-        rate_xy = scalar(r, obj, "reference_rate_m_s", path, default=math.inf, positive=True, allow_inf=True)
-        rate_psi = scalar(r, obj, "reference_rate_deg_s", path, default=math.inf, positive=True, allow_inf=True)
-        return cls(
-            Kp=vector(r, obj, "kp", path, 3, default=PROTOTYPE_KP, minimum=0.0),
-            Ki=vector(r, obj, "ki", path, 3, default=PROTOTYPE_KI, minimum=0.0),
-            Kd=vector(r, obj, "kd", path, 3, default=PROTOTYPE_KD, minimum=0.0),
-            tau_max_body=vector(r, obj, "tau_max", path, 3, default=math.inf, positive=True, allow_inf=True),
-            reference_rate=np.array([rate_xy, rate_xy, math.radians(rate_psi)]),
-        )
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,111 +1,36 @@
-"""The scenario sections owned by sim_plant and the control cores, and the small stateful runners
-the nodes hold: each wraps one core's explicit ``step(state, input, dt, params)`` so that the node
-only converts messages. No rclpy here: the in-process loop and the tests use the same runners.
+"""The small stateful runners the nodes hold: each wraps one core's explicit ``step(state, input,
+dt, params)`` so that the node only converts messages. No rclpy here: the in-process loop and the
+tests use the same runners. Their parameters come from the scenario (:mod:`dp_nodes.config`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from sim_plant.environment import EnvironmentSpec, environment_from_mapping
-from sim_plant.model import PlantModel, load_plant_model
 from sim_plant.simulator import Plant, PlantOutput
 from sim_plant.thrusters import ActuatorBank, actuator_state_between
-from static_tool.fields import FieldReader
 from static_tool.thrust import power_kw
-from static_tool.vessel import Vessel, load_vessel
+from static_tool.vessel import Vessel
 
-from .core import indicators as ind
-from .core import observer as obs
-from .core import pid
-from .core.dynamic_allocation import AllocatorState, DynamicAllocationParams, DynamicAllocator, capacities_n
-from .core.fixed_angle import FixedAngleAllocator, FixedAngleParams
+from ..config.sections import AllocationSettings, plant_model
+from ..core import indicators as ind
+from ..core import observer as obs
+from ..core import pid
+from ..core.dynamic_allocation import AllocatorState, DynamicAllocator, capacities_n
+from ..core.fixed_angle import FixedAngleAllocator
 
 Array = NDArray[np.float64]
-METHODS = ("qp", "fixed_angle")
 #: ThrusterFeedback status bits (dp_msgs/ThrusterFeedback)
 STATUS_READY, STATUS_RUNNING, FAULT_DEAD = 1, 2, 2048
 #: Thrust below this share of capacity keeps the azimuth where it is [-] (no slewing for nothing)
 HOLD_AZIMUTH_BELOW = 1e-4
 
 
-# -- sections ---------------------------------------------------------------------------------
-_MODELS: dict[Path, PlantModel] = {}
-
-
-def plant_model(vessel_path: Path) -> PlantModel:
-    """The vessel file's plant model (read and validated once per process)."""
-    key = Path(vessel_path).resolve()
-    if key not in _MODELS:
-        _MODELS[key] = load_plant_model(key)
-    return _MODELS[key]
-
-
-def environment(raw: object, source: str) -> EnvironmentSpec:
-    return environment_from_mapping(raw, source, "environment")
-
-
-def observer(raw: object, source: str, vessel_path: Path) -> obs.ObserverParams:
-    """The ``observer:`` section; M and D default to the plant model's (one source of numbers)."""
-    m = plant_model(vessel_path)
-    return obs.ObserverParams.from_mapping(raw, source, "observer", mass=m.mass_matrix,
-                                           damping=m.damping.linear_matrix())
-
-
-def controller(raw: object, source: str) -> pid.PidParams:
-    return pid.PidParams.from_mapping(raw, source, "controller")
-
-
-@dataclass(frozen=True)
-class AllocationSettings:
-    """``allocation:``: ``method`` qp (the simulator's, Eqs. 5.22–5.24) or fixed_angle (the stand's,
-    Eqs. 7.1–7.3), with each method's own sub-section."""
-
-    method: str
-    qp: DynamicAllocationParams
-    fixed_angle: FixedAngleParams | None
-    vessel: Vessel  # with the drives' bollard pulls (drive_limited_vessel)
-
-
-def drive_limited_vessel(vessel: Vessel, vessel_path: Path) -> Vessel:
-    """The vessel with each thruster's bollard pull set to what its drive model can deliver,
-    a·n_max² forward and a_rev·n_min² astern (the plant's thrusters, sim_plant.thrusters), so that
-    the allocation never asks for more than the simulated (or real) drives give. DNV's nominal
-    thrust formula is for the static capability, not for these model-scale drives."""
-    p = plant_model(vessel_path).thrusters
-    fwd = p.thrust_coefficient_n_per_rpm2 * p.rpm_max**2
-    rev = p.reverse_thrust_coefficient_n_per_rpm2 * np.minimum(p.rpm_min, 0.0) ** 2
-    thrusters = tuple(replace(t, thrust_n=float(f), thrust_reverse_n=float(b)) for t, f, b in zip(vessel.thrusters, fwd, rev))
-    return replace(vessel, thrusters=thrusters)
-
-
-def allocation(raw: object, source: str, vessel_path: Path) -> AllocationSettings:
-    r = FieldReader(source)
-    m = r.section(raw, "allocation", {"method", "qp", "fixed_angle"})
-    method = r.choice(m, "method", "allocation", METHODS, default="qp")
-    vessel = drive_limited_vessel(load_vessel(vessel_path), vessel_path)
-    fixed = None
-    if method == "fixed_angle" or "fixed_angle" in m:
-        fa = dict(r.mapping(m.get("fixed_angle") or {}, "allocation.fixed_angle"))
-        # the drives' limits unless the scenario gives its own
-        fa.setdefault("max_thrust_n", {t.name: t.thrust_n for t in vessel.thrusters})
-        fixed = FixedAngleParams.from_mapping(fa, source, "allocation.fixed_angle", vessel)
-    return AllocationSettings(method, DynamicAllocationParams.from_mapping(m.get("qp"), source, "allocation.qp", vessel),
-                              fixed, vessel)
-
-
-def evaluation(raw: object, source: str, vessel: Vessel, reference: Array) -> ind.IndicatorParams:
-    total_w = 1000.0 * sum(t.brake_power_kw for t in vessel.thrusters)
-    return ind.IndicatorParams.from_mapping(raw, source, "evaluation", reference, max_total_power_w=total_w)
-
-
-# -- runners ----------------------------------------------------------------------------------
 class PlantRunner:
     """sim_plant's :class:`Plant` for a scenario."""
 

@@ -5,7 +5,7 @@ Three uses (``--use``):
 ``control`` (issue 4, use a) — *the control computer on recorded data*: the measured motion
 capture, the clock and the actuators' recorded state go into observer → controller → allocator →
 bridge, and a new bag records what they answer. In lockstep the replayer drives sim time as the
-plant would (:mod:`dp_nodes.clock_driver`): the messages of tick k (stamps in (t_{k-1}, t_k]) are
+plant would (:mod:`dp_nodes.nodes.clock_driver`): the messages of tick k (stamps in (t_{k-1}, t_k]) are
 published in their recorded order, then it waits for the tick's set-points and the recorder, so
 the chain sees exactly what it saw in the run. With ``--mode realtime`` they are published at
 their recorded times divided by ``--rate``.
@@ -39,10 +39,10 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
+from ..bags.read import bag_topics
+from ..loop.lockstep import NS
 from . import conversions as cv
-from .bag_read import bag_topics
 from .clock_driver import SETTLE_S, ClockDriver
-from .lockstep import NS
 from .node_common import DpNode, message_class, qos_profile, run_node
 
 #: Plain playback waits at most this long for a reader on every topic before it starts [s, wall]
@@ -167,7 +167,7 @@ class ReplayNode(ClockDriver):
     node_key = "replay"
 
     def __init__(self, args) -> None:
-        from .graph import REPLAY_NODES, REPLAYED, load_graph
+        from ..config.graph import REPLAY_NODES, REPLAYED, load_graph
 
         g = load_graph(args.graph)
         keys = [k for k in g.topics if k in REPLAYED or g.topics[k].publisher in REPLAY_NODES]
@@ -215,7 +215,7 @@ class PlantFeedNode(DpNode):
     node_key = "replay"
 
     def __init__(self, args) -> None:
-        from .graph import REPLAYED_FOR_PLANT
+        from ..config.graph import REPLAYED_FOR_PLANT
 
         super().__init__(args)
         if not self.lockstep:

@@ -31,6 +31,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from static_tool.kinematics import wrap_pi_scalar
+
 APP_ID = "dp-stand"
 TIMELINE = "sim_time"
 #: The graph topics (graph.yaml keys) the recording is made of; their ``subscribers`` list the rerun node.
@@ -248,7 +250,7 @@ class RunFrames:
         assert self.ref is not None
         d = psi - self.ref[2]
         lim = self.heading_limit_deg
-        self._add("/heading", t, (math.degrees(math.atan2(math.sin(d), math.cos(d))), lim, -lim))
+        self._add("/heading", t, (math.degrees(wrap_pi_scalar(d)), lim, -lim))
 
     def _observer_row(self, t: int, est: Any, meas: tuple[float, float, float]) -> None:
         for i, (axis, scale) in enumerate((("x", 1.0), ("y", 1.0), ("heading", 180.0 / math.pi))):

@@ -32,7 +32,8 @@ from dp_msgs.msg import (
     ThrusterFeedback,
 )
 
-from .lockstep import NS
+from ..loop.lockstep import NS
+from ..loop.mocap_model import usable_frame
 
 Array = NDArray[np.float64]
 
@@ -83,9 +84,8 @@ def pose_msg(t_ns: int, frame: int, camera_time_s: float, eta: Array, valid: boo
 
 
 def eta_of_pose(m: MocapPose) -> tuple[Array, bool]:
-    """(eta, usable?): a frame flagged invalid or holding a NaN is not usable."""
-    x, y, yaw = float(m.x_m), float(m.y_m), float(m.yaw_rad)
-    return np.array([x, y, yaw]), bool(m.valid) and math.isfinite(x) and math.isfinite(y) and math.isfinite(yaw)
+    """(eta, usable?) of a motion-capture frame (:func:`~dp_nodes.loop.mocap_model.usable_frame`)."""
+    return usable_frame(m.x_m, m.y_m, m.yaw_rad, m.valid)
 
 
 def observer_msg(t_ns: int, eta_hat: Array, nu_hat: Array, bias_hat: Array, eta_w_hat: Array) -> ObserverState:

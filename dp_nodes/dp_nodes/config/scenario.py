@@ -23,6 +23,8 @@ from static_tool.errors import InputError
 from static_tool.fields import FieldReader, read_yaml
 from static_tool.vessel import Vessel, builtin_vessel_path, load_vessel
 
+from . import sections
+
 Array = NDArray[np.float64]
 SCENARIO_DIR = Path(__file__).with_name("scenarios")
 _TOP = {"name", "description", "vessel", "duration_s", "seed", "initial", "reference", "environment", "qualisys",
@@ -130,8 +132,6 @@ def _qualisys(r: FieldReader, raw: object) -> QualisysParams:
 
 def load_scenario(path: str | Path, *, overrides: Sequence[str] = (), duration_s: float | None = None) -> Scenario:
     """Read and validate a scenario; raises :class:`InputError` naming file, field and value."""
-    from . import sections  # the sections owned by sim_plant and the control cores
-
     p = resolve_scenario(path)
     raw0, source = read_yaml(p)
     r = FieldReader(source)

@@ -20,10 +20,10 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ..config.graph import GRAPH_FILE, GraphConfig, QosSpec, load_graph
+from ..config.scenario import Scenario, load_scenario
+from ..loop.lockstep import NS, READY_STEP
 from .conversions import ack_msg
-from .graph import GRAPH_FILE, GraphConfig, QosSpec, load_graph
-from .lockstep import NS, READY_STEP
-from .scenario import Scenario, load_scenario
 from .stand_executor import StandExecutor
 
 #: The nodes between a measurement and the actuator set-points it leads to.

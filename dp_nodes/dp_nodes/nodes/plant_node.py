@@ -1,7 +1,7 @@
 """The plant: sim_plant's vessel in the tank. Publishes /clock and the truth at every sim step.
 
 Lockstep: it publishes the state at tick t_k, waits until tick k is answered (the actuator
-set-points stamped t_k and the recorder, :mod:`dp_nodes.clock_driver`), then integrates to t_{k+1}
+set-points stamped t_k and the recorder, :mod:`dp_nodes.nodes.clock_driver`), then integrates to t_{k+1}
 with them. Real time: a steady wall-clock timer integrates one step per period with the latest
 set-points. Before the first tick it waits until every topic of the graph is connected.
 
@@ -15,17 +15,17 @@ from __future__ import annotations
 
 import sys
 
+from ..loop.runners import make_plant
 from . import conversions as cv
 from .clock_driver import ClockDriver
 from .node_common import run_node
-from .sections import make_plant
 
 
 class PlantNode(ClockDriver):
     node_key = "plant"
 
     def __init__(self, args) -> None:
-        from .graph import PLANT_REPLAY_NODES, PLANT_REPLAY_TOPICS, load_graph
+        from ..config.graph import PLANT_REPLAY_NODES, PLANT_REPLAY_TOPICS, load_graph
 
         g = load_graph(args.graph)
         self.imposed = bool(args.imposed)

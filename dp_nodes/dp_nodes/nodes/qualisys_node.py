@@ -1,5 +1,5 @@
 """Qualisys motion capture, simulation backend: 10 Hz frames of the plant's truth
-(:mod:`dp_nodes.mocap_model`), published as the stand's position source."""
+(:mod:`dp_nodes.loop.mocap_model`), published as the stand's position source."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import sys
 
 import numpy as np
 
+from ..loop.lockstep import NS
+from ..loop.mocap_model import TruthHistory, sample_frame
 from . import conversions as cv
-from .lockstep import NS
-from .mocap_model import TruthHistory, sample_frame
 from .node_common import DpNode, run_node
 
 

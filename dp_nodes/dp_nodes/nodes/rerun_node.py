@@ -1,6 +1,6 @@
 """The live Rerun view of a run (``./dp run … --rerun [URL]``): the recording ``./dp view`` makes
 from the bag — same entities, same blueprint, same ``sim_time`` timeline of the message stamps
-(:mod:`dp_nodes.rerun_log`) — streamed while the run goes.
+(:mod:`dp_nodes.view.rerun_log`) — streamed while the run goes.
 
 It subscribes to the topics the recording is made of (graph.yaml lists it among their
 ``subscribers``, so with ``--rerun`` every writer of them waits until it reaches this node, and
@@ -34,8 +34,8 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
+from ..view.rerun_log import APP_ID, TOPIC_KEYS, RunFrames, blueprint
 from .node_common import DpNode, message_class, run_node
-from .rerun_log import APP_ID, TOPIC_KEYS, RunFrames, blueprint
 
 NICENESS = 10
 LIVE_DEPTH = 5000        # per topic: a lag of 250 s of sim time at 20 Hz before anything is lost
@@ -50,7 +50,7 @@ SERVER_MEMORY = "512MiB"
 
 
 def parse_live_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
-    """This node's own options, and the rest for :func:`dp_nodes.node_common.parse_args`."""
+    """This node's own options, and the rest for :func:`dp_nodes.nodes.node_common.parse_args`."""
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument("--serve-port", type=int, default=None, help="serve gRPC on 127.0.0.1:PORT")
     p.add_argument("--connect", default=None, metavar="URL", help="send to a running viewer")

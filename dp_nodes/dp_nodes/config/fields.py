@@ -1,4 +1,4 @@
-"""Vector and matrix fields of the control cores' YAML sections, on top of :class:`static_tool.fields.FieldReader`.
+"""Vector and matrix fields of the scenario's YAML sections, on top of :class:`static_tool.fields.FieldReader`.
 
 Every error names the file, the dotted field (with the element index) and the value, like the vessel
 file's reader does.
@@ -106,31 +106,3 @@ def per_thruster(r: FieldReader, obj: dict[str, Any], key: str, path: str, names
         if not allow_inf and not math.isfinite(out[i]):
             raise r.fail(f"{where}.{name}", raw[name], "must be finite")
     return out
-
-
-def frozen(a: object) -> Array:
-    """A read-only float copy: parameter and state arrays are never changed in place."""
-    out = np.array(a, dtype=float)
-    out.setflags(write=False)
-    return out
-
-
-def wrap_pi(angle: Array | float) -> Array:
-    """Angle wrapped onto (-π, π] [rad]."""
-    a = np.asarray(angle, dtype=float)
-    return np.asarray(math.pi - np.mod(math.pi - a, 2.0 * math.pi))
-
-
-def wrap_pi_scalar(angle: float) -> float:
-    """:func:`wrap_pi` of one Python float (the same operations, bit for bit, without numpy's
-    per-call cost) [rad]."""
-    return math.pi - (math.pi - angle) % (2.0 * math.pi)
-
-
-def R_tank_from_body(psi: float) -> Array:
-    """R(ψ), the 3-DOF rotation of Fossen (2021) Ch. 2: maps body (u, v, r) into tank (ẋ, ẏ, ψ̇).
-
-    Its transpose maps tank-frame forces into the body frame.
-    """
-    c, s = math.cos(psi), math.sin(psi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

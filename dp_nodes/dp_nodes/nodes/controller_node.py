@@ -11,10 +11,10 @@ import numpy as np
 
 from dp_msgs.msg import DpStatus
 
+from ..loop.lockstep import NS, TickInputs
+from ..loop.runners import ControllerRunner
 from . import conversions as cv
-from .lockstep import NS, TickInputs
 from .node_common import DpNode, message_class, run_node
-from .sections import ControllerRunner
 
 MODE_NAMES = {DpStatus.MODE_OFF: "off", DpStatus.MODE_DP: "dp", DpStatus.MODE_MANUAL: "manual",
               DpStatus.MODE_EMERGENCY_STOP: "emergency_stop"}

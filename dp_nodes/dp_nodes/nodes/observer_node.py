@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import sys
 
+from ..loop.lockstep import TickInputs
+from ..loop.runners import ObserverRunner
 from . import conversions as cv
-from .lockstep import TickInputs
 from .node_common import DpNode, run_node
-from .sections import ObserverRunner
 
 
 class ObserverNode(DpNode):

@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ..config.scenario import Scenario
 from .lockstep import NS
 from .mocap_model import TruthHistory, sample_frame
-from .scenario import Scenario
-from .sections import AllocatorRunner, BridgeRunner, ControllerRunner, ObserverRunner, PlantRunner
+from .runners import AllocatorRunner, BridgeRunner, ControllerRunner, ObserverRunner, PlantRunner
 
 Array = NDArray[np.float64]
 

@@ -8,7 +8,7 @@ on the ``sim_time`` timeline (the message stamps). Reads the bag without ROS (mc
 mcap-ros2-support) and logs column-wise, so a 30-min run converts in seconds.
 
 What the recording holds (entities, series, blueprint, messages → samples) is defined in
-:mod:`dp_nodes.rerun_log`, which the live rerun node (``./dp run … --rerun``) uses too.
+:mod:`dp_nodes.view.rerun_log`, which the live rerun node (``./dp run … --rerun``) uses too.
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ import rerun as rr
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from .bag_read import BagError, bag_of
-from .graph import load_graph
+from ..bags.read import BagError, bag_of
+from ..config.graph import load_graph
 from .rerun_log import APP_ID, HEADING_LIMIT_DEG, RADIUS_LIMIT_M, REQUIRED_KEYS, TOPIC_KEYS, RunFrames, blueprint
 
 

@@ -15,11 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from .bag_read import read_topics, topic_counts
-from .core import indicators as ind
-from .graph import GraphConfig
+from ..bags.read import read_topics, topic_counts
+from ..config.graph import GraphConfig
+from ..config.scenario import Scenario
+from ..core import indicators as ind
 from .lockstep import NS, expected_count
-from .scenario import Scenario
+from .mocap_model import usable_frame
 
 
 def _ind_dict(i: ind.Indicators) -> dict[str, Any]:
@@ -98,14 +99,12 @@ def compare_prediction(bag: str | Path, graph: GraphConfig) -> dict[str, Any]:
     """Replay against the plant (use b): the predicted motion (the plant's truth) against the
     measured one (the motion capture's valid frames) at the measurement stamps, in the tank frame.
     Errors are predicted − measured: x, y [m], heading [deg]."""
-    from .conversions import eta_of_pose
-
     t_pose, t_truth = graph.topic("pose").name, graph.topic("truth").name
     data = read_topics(bag, [t_pose, t_truth], required=[t_pose, t_truth])
     predicted = {round(t * NS): np.array(m.eta, dtype=float) for t, m in data[t_truth]}
     rows = []
     for t, m in data[t_pose]:
-        eta, valid = eta_of_pose(m)
+        eta, valid = usable_frame(m.x_m, m.y_m, m.yaw_rad, m.valid)
         key = round(t * NS)
         if valid and key in predicted:
             rows.append((t, *(predicted[key] - eta)))

@@ -13,8 +13,8 @@ from abc import abstractmethod
 import numpy as np
 from rclpy.clock import Clock, ClockType
 
+from ..loop.lockstep import NS, READY_STEP, AnswerBook
 from . import conversions as cv
-from .lockstep import NS, READY_STEP, AnswerBook
 from .node_common import DpNode, qos_profile
 
 SETTLE_S = 0.2        # after every node reports its writers matched (a margin, not the mechanism)

@@ -1,7 +1,7 @@
 """The recorder: every topic of the graph → one MCAP file in the rosbag2 format.
 
 Profile ``ros2``, channels ``cdr`` with ``offered_qos_profiles``, schemas ``ros2msg`` as rosbag2
-writes them (:mod:`dp_nodes.bag_schema`). Messages are stored as the raw CDR bytes received (no
+writes them (:mod:`dp_nodes.bags.schema`). Messages are stored as the raw CDR bytes received (no
 re-serialisation); ``log_time`` is the message's own sim-time stamp, read from the CDR header, so
 a lockstep run gives the same bag every time; ``publish_time`` is the sender's wall-clock time.
 Every 2 s of sim time the current chunk is closed and flushed, so a recorder killed outright
@@ -21,11 +21,11 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
 
-from .bag_files import TopicCount, rosbag2_metadata
-from .bag_schema import schema_text
-from .lockstep import NS, all_present
+from ..bags.files import TopicCount, rosbag2_metadata
+from ..bags.schema import schema_text
+from ..loop.lockstep import NS, all_present
+from ..loop.run_metadata import run_metadata
 from .node_common import DpNode, qos_profile, run_node
-from .run_metadata import run_metadata
 
 LIBRARY = "dp-stand recorder"
 RECORDER_NICENESS = 10

@@ -1,4 +1,4 @@
-"""The headless runner: ``python -m dp_nodes.runner SCENARIO`` starts each node of the graph as its
+"""The headless runner: ``python -m dp_nodes.launch.runner SCENARIO`` starts each node of the graph as its
 own process, supervises them, stops what it started and writes ``summary.json``.
 
 Exit codes: 0 station kept, 1 station keeping failed (DNV limits exceeded), 2 error (bad input,
@@ -22,11 +22,11 @@ import yaml
 
 from static_tool.errors import InputError
 
-from .bag_read import BagError, bag_of, bag_topics, scenario_of_bag
+from ..bags.read import BagError, bag_of, bag_topics, scenario_of_bag
+from ..config.graph import GRAPH_FILE, PLANT_REPLAY_NODES, PLANT_REPLAY_TOPICS, REPLAY_NODES, REPLAYED, load_graph
+from ..config.scenario import load_scenario, resolve_scenario
 from .cpu_latency import CpuLatencyRequest
-from .graph import GRAPH_FILE, PLANT_REPLAY_NODES, PLANT_REPLAY_TOPICS, REPLAY_NODES, REPLAYED, load_graph
 from .ros_env import child_env
-from .scenario import load_scenario, resolve_scenario
 
 POLL_S = 0.05
 STOP_GRACE_S = 3.0
@@ -197,7 +197,7 @@ def run(argv: list[str] | None = None) -> int:
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
     if args.rerun is not None:  # one more node, the live Rerun view; the clock driver waits for it (RUN_DIR/graph.yaml)
-        from .rerun_log import live_setup
+        from ..view.rerun_log import live_setup
 
         args.graph, nodes, extra["rerun"] = live_setup(args.rerun, args.graph, out, nodes)
     env = child_env(dict(os.environ))
@@ -222,7 +222,7 @@ def run(argv: list[str] | None = None) -> int:
         for name in nodes:
             log = logs / f"{name}.log"
             with open(log, "wb") as fh:
-                proc = subprocess.Popen([sys.executable, "-m", f"dp_nodes.{name}_node", *common, *extra.get(name, [])],
+                proc = subprocess.Popen([sys.executable, "-m", f"dp_nodes.nodes.{name}_node", *common, *extra.get(name, [])],
                                         stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True)
             children.append(Child(name, proc, log))
         # who is who, for the operator (and the tests that kill a node on purpose)
@@ -268,7 +268,7 @@ def run(argv: list[str] | None = None) -> int:
             print(f"dp run: the recorder stopped with exit code {rec.proc.returncode}; its log {rec.log}:\n"
                   f"{tail(rec.log)}", file=sys.stderr)
             return 2
-        from .summary import compare_prediction, summarise  # read the bag; no ROS needed
+        from ..loop.summary import compare_prediction, summarise  # read the bag; no ROS needed
 
         if args.replay is not None and args.use == "plant":
             comparison = compare_prediction(out / "bag" / "bag_0.mcap", graph)

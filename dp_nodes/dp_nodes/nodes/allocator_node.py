@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import sys
 
+from ..loop.lockstep import TickInputs
+from ..loop.runners import AllocatorRunner
 from . import conversions as cv
-from .lockstep import TickInputs
 from .node_common import DpNode, run_node
-from .sections import AllocatorRunner
 
 
 class AllocatorNode(DpNode):

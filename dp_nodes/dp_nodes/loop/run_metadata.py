@@ -10,7 +10,7 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
-from .scenario import Scenario
+from ..config.scenario import Scenario
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -90,8 +90,8 @@ def repair(path: Path) -> tuple[int, bool]:
         sid = {k: w.register_schema(s.name, s.encoding, s.data) for k, s in schemas.items()}
         cid = {k: w.register_channel(c.topic, c.message_encoding, sid.get(c.schema_id, 0), dict(c.metadata))
                for k, c in channels.items()}
-        for m in metadata:
-            w.add_metadata(m.name, dict(m.metadata))
+        for md in metadata:
+            w.add_metadata(md.name, dict(md.metadata))
         for m in sorted(messages, key=lambda m: m.log_time):
             w.add_message(cid[m.channel_id], log_time=m.log_time, data=m.data, publish_time=m.publish_time,
                           sequence=m.sequence)

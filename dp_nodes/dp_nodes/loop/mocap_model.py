@@ -16,7 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .scenario import QualisysParams
+from static_tool.kinematics import wrap_pi_scalar
+
+from ..config.scenario import QualisysParams
 
 Array = NDArray[np.float64]
 
@@ -67,9 +69,9 @@ class TruthHistory:
                 j -= 1
             w = (t_s - times[j]) / (times[j + 1] - times[j])
             a, b = etas[j], etas[j + 1]
-            b_psi = a[2] + math.remainder(b[2] - a[2], 2.0 * math.pi)
+            b_psi = a[2] + wrap_pi_scalar(b[2] - a[2])
             x, y, psi = a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b_psi - a[2])
-        return x, y, math.remainder(psi, 2.0 * math.pi)
+        return x, y, wrap_pi_scalar(psi)
 
 
 def sample_frame(history: TruthHistory, t_s: float, params: QualisysParams, rng: np.random.Generator) -> MocapFrame:
@@ -83,5 +85,12 @@ def sample_frame(history: TruthHistory, t_s: float, params: QualisysParams, rng:
     x, y, psi = history.at_floats(seen_at)
     n0, n1, n2 = noise.tolist()
     sigma = params.position_noise_m
-    eta = np.array([x + n0 * sigma, y + n1 * sigma, math.remainder(psi + n2 * params.heading_noise_rad, 2.0 * math.pi)])
+    eta = np.array([x + n0 * sigma, y + n1 * sigma, wrap_pi_scalar(psi + n2 * params.heading_noise_rad)])
     return MocapFrame(eta, seen_at, True, math.hypot(n0, n1) * sigma)
+
+
+def usable_frame(x_m: float, y_m: float, yaw_rad: float, valid: bool) -> tuple[Array, bool]:
+    """(eta, usable?) of a frame, eta = (x [m], y [m], ψ [rad]) in the tank frame: a frame flagged
+    invalid (no rigid body) or holding a NaN is not usable."""
+    x, y, yaw = float(x_m), float(y_m), float(yaw_rad)
+    return np.array([x, y, yaw]), bool(valid) and math.isfinite(x) and math.isfinite(y) and math.isfinite(yaw)

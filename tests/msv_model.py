@@ -1,0 +1,10 @@
+"""The 1:36 MSV's M = M_RB + M_A and linear damping D, read from the simulator's vessel file
+(``msv_1to36_cfd.yaml``) through sim_plant, as the scenario gives them to the observer."""
+
+from sim_plant.model import load_plant_model
+from static_tool.vessel import builtin_vessel_path
+
+MSV_CFD_PATH = builtin_vessel_path("msv_1to36").with_name("msv_1to36_cfd.yaml")
+_MODEL = load_plant_model(MSV_CFD_PATH)
+MSV_MASS = _MODEL.mass_matrix
+MSV_DAMPING = _MODEL.damping.linear_matrix()
