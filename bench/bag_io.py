@@ -564,7 +564,7 @@ def main() -> None:
     p.add_argument("--regen", action="store_true", help="make the 30-min bag again")
     p.add_argument("--skip", choices=("throughput", "view"), default=None)
     p.add_argument("--domain-id", type=int, default=72)
-    p.add_argument("--graph", type=Path, default=REPO / "dp_nodes" / "dp_nodes" / "graph.yaml")
+    p.add_argument("--graph", type=Path, default=REPO / "dp_nodes" / "dp_nodes" / "config" / "graph.yaml")
     p.add_argument("--out", type=Path, default=REPO / "out" / "bench" / "bag_io")
     p.add_argument("--probe-out", dest="probe_out", type=Path, default=None, help=argparse.SUPPRESS)
     args = p.parse_args()

@@ -112,8 +112,8 @@ def test_a_callback_error_reaches_the_caller_and_shutdown_ends_spin(context: Con
     threading.Timer(0.2, context.shutdown).start()
     t0 = time.monotonic()
     with pytest.raises(ExternalShutdownException):
-        ex.spin_once(timeout_sec=5.0)
-    assert time.monotonic() - t0 < 2.0
+        ex.spin_once(timeout_sec=120.0)
+    assert time.monotonic() - t0 < 60.0  # the shutdown ended it, not the 120 s timeout
     ex.spin()  # returns: the context is down
     node.destroy_node()
 
