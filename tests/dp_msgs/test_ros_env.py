@@ -65,7 +65,8 @@ def test_an_inherited_bootstrap_guard_is_dropped_when_the_venv_libraries_are_mis
 def test_the_env_file_is_found_from_the_source_tree_and_from_an_install_tree(env_file):
     root = env_file.parents[2]
     source_module = root / "dp_nodes" / "dp_nodes" / "launch" / "ros_env.py"
-    installed_module = env_file.parent / "dp_nodes" / "lib" / "python3.11" / "site-packages" / "dp_nodes" / "launch" / "ros_env.py"
+    site = env_file.parent / "dp_nodes" / "lib" / "python3.11" / "site-packages"
+    installed_module = site / "dp_nodes" / "launch" / "ros_env.py"
     assert find_env_file(source_module) == env_file
     assert find_env_file(installed_module) == env_file
     with pytest.raises(FileNotFoundError, match="./dp setup"):
