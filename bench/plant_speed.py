@@ -31,8 +31,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 from machine import machine  # noqa: E402
 
-from sim_plant.environment import environment_from_mapping  # noqa: E402
-from sim_plant.model import load_plant_model  # noqa: E402
+from sim_plant.config import environment_from_mapping, load_plant_model  # noqa: E402
 from sim_plant.simulator import Plant  # noqa: E402
 
 VESSEL = ROOT / "static_tool" / "vessels" / "msv_1to36_cfd.yaml"

@@ -5,8 +5,7 @@ current through the relative velocity, JONSWAP waves with first-order RAO forces
 slowly varying drift (Newman) from an Aqwa listing or a parametric fallback, wind from
 coefficient tables, a load ramp, and rate-limited thrusters T = a·n|n|. Typical use::
 
-    from sim_plant.model import load_plant_model
-    from sim_plant.environment import environment_from_mapping
+    from sim_plant.config import environment_from_mapping, load_plant_model
     from sim_plant.simulator import Plant
 
     model = load_plant_model("static_tool/vessels/msv_1to36_cfd.yaml")
@@ -18,8 +17,9 @@ Frames: tank x, y, z up, ψ counter-clockwise from tank +x; body x forward, y po
 origin at Lpp/2 on the centreline; thrust direction β from +x towards +y. SI inside.
 """
 
-from .environment import CurrentSpec, EnvironmentSpec, WaveSpec, WindSpec, environment_from_mapping
-from .model import EFFECTS, PlantModel, load_plant_model, plant_model_from_vessel
+from .config import environment_from_mapping, load_plant_model, plant_model_from_vessel
+from .environment import CurrentSpec, EnvironmentSpec, WaveSpec, WindSpec
+from .model import EFFECTS, PlantModel
 from .simulator import Plant, PlantOutput, PlantState
 from .thrusters import rpm_for_thrust, thrust_from_rpm
 

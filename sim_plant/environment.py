@@ -28,9 +28,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
-
-from static_tool.fields import FieldReader
 
 SPECTRA = ("jonswap", "regular")
 
@@ -110,84 +107,3 @@ class EnvironmentSpec:
         """Velocity of the water in the frame of η: current minus the carriage's own speed [m/s]."""
         vx, vy = self.current.velocity_tank_m_s
         return vx - self.carriage_speed_m_s, vy
-
-
-def _integer(r: FieldReader, obj: dict[str, Any], key: str, path: str, default: int, minimum: int) -> int:
-    where = f"{path}.{key}"
-    value = obj.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, int) and not (isinstance(value, float) and value.is_integer()):
-        raise r.fail(where, value, "expected a whole number")
-    if int(value) < minimum:
-        raise r.fail(where, value, f"must be >= {minimum}")
-    return int(value)
-
-
-def _direction(r: FieldReader, obj: dict[str, Any], path: str) -> float:
-    return math.radians(r.number(obj, "direction_deg", path, default=0.0))
-
-
-def _speed_direction(r: FieldReader, raw: object, path: str) -> tuple[float, float]:
-    """(speed [m/s], direction [rad]) of a ``{speed_m_s, direction_deg}`` mapping (current, wind)."""
-    m = r.mapping(raw, path)
-    r.check_keys(m, path, {"speed_m_s", "direction_deg"})
-    return r.number(m, "speed_m_s", path, minimum=0.0), _direction(r, m, path)
-
-
-def _waves(r: FieldReader, raw: object, path: str) -> WaveSpec | None:
-    m = r.mapping(raw, path)
-    r.check_keys(m, path, {"hs_m", "tp_s", "gamma", "direction_deg", "seed", "components", "omega_min_rad_s",
-                           "omega_max_rad_s", "spectrum"})
-    hs = r.number(m, "hs_m", path, minimum=0.0)
-    tp = r.number(m, "tp_s", path, positive=True)
-    spectrum = r.choice(m, "spectrum", path, SPECTRA, default="jonswap")
-    gamma = r.number(m, "gamma", path, default=3.3)
-    if not 1.0 <= gamma <= 10.0:
-        raise r.fail(f"{path}.gamma", gamma, "JONSWAP peak enhancement must be within 1..10 (DNV-RP-C205: 1..7)")
-    lo = r.number(m, "omega_min_rad_s", path, positive=True) if "omega_min_rad_s" in m else None
-    hi = r.number(m, "omega_max_rad_s", path, positive=True) if "omega_max_rad_s" in m else None
-    spec = WaveSpec(
-        hs_m=hs,
-        tp_s=tp,
-        gamma=gamma,
-        from_rad=_direction(r, m, path),
-        seed=_integer(r, m, "seed", path, 0, 0),
-        n_components=_integer(r, m, "components", path, 200, 1),
-        omega_min_rad_s=lo,
-        omega_max_rad_s=hi,
-        spectrum=spectrum,
-    )
-    w_lo, w_hi = spec.omega_range_rad_s
-    if not w_lo < w_hi:
-        raise r.fail(f"{path}.omega_max_rad_s", w_hi, f"must be above omega_min_rad_s = {w_lo:g} rad/s")
-    return None if hs == 0.0 else spec
-
-
-def environment_from_mapping(raw: object, source: str, path: str = "environment") -> EnvironmentSpec:
-    """Validate an ``environment:`` mapping (``None`` or ``{}``: calm water, no current).
-
-    Raises
-    ------
-    static_tool.errors.InputError
-        On a missing, unknown, mistyped or out-of-range field, naming ``source``, the dotted
-        field (under ``path``) and the value.
-    """
-    r = FieldReader(source)
-    m = r.section(raw, path, {"current", "waves", "wind", "ramp_time_s", "probe", "carriage_speed_m_s"})
-    current = CurrentSpec(*_speed_direction(r, m["current"], f"{path}.current")) if m.get("current") is not None \
-        else CurrentSpec()
-    waves = _waves(r, m["waves"], f"{path}.waves") if m.get("waves") is not None else None
-    wind = WindSpec(*_speed_direction(r, m["wind"], f"{path}.wind")) if m.get("wind") is not None else WindSpec()
-    probe = (0.0, 0.0)
-    if m.get("probe") is not None:
-        p = f"{path}.probe"
-        pr = r.mapping(m["probe"], p)
-        r.check_keys(pr, p, {"x_m", "y_m"})
-        probe = (r.number(pr, "x_m", p, default=0.0), r.number(pr, "y_m", p, default=0.0))
-    return EnvironmentSpec(
-        current=current,
-        waves=waves,
-        wind=wind,
-        ramp_time_s=r.number(m, "ramp_time_s", path, default=0.0, minimum=0.0),
-        probe_m=probe,
-        carriage_speed_m_s=r.number(m, "carriage_speed_m_s", path, default=0.0),
-    )

@@ -1,7 +1,7 @@
 """The 1:36 MSV's M = M_RB + M_A and linear damping D, read from the simulator's vessel file
 (``msv_1to36_cfd.yaml``) through sim_plant, as the scenario gives them to the observer."""
 
-from sim_plant.model import load_plant_model
+from sim_plant.config import load_plant_model
 from static_tool.vessel import builtin_vessel_path
 
 MSV_CFD_PATH = builtin_vessel_path("msv_1to36").with_name("msv_1to36_cfd.yaml")

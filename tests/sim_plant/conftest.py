@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from sim_plant.model import PlantModel, load_plant_model
+from sim_plant.config import load_plant_model
+from sim_plant.model import PlantModel
 
 ROOT = Path(__file__).resolve().parents[2]
 

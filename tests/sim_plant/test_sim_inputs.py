@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from sim_plant.environment import environment_from_mapping
-from sim_plant.model import EFFECTS, load_plant_model, plant_model_from_vessel
+from sim_plant.config import environment_from_mapping, load_plant_model, plant_model_from_vessel
+from sim_plant.model import EFFECTS
 from static_tool.errors import InputError
 from static_tool.vessel import load_vessel, vessel_from_mapping
 

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from sim_plant.config import environment_from_mapping
 from sim_plant.dynamics import plant_derivative
-from sim_plant.environment import environment_from_mapping
 from sim_plant.hull import damping_xyz
 from sim_plant.simulator import Plant
 

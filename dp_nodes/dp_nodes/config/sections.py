@@ -15,8 +15,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sim_plant.environment import EnvironmentSpec, environment_from_mapping
-from sim_plant.model import PlantModel, load_plant_model
+from sim_plant.config import environment_from_mapping, load_plant_model
+from sim_plant.environment import EnvironmentSpec
+from sim_plant.model import PlantModel
 from static_tool.fields import FieldReader
 from static_tool.vessel import Vessel, load_vessel
 
