@@ -19,10 +19,14 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
+from sim_plant.environment import EnvironmentSpec
 from static_tool.errors import InputError
 from static_tool.fields import FieldReader, read_yaml
 from static_tool.vessel import Vessel, builtin_vessel_path, load_vessel
 
+from ..core.indicators import IndicatorParams
+from ..core.observer import ObserverParams
+from ..core.pid import PidParams
 from . import sections
 
 Array = NDArray[np.float64]
@@ -53,13 +57,13 @@ class Scenario:
     seed: int
     initial_eta: Array
     reference_eta: Array
-    environment: Any      # sim_plant.environment.EnvironmentSpec
+    environment: EnvironmentSpec
     qualisys: QualisysParams
-    observer: Any         # dp_nodes.core observer parameters
-    controller: Any       # dp_nodes.core PID parameters
-    allocation: Any       # dp_nodes.core allocation settings
+    observer: ObserverParams
+    controller: PidParams
+    allocation: sections.AllocationSettings
     failed_thrusters: tuple[str, ...]
-    evaluation: Any       # dp_nodes.core.indicators.IndicatorParams (reference, limits, window)
+    evaluation: IndicatorParams  # reference, limits, window
     raw: dict[str, Any]
 
     @property

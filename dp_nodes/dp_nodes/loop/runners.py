@@ -17,6 +17,7 @@ from sim_plant.thrusters import ActuatorBank, actuator_state_between
 from static_tool.thrust import power_kw
 from static_tool.vessel import Vessel
 
+from ..config.scenario import Scenario
 from ..config.sections import AllocationSettings, plant_model
 from ..core import indicators as ind
 from ..core import observer as obs
@@ -34,7 +35,7 @@ HOLD_AZIMUTH_BELOW = 1e-4
 class PlantRunner:
     """sim_plant's :class:`Plant` for a scenario."""
 
-    def __init__(self, scenario: Any, dt_s: float, *, mode: str = "commanded") -> None:
+    def __init__(self, scenario: Scenario, dt_s: float, *, mode: str = "commanded") -> None:
         self.model = plant_model(scenario.vessel_path)
         self.plant = Plant(self.model, scenario.environment, dt_s=dt_s, eta0=scenario.initial_eta, mode=mode,
                            failed=scenario.failed_thrusters)
@@ -67,14 +68,14 @@ class PlantRunner:
         self.plant.advance(*actuator_state_between(*start, *end, fraction))
 
 
-def make_plant(scenario: Any, dt_s: float, *, imposed: bool = False) -> PlantRunner:
+def make_plant(scenario: Scenario, dt_s: float, *, imposed: bool = False) -> PlantRunner:
     return PlantRunner(scenario, dt_s, mode="imposed" if imposed else "commanded")
 
 
 class ObserverRunner:
     """The passive observer at the control tick."""
 
-    def __init__(self, scenario: Any, dt_s: float) -> None:
+    def __init__(self, scenario: Scenario, dt_s: float) -> None:
         self.params: obs.ObserverParams = scenario.observer
         self.dt = dt_s
         self.state = obs.ObserverState.initial()
@@ -89,7 +90,7 @@ class ObserverRunner:
 class ControllerRunner:
     """PID at the control tick, the reference, and the live DNV indicators."""
 
-    def __init__(self, scenario: Any, dt_s: float) -> None:
+    def __init__(self, scenario: Scenario, dt_s: float) -> None:
         self.params: pid.PidParams = scenario.controller
         self.dt = dt_s
         self.state = pid.PidState.initial()
@@ -153,7 +154,7 @@ class TickAllocation:
 class AllocatorRunner:
     """The scenario's allocation method at the control tick (with its state for the rate limits)."""
 
-    def __init__(self, scenario: Any, dt_s: float) -> None:
+    def __init__(self, scenario: Scenario, dt_s: float) -> None:
         self.settings: AllocationSettings = scenario.allocation
         self.vessel: Vessel = self.settings.vessel
         self.dt = dt_s
@@ -191,7 +192,7 @@ class BridgeRunner:
     unit gives the vector's component along its axis. Per thruster on floats (four of them).
     """
 
-    def __init__(self, scenario: Any) -> None:
+    def __init__(self, scenario: Scenario) -> None:
         self.params = p = plant_model(scenario.vessel_path).thrusters
         self.capacity = capacities_n(scenario.allocation.vessel)
         self.azimuth = np.asarray(p.fixed_azimuth_rad, dtype=float).copy()
