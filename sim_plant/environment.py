@@ -1,4 +1,5 @@
-"""The ``environment:`` section of a scenario: current, waves, wind, load ramp, wave probe.
+"""The environment of a run: current, waves, wind, load ramp, wave probe (a scenario's
+``environment:`` section).
 
 Conventions (tank frame: x along the tank, y to port of it, z up; all angles in degrees in the
 file and radians inside, **counter-clockwise from tank +x seen from above**, like the heading ψ):
@@ -14,14 +15,7 @@ A towing-carriage speed U_c may be given instead of (or with) a current: the pos
 model's pose relative to the carriage, which moves at U_c along tank +x, and the water moves
 past at −U_c along x in that frame (a constant speed adds no inertial load).
 
-Example::
-
-    environment:
-      current: {speed_m_s: 0.03, direction_deg: 0}
-      waves: {hs_m: 0.04, tp_s: 0.92, gamma: 3.3, direction_deg: 0, seed: 25}
-      wind: {speed_m_s: 0.0, direction_deg: 0}
-      ramp_time_s: 30
-      probe: {x_m: 2.0, y_m: 0.0}
+The section's schema and an example are in :mod:`sim_plant.config`, which reads it.
 """
 
 from __future__ import annotations
