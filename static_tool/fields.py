@@ -1,14 +1,61 @@
-"""Field-by-field reading of the project's YAML files with errors that name file, field and value."""
+"""Field-by-field reading of the project's YAML files with errors that name file, field and value.
+
+Every YAML the project reads (vessel, scenario, site and graph files, ``--set`` values) is parsed
+by :class:`Loader` (:func:`read_yaml`, :func:`parse_yaml`), and what it writes to be read again
+by :class:`Dumper` (:func:`dump_yaml`).
+"""
 
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from .errors import InputError
+
+_FLOAT_TAG = "tag:yaml.org,2002:float"
+#: PyYAML's YAML 1.1 float pattern, but with the exponent's sign optional and the fraction too
+#: when there is an exponent (YAML 1.2's ``1e6``, ``1.0e6``, ``1e+6``); underscores, sexagesimal
+#: numbers, ``.inf`` and ``.nan`` as before. Ints, bools and strings resolve as PyYAML does.
+_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                    |[-+]?(?:[0-9][0-9_]*)[eE][-+]?[0-9]+
+                    |\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?
+                    |[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*
+                    |[-+]?\.(?:inf|Inf|INF)
+                    |\.(?:nan|NaN|NAN))$""", re.X)
+
+
+def _yaml12_floats(resolvers: dict[Any, list[tuple[str, Any]]]) -> dict[Any, list[tuple[str, Any]]]:
+    """``resolvers`` (PyYAML's implicit resolvers by first character) with the float pattern
+    replaced in place, so that the order of the checks (float before int) stays PyYAML's."""
+    return {first: [(tag, _FLOAT if tag == _FLOAT_TAG else rx) for tag, rx in lst] for first, lst in resolvers.items()}
+
+
+class Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading scientific notation without a sign in the exponent
+    (``1.0e6``, ``1e6``) as a float, as YAML 1.2 does (YAML 1.1 made it a string)."""
+
+    yaml_implicit_resolvers = _yaml12_floats(yaml.SafeLoader.yaml_implicit_resolvers)
+
+
+class Dumper(yaml.SafeDumper):
+    """PyYAML's safe dumper with :class:`Loader`'s floats: a string that Loader would read as a
+    number (``"1e6"``) is quoted."""
+
+    yaml_implicit_resolvers = _yaml12_floats(yaml.SafeDumper.yaml_implicit_resolvers)
+
+
+def parse_yaml(text: str) -> Any:
+    """``text`` parsed by :class:`Loader` (raises :class:`yaml.YAMLError` when malformed)."""
+    return yaml.load(text, Loader=Loader)  # a SafeLoader: no arbitrary objects
+
+
+def dump_yaml(data: object, *, sort_keys: bool = False) -> str:
+    """``data`` as YAML that :func:`parse_yaml` reads back to the same values."""
+    return yaml.dump(data, Dumper=Dumper, sort_keys=sort_keys)
 
 
 class FieldReader:
@@ -107,7 +154,7 @@ def read_yaml(path: str | Path) -> tuple[object, str]:
     except OSError as exc:
         raise InputError(source, "<file>", str(p), f"cannot read the file ({exc.strerror})") from exc
     try:
-        return yaml.safe_load(text), source
+        return parse_yaml(text), source
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "<yaml>"

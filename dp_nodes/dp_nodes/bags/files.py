@@ -15,12 +15,13 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
+
+from static_tool.fields import dump_yaml, parse_yaml
 
 
 @dataclass(frozen=True)
@@ -41,7 +42,7 @@ def rosbag2_metadata(file_name: str, topics: Iterable[TopicCount], start_ns: int
         "message_count": total,
         "topics_with_message_count": [
             {"topic_metadata": {"name": t.name, "type": t.type, "serialization_format": "cdr",
-                                "offered_qos_profiles": yaml.safe_load(t.qos_yaml) or [], "type_description_hash": ""},
+                                "offered_qos_profiles": parse_yaml(t.qos_yaml) or [], "type_description_hash": ""},
              "message_count": t.count} for t in topics],
         "compression_format": "", "compression_mode": "",
         "relative_file_paths": [file_name],
@@ -49,7 +50,7 @@ def rosbag2_metadata(file_name: str, topics: Iterable[TopicCount], start_ns: int
                    "duration": {"nanoseconds": end_ns - start_ns}, "message_count": total}],
         "custom_data": {}, "ros_distro": "jazzy",
     }
-    return yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False)
+    return dump_yaml({"rosbag2_bagfile_information": info})
 
 
 def has_summary(path: Path) -> bool:

@@ -20,7 +20,7 @@ import yaml
 from numpy.typing import NDArray
 
 from static_tool.errors import InputError
-from static_tool.fields import FieldReader, read_yaml
+from static_tool.fields import FieldReader, parse_yaml, read_yaml
 from static_tool.vessel import Vessel, builtin_vessel_path, load_vessel
 
 from . import sections
@@ -80,7 +80,7 @@ def resolve_scenario(name_or_path: str | Path) -> Path:
 
 
 def apply_overrides(raw: dict[str, Any], overrides: Sequence[str], source: str) -> dict[str, Any]:
-    """``key.sub=value`` assignments (value parsed as YAML) on a copy of the scenario mapping."""
+    """``key.sub=value`` assignments (value parsed as YAML, as the files are) on a copy of the scenario mapping."""
     out = copy.deepcopy(raw)
     for item in overrides:
         if "=" not in item:
@@ -92,7 +92,10 @@ def apply_overrides(raw: dict[str, Any], overrides: Sequence[str], source: str) 
             if not isinstance(node.get(part), dict):
                 node[part] = {}
             node = node[part]
-        node[parts[-1]] = yaml.safe_load(text)
+        try:
+            node[parts[-1]] = parse_yaml(text)
+        except yaml.YAMLError as exc:
+            raise InputError("argument", "--set", item, f"malformed YAML value ({getattr(exc, 'problem', exc)})") from exc
     return out
 
 

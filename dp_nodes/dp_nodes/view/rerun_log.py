@@ -31,6 +31,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from static_tool.fields import dump_yaml, parse_yaml
 from static_tool.kinematics import wrap_pi_scalar
 
 APP_ID = "dp-stand"
@@ -389,8 +390,6 @@ def live_setup(target: str, graph_file: Path, out: Path, nodes: Sequence[str]) -
     (``graph_file`` with the rerun node added to ``nodes``, the clock driver's list of whom it
     waits for: RUN_DIR/graph.yaml), the nodes to start (the rerun node first: its start-up, Rerun's
     import, overlaps the others') and the rerun node's arguments. Prints where the stream goes."""
-    import yaml
-
     live = out / LIVE_FILE
     if target == "serve":
         port = _free_port(DEFAULT_GRPC_PORT)
@@ -403,10 +402,10 @@ def live_setup(target: str, graph_file: Path, out: Path, nodes: Sequence[str]) -
         _check_viewer(url)
         args = ["--connect", url, "--save", str(live)]
         where = f"sending it to the viewer at {url}"
-    raw = yaml.safe_load(Path(graph_file).read_text(encoding="utf-8"))
+    raw = parse_yaml(Path(graph_file).read_text(encoding="utf-8"))
     raw["nodes"] = ["rerun", *(n for n in raw["nodes"] if n != "rerun")]
     run_graph = out / "graph.yaml"
     run_graph.write_text(f"# the graph of this run: {graph_file} with the live rerun node (./dp run --rerun)\n"
-                         + yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
+                         + dump_yaml(raw), encoding="utf-8")
     print(f"dp run: live Rerun recording: {where}; saved to {live}", file=sys.stderr)
     return run_graph, ("rerun", *[n for n in nodes if n != "rerun"]), args
