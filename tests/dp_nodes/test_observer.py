@@ -224,7 +224,7 @@ def test_state_is_not_changed_in_place() -> None:
     before = s2.vector().copy()
     out, _ = ob.step(s2, ob.ObserverInput(np.array([0.3, 0.2, 0.3]), np.ones(3)), DT, p)
     assert np.array_equal(s2.vector(), before)
-    for a in (s2.packed, s2.xi, s2.eta_w, s2.eta, s2.bias, s2.nu, out.eta_hat_tank, out.nu_hat_body):
+    for a in (s2.packed, s2.xi, s2.eta_w, s2.eta, s2.bias, s2.nu, out.eta_hat_tank, out.nu_hat_body, out.bias_hat_body):
         with pytest.raises(ValueError):
             a[0] = 1.0
     again = dataclasses.replace(s2, time_since_measurement_s=1.0)  # an ordinary instance again
@@ -268,3 +268,50 @@ def test_from_mapping_reads_the_section_and_refuses_the_printed_sign(tmp_path) -
     assert exc.value.field == "observer.K3"
     with pytest.raises(InputError):
         read_observer({"K2x": 1.0}, "s.yaml", "observer", **MSV)
+
+
+def _biased_state(psi: float, bias_tank: np.ndarray) -> ob.ObserverState:
+    """An initialised observer at rest at heading ``psi`` holding the tank-frame bias ``bias_tank``."""
+    z = np.zeros(3)
+    return ob.ObserverState(z, z, np.array([0.0, 0.0, psi]), bias_tank, z, initialised=True)
+
+
+def test_the_published_bias_is_in_the_body_frame() -> None:
+    """dp_msgs/ObserverState.bias_hat is documented body frame: at ψ = 90° a tank-frame bias along +x
+    (the tank's x axis) is a force to starboard, −y, in the body frame: Rᵀ(ψ̂) b̂ through the runner
+    that the observer node publishes and through the message conversion."""
+    from types import SimpleNamespace
+
+    from dp_nodes.loop.runners import ObserverRunner
+
+    p = ob.ObserverParams.design(**MSV)
+    psi = math.pi / 2
+    bias_tank = np.array([10.0, 0.0, 2.0])
+    runner = ObserverRunner(SimpleNamespace(observer=p), DT)
+    runner.state = _biased_state(psi, bias_tank)
+    eta_hat_tank, _, bias_hat_body, _ = runner.step(np.array([0.0, 0.0, psi]), True, np.zeros(3))
+    psi_hat = float(eta_hat_tank[2])
+    assert abs(psi_hat - psi) < 1e-3  # the bias moment turns it a little over the step
+    # the state keeps the tank-frame bias (Eq. 5.11); the output rotates it with the estimate's heading
+    np.testing.assert_allclose(runner.state.bias, bias_tank, rtol=0, atol=1e-2)
+    np.testing.assert_allclose(bias_hat_body, R_tank_from_body(psi_hat).T @ runner.state.bias, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(bias_hat_body, [0.0, -10.0, 2.0], rtol=0, atol=1e-2)
+
+    from dp_nodes.nodes import conversions as cv  # the message: the same body-frame numbers
+
+    m = cv.observer_msg(0, eta_hat_tank, np.zeros(3), bias_hat_body, np.zeros(3))
+    assert list(m.bias_hat) == bias_hat_body.tolist()
+    assert cv.arrays_of_observer(m)[2].tolist() == bias_hat_body.tolist()
+
+
+@pytest.mark.parametrize("psi_deg", [0.0, 90.0, -135.0, 180.0])
+def test_output_has_the_bias_in_both_frames(psi_deg: float) -> None:
+    p = ob.ObserverParams.design(**MSV)
+    psi = math.radians(psi_deg)
+    bias_tank = np.array([3.0, -4.0, 0.5])
+    out, _ = ob.step(_biased_state(psi, bias_tank), ob.ObserverInput(np.array([0.0, 0.0, psi]), np.zeros(3)), DT, p)
+    np.testing.assert_allclose(out.bias_hat_body, R_tank_from_body(float(out.eta_hat_tank[2])).T @ out.bias_hat_tank,
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.hypot(*out.bias_hat_body[:2]), 5.0, rtol=1e-3)  # a rotation: the size stays
+    with pytest.raises(ValueError):
+        out.bias_hat_body[0] = 1.0

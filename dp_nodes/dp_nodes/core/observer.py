@@ -196,7 +196,11 @@ class ObserverState:
 
 @dataclass(frozen=True, eq=False)
 class ObserverOutput:
-    """Estimates after a step: η̂ (tank, [m, m, rad]), ν̂ (body), b̂ (tank, [N, N, N·m]), η̂_w.
+    """Estimates after a step: η̂ (tank, [m, m, rad]), ν̂ (body), b̂ [N, N, N·m], η̂_w (tank).
+
+    The bias is the state's, in the tank frame (``bias_hat_tank``, Eq. 5.11), and in the body
+    frame (``bias_hat_body`` = Rᵀ(ψ̂) b̂, ψ̂ the estimate's heading), the force it adds in Eq. (5.8)
+    and what ``dp_msgs/ObserverState.bias_hat`` carries.
 
     ``measurement_used`` is False when the measurement was invalid/NaN and the observer
     dead-reckoned; ``tau_valid`` False when τ had a NaN and zero was used instead; ``innovation``
@@ -206,6 +210,7 @@ class ObserverOutput:
     eta_hat_tank: Array
     nu_hat_body: Array
     bias_hat_tank: Array
+    bias_hat_body: Array
     eta_w_hat_tank: Array
     measurement_used: bool
     dead_reckoning: bool
@@ -217,7 +222,8 @@ class ObserverOutput:
 
 def _output(s: ObserverState, used: bool, tau_ok: bool, innovation: Array) -> ObserverOutput:
     # the state's arrays are read-only: the output shares them
-    return ObserverOutput(s.eta, s.nu, s.bias, s.eta_w, used, not used, s.initialised, tau_ok, innovation,
+    bias_body = frozen(R_tank_from_body(float(s.eta[2])).T @ s.bias)  # Rᵀ(ψ̂) b̂
+    return ObserverOutput(s.eta, s.nu, s.bias, bias_body, s.eta_w, used, not used, s.initialised, tau_ok, innovation,
                           s.time_since_measurement_s)
 
 

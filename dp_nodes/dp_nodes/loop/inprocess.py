@@ -62,9 +62,9 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
         t = k * tick_ns / NS
         history.add(k_plant * dt_ns / NS, plant.pose())
         frame = sample_frame(history, t, scenario.qualisys, rng)
-        eta_hat, nu_hat, _, _ = obs.step(frame.eta, frame.valid, tau_prev)
-        tau = ctrl.step(eta_hat, nu_hat)
-        ctrl.indicators(t, eta_hat)
+        eta_hat_tank, nu_hat_body, _, _ = obs.step(frame.eta, frame.valid, tau_prev)
+        tau = ctrl.step(eta_hat_tank, nu_hat_body)
+        ctrl.indicators(t, eta_hat_tank)
         a = alloc.step(tau)
         rpm, az = bridge.setpoints(a.tx_n, a.ty_n)
         tau_prev = a.tau_allocated
@@ -72,7 +72,7 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
             rec.t.append(t)
             rec.pose.append(frame.eta)
             rec.valid.append(frame.valid)
-            rec.eta_hat.append(eta_hat)
+            rec.eta_hat.append(eta_hat_tank)
             rec.tau_control.append(tau)
             rec.tau_allocated.append(np.asarray(a.tau_allocated, dtype=float))
             rec.thrust_n.append(np.hypot(a.tx_n, a.ty_n))

@@ -80,10 +80,11 @@ class ObserverRunner:
         self.state = obs.ObserverState.initial()
 
     def step(self, eta: Array, usable: bool, tau: Any) -> tuple[Array, Array, Array, Array]:
+        """(η̂ tank, ν̂ body, b̂ body, η̂_w tank): what ``dp_msgs/ObserverState`` publishes, in its frames."""
         tau_body = np.zeros(3) if tau is None else np.asarray(tau, dtype=float).reshape(3)
         eta_in = eta if usable else np.full(3, np.nan)
         out, self.state = obs.step(self.state, obs.ObserverInput(eta_in, tau_body, usable), self.dt, self.params)
-        return out.eta_hat_tank, out.nu_hat_body, out.bias_hat_tank, out.eta_w_hat_tank
+        return out.eta_hat_tank, out.nu_hat_body, out.bias_hat_body, out.eta_w_hat_tank
 
 
 class ControllerRunner:

@@ -39,14 +39,14 @@ class ControllerNode(DpNode):
 
     def on_observer(self, msg) -> None:
         for t, est, _ in self.inputs.add_trigger(cv.stamp_ns(msg), msg):
-            eta_hat, nu_hat, _, _ = cv.arrays_of_observer(est)
+            eta_hat_tank, nu_hat_body, _, _ = cv.arrays_of_observer(est)
             if self.mode == DpStatus.MODE_DP:
-                tau = self.core.step(eta_hat, nu_hat)
+                tau = self.core.step(eta_hat_tank, nu_hat_body)
             else:
                 tau = np.zeros(3)
                 self.core.hold()
             self.force_pub.publish(cv.wrench_msg(t, tau))  # first: the allocator waits for it
-            ind = self.core.indicators(t / NS, eta_hat)
+            ind = self.core.indicators(t / NS, eta_hat_tank)
             self.status_pub.publish(cv.status_msg(
                 t, self.mode, self.core.alarms(ind), self.core.reference, ind.radius_m, ind.radius_max_m,
                 ind.heading_error_rad, ind.heading_error_max_rad, ind.rms_radius_m, ind.rms_heading_error_rad,

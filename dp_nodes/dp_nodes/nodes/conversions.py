@@ -88,15 +88,20 @@ def eta_of_pose(m: MocapPose) -> tuple[Array, bool]:
     return usable_frame(m.x_m, m.y_m, m.yaw_rad, m.valid)
 
 
-def observer_msg(t_ns: int, eta_hat: Array, nu_hat: Array, bias_hat: Array, eta_w_hat: Array) -> ObserverState:
+def observer_msg(t_ns: int, eta_hat_tank: Array, nu_hat_body: Array, bias_hat_body: Array,
+                 eta_w_hat_tank: Array) -> ObserverState:
+    """The estimate as the message documents it: η̂ and η̂_w in the tank frame, ν̂ and b̂ in the body frame
+    (the observer's tank-frame bias is rotated by its runner: ``ObserverOutput.bias_hat_body``)."""
     m = ObserverState()
     m.header.stamp = time_msg(t_ns)
     m.header.frame_id = "tank"
-    m.eta_hat, m.nu_hat, m.bias_hat, m.eta_wave_hat = (_vec3(v) for v in (eta_hat, nu_hat, bias_hat, eta_w_hat))
+    m.eta_hat, m.nu_hat, m.bias_hat, m.eta_wave_hat = (_vec3(v) for v in (eta_hat_tank, nu_hat_body, bias_hat_body,
+                                                                          eta_w_hat_tank))
     return m
 
 
 def arrays_of_observer(m: ObserverState) -> tuple[Array, Array, Array, Array]:
+    """(eta_hat_tank, nu_hat_body, bias_hat_body, eta_w_hat_tank) of an estimate message."""
     return tuple(np.array(v, dtype=float) for v in (m.eta_hat, m.nu_hat, m.bias_hat, m.eta_wave_hat))  # type: ignore[return-value]
 
 

@@ -36,8 +36,8 @@ class ObserverNode(DpNode):
             eta, usable = cv.eta_of_pose(pose)
             alloc = sides["allocation"]
             tau = None if alloc is None else alloc.tau_allocated
-            est = self.core.step(eta, usable, tau)
-            self.state_pub.publish(cv.observer_msg(t, *est))
+            eta_hat_tank, nu_hat_body, bias_hat_body, eta_w_hat_tank = self.core.step(eta, usable, tau)
+            self.state_pub.publish(cv.observer_msg(t, eta_hat_tank, nu_hat_body, bias_hat_body, eta_w_hat_tank))
             self.answer(t)
 
 
