@@ -530,7 +530,7 @@ def view_time(args: argparse.Namespace, env: dict[str, str]) -> None:
         subprocess.run([str(REPO / "dp"), "python", "-c", "import dp_nodes.view.cli"], env=env, check=True, cwd=REPO)
         starts.append(time.perf_counter() - t0)
     t0 = time.perf_counter()
-    from dp_nodes.view.cli.cli import build_recording  # rerun's import, once, apart
+    from dp_nodes.view.cli import build_recording  # rerun's import, once, apart
 
     t_import = time.perf_counter() - t0
     fns, fn_others = [], []

@@ -24,7 +24,7 @@ from mcap_ros2.decoder import DecoderFactory
 from rerun.chunk import RrdReader
 
 from dp_nodes.config.graph import load_graph
-from dp_nodes.view.cli.rerun_log import TOPIC_KEYS, TRUTH_EVERY
+from dp_nodes.view.rerun_log import TOPIC_KEYS, TRUTH_EVERY
 
 REPO = Path(__file__).resolve().parents[2]
 RERUN = Path(sys.executable).with_name("rerun")
