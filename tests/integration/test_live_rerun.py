@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import psutil
+import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rerun.chunk import RrdReader
@@ -29,6 +30,7 @@ from dp_nodes.view.rerun_log import TOPIC_KEYS, TRUTH_EVERY
 REPO = Path(__file__).resolve().parents[2]
 RERUN = Path(sys.executable).with_name("rerun")
 DURATION_S = 20
+RADIUS_LIMIT_M, HEADING_LIMIT_DEG = 0.3, 5.0  # not the model-scale defaults (0.14 m, 3 deg)
 
 
 def test_the_graph_lists_the_rerun_node_on_exactly_the_topics_it_reads():
@@ -80,6 +82,17 @@ def _blueprint_origins(rrd: Path) -> set[str]:
     return origins
 
 
+def _circle_radius(rrd: Path) -> float:
+    """The largest distance of the DNV circle's points from the reference [m]."""
+    found: dict[str, np.ndarray] = {}
+    for ch in RrdReader(str(rrd)).stream().to_chunks():
+        rb = ch.to_record_batch()
+        for entity, col in (("/footprint/dnv_radius", "LineStrips2D:strips"), ("/footprint/reference", "Points2D:positions")):
+            if str(ch.entity_path) == entity and col in rb.schema.names:
+                found[entity] = np.array(rb.column(col).to_pylist()[0][0], dtype=float)
+    return float(np.max(np.hypot(*(found["/footprint/dnv_radius"] - found["/footprint/reference"]).T)))
+
+
 def _same(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
     return len(a) == len(b) and all(x == y or (math.isnan(x) and math.isnan(y)) for x, y in zip(a, b))
 
@@ -88,7 +101,9 @@ def test_dp_run_rerun_streams_the_view_recording_live_and_saves_it(tmp_path, gra
     env = dict(graph_env, CI="1", HOME=str(tmp_path / "home"))
     (tmp_path / "home").mkdir()
     out = tmp_path / "run"
-    proc, err = _start(out, env, "--duration", str(DURATION_S))
+    # the run's own limits (not the model-scale defaults) are what both recordings draw
+    proc, err = _start(out, env, "--duration", str(DURATION_S), "--set", f"evaluation.radius_limit_m={RADIUS_LIMIT_M}",
+                       "--set", f"evaluation.heading_limit_deg={HEADING_LIMIT_DEG}")
     try:
         _wait_for(lambda: "rerun+http://127.0.0.1:" in err.read_text(), proc, "stream URL")
         port = int(re.search(r"rerun\+http://127\.0\.0\.1:(\d+)/proxy", err.read_text()).group(1))
@@ -147,6 +162,10 @@ def test_dp_run_rerun_streams_the_view_recording_live_and_saves_it(tmp_path, gra
     assert {e: len(v) for e, v in got.items()} == expected
     # on sim time: the stamps of the messages, from t = 0 on the 10 Hz grid
     assert [t for t, _ in got["/dnv/radius_m"]] == [i * 100_000_000 for i in range(ticks)]
+    assert {v[3] for _, v in got["/dnv/radius_m"]} == {RADIUS_LIMIT_M}
+    assert {v[1] for _, v in got["/dnv/heading_deg"]} == {HEADING_LIMIT_DEG}
+    assert {v[1:] for _, v in got["/heading"]} == {(HEADING_LIMIT_DEG, -HEADING_LIMIT_DEG)}
+    assert _circle_radius(live) == pytest.approx(RADIUS_LIMIT_M, rel=1e-6)  # float32 points
 
     # the same recording as ./dp view makes from the bag: blueprint, entities, times and values
     view = tmp_path / "view.rrd"
@@ -159,6 +178,7 @@ def test_dp_run_rerun_streams_the_view_recording_live_and_saves_it(tmp_path, gra
     for e in got:
         assert [t for t, _ in got[e]] == [t for t, _ in from_bag[e]], e
         assert all(_same(a, b) for (_, a), (_, b) in zip(got[e], from_bag[e])), e
+    assert _circle_radius(view) == pytest.approx(RADIUS_LIMIT_M, rel=1e-6)
 
 
 def test_a_rerun_node_that_dies_fails_the_run_named(tmp_path, graph_env):

@@ -233,17 +233,43 @@ def read_evaluation(raw: object, source: str, path: str, eta_ref_tank: ArrayLike
         Naming ``source``, the field and the value.
     """
     r = FieldReader(source)
-    obj = r.section(raw, path, {"radius_limit_m", "heading_limit_deg", "start_s", "max_total_power_w"})
+    obj = r.section(raw, path, _EVALUATION_KEYS)
     power = max_total_power_w
     if "max_total_power_w" in obj:
         power = scalar(r, obj, "max_total_power_w", path, positive=True)
+    radius_m, heading_deg = _limits(r, obj, path)
     return ind.IndicatorParams(
         np.asarray(eta_ref_tank, dtype=float),
-        r.number(obj, "radius_limit_m", path, default=MODEL_RADIUS_LIMIT_M, positive=True),
-        math.radians(r.number(obj, "heading_limit_deg", path, default=MODEL_HEADING_LIMIT_DEG, positive=True)),
+        radius_m,
+        math.radians(heading_deg),
         r.number(obj, "start_s", path, default=0.0, minimum=0.0),
         power,
     )
+
+
+_EVALUATION_KEYS = {"radius_limit_m", "heading_limit_deg", "start_s", "max_total_power_w"}
+
+
+def _limits(r: FieldReader, obj: dict[str, object], path: str) -> tuple[float, float]:
+    return (r.number(obj, "radius_limit_m", path, default=MODEL_RADIUS_LIMIT_M, positive=True),
+            r.number(obj, "heading_limit_deg", path, default=MODEL_HEADING_LIMIT_DEG, positive=True))
+
+
+def evaluation_limits(raw_scenario: object | None, source: str) -> tuple[float, float]:
+    """(radius limit [m], heading limit [deg]) of a scenario mapping (its ``evaluation:`` section,
+    read as :func:`read_evaluation` reads it), for the Rerun views of a run. Without a scenario (a
+    bag of the real stand has none) or without the fields: the model-scale defaults.
+
+    Raises
+    ------
+    InputError
+        Naming ``source``, the field and the value.
+    """
+    if raw_scenario is None:
+        return MODEL_RADIUS_LIMIT_M, MODEL_HEADING_LIMIT_DEG
+    r = FieldReader(source)
+    obj = r.section(r.mapping(raw_scenario, "<top>").get("evaluation"), "evaluation", _EVALUATION_KEYS)
+    return _limits(r, obj, "evaluation")
 
 
 def observer(raw: object, source: str, vessel_path: Path) -> obs.ObserverParams:

@@ -34,6 +34,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
+from ..config.sections import evaluation_limits
 from ..view.rerun_log import APP_ID, TOPIC_KEYS, RunFrames, blueprint
 from .node_common import DpNode, message_class, run_node
 
@@ -89,7 +90,8 @@ class RerunNode(DpNode):
             rec.set_log_time_enabled(False)
             rec.set_sinks(sink, default_blueprint=bp)
             self.recs.append((where, rec))
-        self.frames = RunFrames(*(rec for _, rec in self.recs))
+        radius_m, heading_deg = evaluation_limits(self.scenario.raw, self.scenario.source)  # as ./dp view reads them
+        self.frames = RunFrames(*(rec for _, rec in self.recs), radius_limit_m=radius_m, heading_limit_deg=heading_deg)
         # The subscriptions live on a node that no executor spins: a timer takes their messages in
         # batches, so that this node costs no executor wake-up per message.
         self.inbox = rclpy.create_node(f"{self.node_key}_inbox", start_parameter_services=False, enable_rosout=False)

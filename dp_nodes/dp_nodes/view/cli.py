@@ -24,14 +24,35 @@ import rerun as rr
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from ..bags.read import BagError, bag_of
+from static_tool.errors import InputError
+
+from ..bags.read import BagError, bag_of, scenario_of_bag
 from ..config.graph import load_graph
-from .rerun_log import APP_ID, HEADING_LIMIT_DEG, RADIUS_LIMIT_M, REQUIRED_KEYS, TOPIC_KEYS, RunFrames, blueprint
+from ..config.sections import evaluation_limits
+from .rerun_log import APP_ID, REQUIRED_KEYS, TOPIC_KEYS, RunFrames, blueprint
 
 
-def build_recording(bag: Path, rrd: Path, *, radius_limit_m: float = RADIUS_LIMIT_M,
-                    heading_limit_deg: float = HEADING_LIMIT_DEG) -> dict[str, int]:
-    """Write ``rrd`` from ``bag``; returns the number of samples logged per entity."""
+def limits_of_bag(bag: Path) -> tuple[float, float]:
+    """(radius limit [m], heading limit [deg]) of the run in ``bag``: its scenario's (the MCAP
+    metadata record ``dp_run``), the model-scale defaults when the bag has none (a stand bag)."""
+    try:
+        raw = scenario_of_bag(bag)
+    except BagError:
+        raw = None
+    try:
+        return evaluation_limits(raw, f"{bag} (dp_run scenario)")
+    except InputError as exc:
+        raise BagError(str(exc)) from exc
+
+
+def build_recording(bag: Path, rrd: Path, *, radius_limit_m: float | None = None,
+                    heading_limit_deg: float | None = None) -> dict[str, int]:
+    """Write ``rrd`` from ``bag``; returns the number of samples logged per entity. The limits drawn
+    are the run's (:func:`limits_of_bag`) unless given."""
+    if radius_limit_m is None or heading_limit_deg is None:
+        radius_m, heading_deg = limits_of_bag(bag)
+        radius_limit_m = radius_m if radius_limit_m is None else radius_limit_m
+        heading_limit_deg = heading_deg if heading_limit_deg is None else heading_limit_deg
     graph = load_graph()
     key_of = {graph.topic(k).name: k for k in TOPIC_KEYS}
     rec = rr.RecordingStream(APP_ID, recording_id=str(bag.resolve()))

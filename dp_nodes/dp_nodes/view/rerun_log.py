@@ -41,8 +41,6 @@ TOPIC_KEYS = ("pose", "truth", "observer", "control_force", "allocation", "setpo
               "dp_status")
 #: Without these a bag makes no recording.
 REQUIRED_KEYS = ("pose", "dp_status")
-RADIUS_LIMIT_M = 0.14
-HEADING_LIMIT_DEG = 3.0
 TRUTH_EVERY = 2           # the true track: every 2nd truth message, counted from the first
 PAIR_HORIZON_NS = 5 * 10**9  # a sample still unpaired this long (sim time) behind the newest stamp is settled
 LIVE_FILE = "live.rrd"
@@ -126,11 +124,12 @@ class RunFrames:
 
     Stateful: the reference of the footprint and the heading is the first DP status's, the
     thrusters are the first set-points', pairs wait for their partner (at most
-    :data:`PAIR_HORIZON_NS`). ``counts`` holds the samples made per entity.
+    :data:`PAIR_HORIZON_NS`). ``counts`` holds the samples made per entity. The DNV circle and
+    the heading limits are the run's (``radius_limit_m`` [m], ``heading_limit_deg`` [deg]: its
+    scenario's, :func:`dp_nodes.config.sections.evaluation_limits`).
     """
 
-    def __init__(self, *recs: rr.RecordingStream, radius_limit_m: float = RADIUS_LIMIT_M,
-                 heading_limit_deg: float = HEADING_LIMIT_DEG) -> None:
+    def __init__(self, *recs: rr.RecordingStream, radius_limit_m: float, heading_limit_deg: float) -> None:
         self.recs = recs  # each gets every sample (the live node: a file and a viewer, apart)
         self.radius_limit_m = radius_limit_m
         self.heading_limit_deg = heading_limit_deg
