@@ -75,10 +75,16 @@ def bag_topics(bag: Path) -> list[str]:
     return sorted({ch.topic for ch in summary.channels.values()}) if summary is not None else []
 
 
-def scenario_of_bag(bag: Path) -> dict:
-    """The scenario a run was made with, from its MCAP metadata record ``dp_run``."""
+def run_record(bag: Path) -> dict[str, str]:
+    """The MCAP metadata record ``dp_run`` of a run (:mod:`dp_nodes.loop.run_metadata`: scenario,
+    scenario file, vessel file, seed, versions), with its scenario."""
     with open(bag, "rb") as f:
         for record in make_reader(f).iter_metadata():
             if record.name == "dp_run" and "scenario_yaml" in record.metadata:
-                return json.loads(record.metadata["scenario_yaml"])
+                return dict(record.metadata)
     raise BagError(f"{bag}: no dp_run metadata with the scenario (not a dp-stand run?)")
+
+
+def scenario_of_bag(bag: Path) -> dict:
+    """The scenario a run was made with, from its MCAP metadata record ``dp_run``."""
+    return json.loads(run_record(bag)["scenario_yaml"])

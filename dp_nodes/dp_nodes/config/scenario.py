@@ -20,7 +20,7 @@ import yaml
 from numpy.typing import NDArray
 
 from static_tool.errors import InputError
-from static_tool.fields import FieldReader, parse_yaml, read_yaml
+from static_tool.fields import FieldReader, dump_yaml, parse_yaml, read_yaml
 from static_tool.vessel import Vessel, builtin_vessel_path, load_vessel
 
 from . import sections
@@ -60,7 +60,7 @@ class Scenario:
     allocation: Any       # dp_nodes.core allocation settings
     failed_thrusters: tuple[str, ...]
     evaluation: Any       # dp_nodes.core.indicators.IndicatorParams (reference, limits, window)
-    raw: dict[str, Any]
+    raw: dict[str, Any]   # the scenario as run (scenario_from_mapping): overrides applied, vessel path absolute
 
     @property
     def thruster_names(self) -> tuple[str, ...]:
@@ -79,8 +79,20 @@ def resolve_scenario(name_or_path: str | Path) -> Path:
     raise InputError("argument", "SCENARIO", str(name_or_path), f"no such file or shipped scenario (have {have})")
 
 
-def apply_overrides(raw: dict[str, Any], overrides: Sequence[str], source: str) -> dict[str, Any]:
-    """``key.sub=value`` assignments (value parsed as YAML, as the files are) on a copy of the scenario mapping."""
+def _shipped_vessel(value: str) -> Path | None:
+    """The file of a shipped vessel's name (a vessel of static_tool/vessels), else None."""
+    shipped = builtin_vessel_path("msv_1to36").parent / f"{value}.yaml"
+    return shipped if "/" not in value and shipped.is_file() else None
+
+
+def apply_overrides(raw: dict[str, Any], overrides: Sequence[str], source: str, *,
+                    cwd: Path | None = None) -> dict[str, Any]:
+    """``key.sub=value`` assignments (value parsed as YAML, as the files are) on a copy of the scenario mapping.
+
+    A relative vessel path given here (``vessel=REL/PATH.yaml``, typed on the command line) is made
+    absolute against ``cwd`` (default: the working directory), where the user typed it; one
+    written in the scenario file stays relative to the file's folder (:func:`scenario_from_mapping`).
+    """
     out = copy.deepcopy(raw)
     for item in overrides:
         if "=" not in item:
@@ -93,17 +105,21 @@ def apply_overrides(raw: dict[str, Any], overrides: Sequence[str], source: str) 
                 node[part] = {}
             node = node[part]
         try:
-            node[parts[-1]] = parse_yaml(text)
+            value = parse_yaml(text)
         except yaml.YAMLError as exc:
             raise InputError("argument", "--set", item, f"malformed YAML value ({getattr(exc, 'problem', exc)})") from exc
+        if parts == ["vessel"] and isinstance(value, str) and value and _shipped_vessel(value) is None \
+                and not Path(value).is_absolute():
+            value = str((cwd or Path.cwd()) / value)
+        node[parts[-1]] = value
     return out
 
 
 def _vessel_path(r: FieldReader, value: object, base: Path) -> Path:
     if not isinstance(value, str) or not value:
         raise r.fail("vessel", value, "expected a vessel file path or a shipped vessel name")
-    shipped = builtin_vessel_path("msv_1to36").parent / f"{value}.yaml"  # a vessel of static_tool/vessels
-    if "/" not in value and shipped.is_file():
+    shipped = _shipped_vessel(value)
+    if shipped is not None:
         return shipped
     p = Path(value)
     p = p if p.is_absolute() else base / p
@@ -137,12 +153,27 @@ def load_scenario(path: str | Path, *, overrides: Sequence[str] = (), duration_s
     """Read and validate a scenario; raises :class:`InputError` naming file, field and value."""
     p = resolve_scenario(path)
     raw0, source = read_yaml(p)
+    return scenario_from_mapping(raw0, source, p.parent, overrides=overrides, duration_s=duration_s)
+
+
+def scenario_from_mapping(raw0: object, source: str, base_dir: Path, *, overrides: Sequence[str] = (),
+                          duration_s: float | None = None) -> Scenario:
+    """Validate a parsed scenario mapping (from ``source``); a relative vessel path in it is relative
+    to ``base_dir`` (the file's folder), one given in ``overrides`` to the working directory.
+
+    :attr:`Scenario.raw` is the scenario as run: ``overrides`` and ``duration_s`` applied and the
+    vessel path absolute (a shipped vessel's name as given), so that :func:`scenario_yaml` loads
+    again, from any folder, to the same scenario.
+    """
     r = FieldReader(source)
     top = apply_overrides(r.mapping(raw0, "<top>"), overrides, source)
     if duration_s is not None:
         top["duration_s"] = duration_s
     r.check_keys(top, "", _TOP)
-    vessel_path = _vessel_path(r, top.get("vessel"), p.parent)
+    vessel_path = _vessel_path(r, top.get("vessel"), base_dir)
+    if _shipped_vessel(top["vessel"]) is None:
+        vessel_path = vessel_path.resolve()
+        top["vessel"] = str(vessel_path)
     vessel = load_vessel(vessel_path)
     names = [t.name for t in vessel.thrusters]
     failed = r.items(top, "failed_thrusters", "", required=False)
@@ -172,3 +203,9 @@ def load_scenario(path: str | Path, *, overrides: Sequence[str] = (), duration_s
         evaluation=sections.evaluation(top.get("evaluation"), source, vessel, reference),
         raw=top,
     )
+
+
+def scenario_yaml(scenario: Scenario) -> str:
+    """The scenario as run (:attr:`Scenario.raw`) as a scenario file: it loads, from any folder, to the same scenario."""
+    return (f"# the scenario as run: {scenario.source} with the command line's --set and --duration applied\n"
+            + dump_yaml(scenario.raw))

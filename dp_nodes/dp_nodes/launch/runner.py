@@ -18,13 +18,11 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
 from static_tool.errors import InputError
 
-from ..bags.read import BagError, bag_of, bag_topics, scenario_of_bag
+from ..bags.read import BagError, bag_of, bag_topics, run_record
 from ..config.graph import GRAPH_FILE, PLANT_REPLAY_NODES, PLANT_REPLAY_TOPICS, REPLAY_NODES, REPLAYED, load_graph
-from ..config.scenario import load_scenario, resolve_scenario
+from ..config.scenario import Scenario, load_scenario, resolve_scenario, scenario_from_mapping, scenario_yaml
 from .cpu_latency import CpuLatencyRequest
 from .ros_env import child_env
 
@@ -167,6 +165,17 @@ def check_modes(args: argparse.Namespace) -> None:
     args.mode = args.mode or "lockstep"
 
 
+def scenario_of_replay(bag: Path, overrides: list[str], duration_s: float | None) -> Scenario:
+    """The scenario of the run in ``bag`` (its ``dp_run`` record) with ``overrides`` applied. A
+    relative vessel path in the recorded scenario (bags made before the scenario as run held an
+    absolute one) is relative to the recorded scenario file's folder."""
+    record = run_record(bag)
+    recorded_file = record.get("scenario_file")
+    base = Path(recorded_file).parent if recorded_file else bag.parent
+    return scenario_from_mapping(json.loads(record["scenario_yaml"]), f"{bag} (dp_run scenario)", base,
+                                 overrides=overrides, duration_s=duration_s)
+
+
 def run(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)
@@ -178,22 +187,23 @@ def run(argv: list[str] | None = None) -> int:
         nodes, driver = graph.nodes, "plant"
         if args.replay is not None:
             bag = bag_of(args.replay)
+            scenario = scenario_of_replay(bag, args.set, args.duration)
             out = (args.out or Path("out") / "replays" / bag.parent.parent.name).resolve()
-            out.mkdir(parents=True, exist_ok=True)
-            scenario_path = out / "scenario.yaml"
-            scenario_path.write_text(yaml.safe_dump(scenario_of_bag(bag), sort_keys=False), encoding="utf-8")
             nodes, driver, extra = replay_plan(args, graph, bag)
         elif args.scenario is None:
             raise InputError("argument", "SCENARIO", "<missing>", "give a scenario (or --replay BAG)")
         else:
-            scenario_path = resolve_scenario(args.scenario)
-        scenario = load_scenario(scenario_path, overrides=args.set, duration_s=args.duration)
+            given = resolve_scenario(args.scenario)
+            scenario = load_scenario(given, overrides=args.set, duration_s=args.duration)
+            out = (args.out or Path("out") / "runs" / given.stem).resolve()
     except (InputError, BagError) as exc:
         print(f"dp run: {exc}", file=sys.stderr)
         return 2
-    if args.replay is None:
-        out = (args.out or Path("out") / "runs" / scenario_path.stem).resolve()
-        out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    # The scenario as run (--set and --duration applied, the vessel path absolute): what every node
+    # loads, and what loads again to the same scenario.
+    scenario_path = out / "scenario.yaml"
+    scenario_path.write_text(scenario_yaml(scenario), encoding="utf-8")
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
     if args.rerun is not None:  # one more node, the live Rerun view; the clock driver waits for it (RUN_DIR/graph.yaml)
@@ -204,12 +214,8 @@ def run(argv: list[str] | None = None) -> int:
     # small matrices everywhere: BLAS threads would only compete with the other nodes for the cores
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
     env.setdefault("OMP_NUM_THREADS", "1")
-    common = ["--scenario", str(scenario_path.resolve()), "--graph", str(Path(args.graph).resolve()),
+    common = ["--scenario", str(scenario_path), "--graph", str(Path(args.graph).resolve()),
               "--mode", args.mode, "--out", str(out), "--run-nodes", ",".join(nodes)]
-    for item in args.set:
-        common += ["--set", item]
-    if args.duration is not None:
-        common += ["--duration", repr(args.duration)]
     children: list[Child] = []
     failed = True  # until the run has ended cleanly
     cpu_latency = CpuLatencyRequest(0)
