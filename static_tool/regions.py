@@ -41,8 +41,12 @@ class Zone:
 
     ``kind``: ``polygon`` (fan from the origin between two rays), ``closed`` (a convex polygon
     around the origin, no rays), ``segment`` (a line through the origin), ``fan`` (propeller with
-    rudder, ahead) or ``zero`` (a dead thruster). ``power_loss`` is the smallest efficiency factor
-    in the zone, which sets the QP power weight (dissertation §4.2.4).
+    rudder, ahead) or ``zero`` (a dead thruster, or one that can push nowhere). ``power_loss`` is
+    the smallest efficiency factor in the zone, which sets the QP power weight (dissertation
+    §4.2.4); where that is 0 (a direction of no thrust at the zone's edge, e.g. a skeg loss of
+    DNV-ST-0111 Tables 3-7/3-8 with its worst angle clamped at 90°/270°) it is the zone's mean
+    factor over its directions instead: the smallest would make the whole zone infinitely dear,
+    although it delivers thrust everywhere but at that edge. Always > 0.
     """
 
     kind: str
@@ -57,6 +61,8 @@ class Zone:
     h_unit: Array = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        if not self.power_loss > 0.0:
+            raise ValueError(f"zone {self.kind} {self.theta_range}: power loss {self.power_loss} must be > 0")
         object.__setattr__(self, "G", np.vstack([self.rays_G, self.edges_G]))
         object.__setattr__(self, "h_unit", np.concatenate([np.zeros(len(self.rays_G)), self.edges_h]))
 
@@ -259,8 +265,9 @@ def _fan_pieces(angles: Array, points: Array, closed: bool, scale_n: float,
         })
     if closed and not reflex:
         g, h = _edge_rows(points, closed=True)
-        loss = float(np.min(np.hypot(points[:, 0], points[:, 1]))) / scale_n
-        return [Zone("closed", _EMPTY, g, h, _EMPTY, points, (0.0, TWO_PI), loss)]
+        ang_closed = np.concatenate([angles, angles[:1] + TWO_PI])
+        return [Zone("closed", _EMPTY, g, h, _EMPTY, points, (0.0, TWO_PI),
+                     _weight_loss(ang_closed, np.vstack([points, points[:1]]), scale_n))]
     n = len(points)
     if closed:
         # open the loop at the first reflex vertex; it ends the loop again
@@ -287,11 +294,30 @@ def _fan_pieces(angles: Array, points: Array, closed: bool, scale_n: float,
             if hi <= lo:
                 continue
             piece = pts[lo:hi + 1]
+            if not np.any(np.hypot(piece[:, 0], piece[:, 1]) > 0.0):
+                continue  # no thrust in any of these directions: the zone would be the bare cone of its rays
             g, h = _edge_rows(piece, closed=False)
-            loss = float(np.min(np.hypot(piece[:, 0], piece[:, 1]))) / scale_n
             zones.append(Zone("polygon", _ray_rows(ang[lo], ang[hi]), g, h, _EMPTY,
-                              np.vstack([[0.0, 0.0], piece]), (float(ang[lo]), float(ang[hi])), loss))
+                              np.vstack([[0.0, 0.0], piece]), (float(ang[lo]), float(ang[hi])),
+                              _weight_loss(ang[lo:hi + 1], piece, scale_n)))
     return zones
+
+
+def _weight_loss(angles: Array, boundary: Array, scale_n: float) -> float:
+    """:attr:`Zone.power_loss` of a zone with these boundary points (at ``angles``, increasing):
+    the smallest efficiency factor on its boundary, or its mean over the angles where that is 0."""
+    factor = np.hypot(boundary[:, 0], boundary[:, 1]) / scale_n
+    smallest = float(np.min(factor))
+    if smallest > 0.0:
+        return smallest
+    span = float(angles[-1] - angles[0])
+    mean = float(np.sum(0.5 * (factor[1:] + factor[:-1]) * np.diff(angles))) / span if span > 0.0 else 0.0
+    return mean if mean > 0.0 else 1.0  # 1.0: a zone of no thrust at all (only the origin), weight unused
+
+
+def _zero_zone() -> Zone:
+    """The region of an actuator that gives no thrust: t = 0 (E = I)."""
+    return Zone("zero", _EMPTY, _EMPTY, np.zeros(0), np.eye(2), np.zeros((1, 2)), (0.0, 0.0), 1.0)
 
 
 def _segment_zone(axis: Array, forward: float, reverse: float, scale_n: float) -> Zone:
@@ -334,8 +360,7 @@ def build_region(vessel: Vessel, i: int, dead: frozenset[int] = frozenset(), *, 
         reverse = t.thrust_reverse_n if t.thrust_reverse_n is not None else (reverse if t.reverse else 0.0)
     forward, reverse = forward * MISC_LOSS, reverse * MISC_LOSS
     if i in dead:
-        zero = Zone("zero", _EMPTY, _EMPTY, np.zeros(0), np.eye(2), np.zeros((1, 2)), (0.0, 0.0), 1.0)
-        return ThrustRegion(t, i, True, forward, reverse, (), (), (zero,), 0.0)
+        return ThrustRegion(t, i, True, forward, reverse, (), (), (_zero_zone(),), 0.0)
     losses = tuple(_thruster_losses(vessel, i, dead, level))
     sectors = tuple(forbidden_sectors(vessel, i, dead))
     region = ThrustRegion(t, i, False, forward, reverse, losses, sectors, (), 0.0,
@@ -359,6 +384,8 @@ def build_region(vessel: Vessel, i: int, dead: frozenset[int] = frozenset(), *, 
                 worst = max(worst, err)
                 pts = unmasked(angles)[:, None] * np.stack([np.cos(angles), np.sin(angles)], -1)
                 zones += _fan_pieces(angles, pts, False, forward, kinks)
+        if not zones:  # forbidden or without thrust in every direction: it can only give nothing
+            zones = [_zero_zone()]
     else:
         axis = region.segment_axis
         axis_angle = math.atan2(axis[1], axis[0])
