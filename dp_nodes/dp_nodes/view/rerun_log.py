@@ -31,6 +31,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from static_tool.fields import dump_yaml, parse_yaml
 from static_tool.kinematics import wrap_pi_scalar
 
 APP_ID = "dp-stand"
@@ -40,8 +41,6 @@ TOPIC_KEYS = ("pose", "truth", "observer", "control_force", "allocation", "setpo
               "dp_status")
 #: Without these a bag makes no recording.
 REQUIRED_KEYS = ("pose", "dp_status")
-RADIUS_LIMIT_M = 0.14
-HEADING_LIMIT_DEG = 3.0
 TRUTH_EVERY = 2           # the true track: every 2nd truth message, counted from the first
 PAIR_HORIZON_NS = 5 * 10**9  # a sample still unpaired this long (sim time) behind the newest stamp is settled
 LIVE_FILE = "live.rrd"
@@ -125,11 +124,12 @@ class RunFrames:
 
     Stateful: the reference of the footprint and the heading is the first DP status's, the
     thrusters are the first set-points', pairs wait for their partner (at most
-    :data:`PAIR_HORIZON_NS`). ``counts`` holds the samples made per entity.
+    :data:`PAIR_HORIZON_NS`). ``counts`` holds the samples made per entity. The DNV circle and
+    the heading limits are the run's (``radius_limit_m`` [m], ``heading_limit_deg`` [deg]: its
+    scenario's, :func:`dp_nodes.config.sections.evaluation_limits`).
     """
 
-    def __init__(self, *recs: rr.RecordingStream, radius_limit_m: float = RADIUS_LIMIT_M,
-                 heading_limit_deg: float = HEADING_LIMIT_DEG) -> None:
+    def __init__(self, *recs: rr.RecordingStream, radius_limit_m: float, heading_limit_deg: float) -> None:
         self.recs = recs  # each gets every sample (the live node: a file and a viewer, apart)
         self.radius_limit_m = radius_limit_m
         self.heading_limit_deg = heading_limit_deg
@@ -389,8 +389,6 @@ def live_setup(target: str, graph_file: Path, out: Path, nodes: Sequence[str]) -
     (``graph_file`` with the rerun node added to ``nodes``, the clock driver's list of whom it
     waits for: RUN_DIR/graph.yaml), the nodes to start (the rerun node first: its start-up, Rerun's
     import, overlaps the others') and the rerun node's arguments. Prints where the stream goes."""
-    import yaml
-
     live = out / LIVE_FILE
     if target == "serve":
         port = _free_port(DEFAULT_GRPC_PORT)
@@ -403,10 +401,10 @@ def live_setup(target: str, graph_file: Path, out: Path, nodes: Sequence[str]) -
         _check_viewer(url)
         args = ["--connect", url, "--save", str(live)]
         where = f"sending it to the viewer at {url}"
-    raw = yaml.safe_load(Path(graph_file).read_text(encoding="utf-8"))
+    raw = parse_yaml(Path(graph_file).read_text(encoding="utf-8"))
     raw["nodes"] = ["rerun", *(n for n in raw["nodes"] if n != "rerun")]
     run_graph = out / "graph.yaml"
     run_graph.write_text(f"# the graph of this run: {graph_file} with the live rerun node (./dp run --rerun)\n"
-                         + yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
+                         + dump_yaml(raw), encoding="utf-8")
     print(f"dp run: live Rerun recording: {where}; saved to {live}", file=sys.stderr)
     return run_graph, ("rerun", *[n for n in nodes if n != "rerun"]), args
