@@ -1,7 +1,7 @@
 """--realtime: the control-chain nodes run at the real-time priority, their DDS threads included
 (they receive each message and wake the executor; at normal priority they wait behind the plant
 and the recorder), and the recorder does not; the runner holds the CPU wake-up latency request
-(dp_nodes/cpu_latency.py) while the run lasts."""
+(dp_nodes/launch/cpu_latency.py) while the run lasts."""
 
 from __future__ import annotations
 
@@ -46,10 +46,13 @@ def test_chain_threads_are_real_time_in_realtime_mode(tmp_path: Path) -> None:
                              "--out", str(out), "--quiet"], env=runner_env(), cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 60.0
-        while not (out / "pids.json").exists() and time.monotonic() < deadline:
-            time.sleep(0.2)
-        time.sleep(4.0)  # every node up, its DDS participant and threads created
+        # every node up, its DDS participant and threads created: the plant starts the clock only
+        # once each node has reported ready (a sleep instead raced a loaded machine)
+        deadline = time.monotonic() + 120.0
+        plant_log = out / "logs" / "plant.log"
+        while not (plant_log.exists() and "starting the clock" in plant_log.read_text()):
+            assert time.monotonic() < deadline and proc.poll() is None, "the graph did not start"
+            time.sleep(0.1)
         pids = json.loads((out / "pids.json").read_text())
         policies = {name: _policies(pid) for name, pid in pids.items()}
         runner_files = {os.path.realpath(f"/proc/{proc.pid}/fd/{fd}") for fd in os.listdir(f"/proc/{proc.pid}/fd")}
