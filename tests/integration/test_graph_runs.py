@@ -151,7 +151,7 @@ def test_a_node_killed_mid_run_makes_the_runner_exit_2_naming_it(tmp_path, graph
 
 def test_a_malformed_scenario_fails_before_anything_starts(tmp_path, run_graph):
     bad = tmp_path / "bad.yaml"
-    text = (REPO / "dp_nodes" / "dp_nodes" / "scenarios" / "test21.yaml").read_text()
+    text = (REPO / "dp_nodes" / "dp_nodes" / "config" / "scenarios" / "test21.yaml").read_text()
     bad.write_text(text.replace("position_noise_m: 0.0005", "position_noise_m: -0.5"))
     proc, out = run_graph(str(bad))
     assert proc.returncode == 2
