@@ -216,6 +216,8 @@ def run(argv: list[str] | None = None) -> int:
     env.setdefault("OMP_NUM_THREADS", "1")
     common = ["--scenario", str(scenario_path), "--graph", str(Path(args.graph).resolve()),
               "--mode", args.mode, "--out", str(out), "--run-nodes", ",".join(nodes)]
+    if args.duration is not None:  # in the file already; plain playback (--topics) also reads it as its end
+        common += ["--duration", repr(args.duration)]
     children: list[Child] = []
     failed = True  # until the run has ended cleanly
     cpu_latency = CpuLatencyRequest(0)
