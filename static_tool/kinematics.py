@@ -52,6 +52,11 @@ def wrap_2pi(angle: ArrayLike) -> Array:
     return np.asarray(np.mod(np.asarray(angle, dtype=float), TWO_PI), dtype=float)
 
 
+def wrap_2pi_scalar(angle: float) -> float:
+    """:func:`wrap_2pi` of one Python float, bit for bit [rad]."""
+    return angle % TWO_PI
+
+
 def angle_offset(theta: ArrayLike, centre: ArrayLike) -> Array:
     """Signed offset of ``theta`` from ``centre``, wrapped onto [−π, π) [rad]."""
     return wrap_neg_pi(np.asarray(theta, dtype=float) - centre)

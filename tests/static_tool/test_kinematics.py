@@ -14,6 +14,7 @@ from static_tool.kinematics import (
     R_tank_from_body,
     angle_offset,
     wrap_2pi,
+    wrap_2pi_scalar,
     wrap_neg_pi,
     wrap_neg_pi_scalar,
     wrap_pi,
@@ -37,6 +38,13 @@ def test_wrap_neg_pi_scalar_equals_wrap_neg_pi_bit_for_bit() -> None:
         got, want = wrap_neg_pi_scalar(v), float(wrap_neg_pi(v))
         assert got == want, v
         assert -math.pi <= got < math.pi
+
+
+def test_wrap_2pi_scalar_equals_wrap_2pi_bit_for_bit() -> None:
+    for v in VALUES.tolist():
+        got, want = wrap_2pi_scalar(v), float(wrap_2pi(v))
+        assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), v
+        assert 0.0 <= got < 2 * math.pi
 
 
 @pytest.mark.parametrize(("wrap", "lo", "hi", "closed_top"), [(wrap_pi, -math.pi, math.pi, True),
