@@ -6,11 +6,14 @@ clockwise, radians). The race leaves opposite to the thrust, so a thrust angle t
 
 Each angle-dependent loss is an :class:`AngularLoss`: an exact factor function of the thrust
 angle plus the angles where it has a kink, which the polygon approximation must keep as
-vertices.
+vertices. Each also has a scalar twin (:meth:`AngularLoss.factor_at`, :meth:`Sector.contains_at`)
+for the nonlinear reference, which asks for one angle at a time: the same operations in plain
+``math``, equal to the array path to round-off.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -18,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .kinematics import TWO_PI, angle_offset, wrap_2pi
+from .kinematics import TWO_PI, angle_offset, wrap_2pi, wrap_2pi_scalar, wrap_neg_pi_scalar
 from .vessel import Skeg, Thruster, Vessel
 
 Array = NDArray[np.float64]
@@ -30,12 +33,21 @@ class AngularLoss:
 
     ``cartesian`` marks a loss whose boundary is a straight chord between its breakpoints
     (dead-thruster flushing, Fig. 3-6); otherwise the factor is linear in the angle.
+    ``evaluate_scalar`` is ``evaluate`` for one Python float, without numpy's per-call cost;
+    without one, :meth:`factor_at` falls back to ``evaluate``.
     """
 
     name: str
     breakpoints_rad: tuple[float, ...]
     evaluate: Callable[[Array], Array]
     cartesian: bool = False
+    evaluate_scalar: Callable[[float], float] | None = None
+
+    def factor_at(self, theta: float) -> float:
+        """The factor at one thrust angle ``theta`` [rad], as a Python float."""
+        if self.evaluate_scalar is None:
+            return float(self.evaluate(np.asarray(theta, dtype=float)))
+        return self.evaluate_scalar(theta)
 
 
 @dataclass(frozen=True)
@@ -49,6 +61,26 @@ class Sector:
     def contains(self, theta: ArrayLike) -> NDArray[np.bool_]:
         # the edges themselves are allowed (closed complement), with a little slack for round-off
         return np.abs(angle_offset(theta, self.centre_rad)) < self.half_width_rad - 1e-9
+
+    def contains_at(self, theta: float) -> bool:
+        """:meth:`contains` for one Python float [rad]."""
+        return abs(wrap_neg_pi_scalar(theta - self.centre_rad)) < self.half_width_rad - 1e-9
+
+
+def _interp_at(x: float, xp: Sequence[float], fp: Sequence[float]) -> float:
+    """``np.interp(x, xp, fp)`` for one float and increasing ``xp``: the same interval (the one
+    with xp[j] ≤ x < xp[j+1]), the same end values and the same formula as numpy's C loop."""
+    if x != x:
+        return x
+    if x < xp[0]:
+        return fp[0]
+    if x >= xp[-1]:
+        return fp[-1]
+    j = bisect.bisect_right(xp, x) - 1
+    if xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    return slope * (x - xp[j]) + fp[j]
 
 
 def _distance(a: Thruster, b: Thruster) -> float:
@@ -109,11 +141,18 @@ def dead_flushing_loss(vessel: Vessel, i: int, j: int) -> AngularLoss | None:
         val = beta_c * sin_phi / (np.sin(phi - dd) + beta_c * np.sin(dd))
         return np.where(inside, val, 1.0)
 
+    def evaluate_scalar(theta: float) -> float:
+        delta = abs(wrap_neg_pi_scalar(theta - centre))
+        if not delta < phi:
+            return 1.0
+        return beta_c * sin_phi / (math.sin(phi - delta) + beta_c * math.sin(delta))
+
     return AngularLoss(
         f"flushes dead {other.name}",
         tuple(float(a) for a in wrap_2pi([centre - phi, centre, centre + phi])),
         evaluate,
         cartesian=True,
+        evaluate_scalar=evaluate_scalar,
     )
 
 
@@ -149,7 +188,13 @@ def skeg_loss(vessel: Vessel, i: int, skeg: Skeg) -> AngularLoss | None:
     def evaluate(theta: Array) -> Array:
         return np.interp(wrap_2pi(theta), xs, ys)
 
-    return AngularLoss(f"skeg at x={skeg.x_m:g}", tuple(float(x) for x in xs[1:-1]), evaluate)
+    xs_list, ys_list = xs.tolist(), ys.tolist()
+
+    def evaluate_scalar(theta: float) -> float:
+        return _interp_at(wrap_2pi_scalar(theta), xs_list, ys_list)
+
+    return AngularLoss(f"skeg at x={skeg.x_m:g}", tuple(float(x) for x in xs[1:-1]), evaluate,
+                       evaluate_scalar=evaluate_scalar)
 
 
 def table_loss(name: str, angle_deg: Sequence[float], factor: Sequence[float]) -> AngularLoss:
@@ -161,4 +206,13 @@ def table_loss(name: str, angle_deg: Sequence[float], factor: Sequence[float]) -
     def evaluate(theta: Array) -> Array:
         return np.interp(np.rad2deg(wrap_2pi(theta)), a, f, period=360.0)
 
-    return AngularLoss(name, tuple(float(x) for x in wrap_2pi(rad)), evaluate)
+    # np.interp's own preparation of a periodic table (numpy/lib/_function_base_impl.py), once
+    xp = a % 360.0
+    order = np.argsort(xp)
+    xp_list = np.concatenate((xp[order][-1:] - 360.0, xp[order], xp[order][0:1] + 360.0)).tolist()
+    fp_list = np.concatenate((f[order][-1:], f[order], f[order][0:1])).tolist()
+
+    def evaluate_scalar(theta: float) -> float:
+        return _interp_at(math.degrees(wrap_2pi_scalar(theta)) % 360.0, xp_list, fp_list)
+
+    return AngularLoss(name, tuple(float(x) for x in wrap_2pi(rad)), evaluate, evaluate_scalar=evaluate_scalar)

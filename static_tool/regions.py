@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .interactions import AngularLoss, Sector, dead_flushing_loss, forbidden_sectors, skeg_loss, table_loss
-from .kinematics import TWO_PI, angle_offset, wrap_2pi
+from .kinematics import TWO_PI, angle_offset, wrap_2pi, wrap_2pi_scalar, wrap_neg_pi_scalar
 from .tables import read_angle_table
 from .thrust import MISC_LOSS, nominal_thrust_n, rudder_coefficients, rudder_fan
 from .vessel import Thruster, Vessel
@@ -135,6 +135,59 @@ class ThrustRegion:
         fy = c_y * alpha
         inside = (np.cos(theta) > 0) & (np.abs(alpha) <= a_max + 1e-9)
         return np.where(inside, self.forward_n * np.hypot(fx, fy), 0.0)
+
+    # ---- one angle at a time -------------------------------------------------------------
+    # The nonlinear reference asks for thousands of single angles per demand, where numpy's
+    # per-call cost is most of the time: these are the methods above for one Python float, the
+    # same operations in the same order in ``math``. tests/static_tool/test_regions.py holds them
+    # to the array path within 1e-12 (on the development machine they agree bit for bit).
+
+    def loss_factor_at(self, theta: float) -> float:
+        """:meth:`loss_factor` at one thrust angle ``theta`` [rad]."""
+        f = 1.0
+        for loss in self.losses:
+            f = f * loss.factor_at(theta)
+        return f
+
+    def allowed_at(self, theta: float) -> bool:
+        """:meth:`allowed` at one thrust angle ``theta`` [rad]."""
+        return not any(s.contains_at(theta) for s in self.sectors)
+
+    def capacity_at(self, theta: float) -> float:
+        """:meth:`capacity_n` at one thrust angle ``theta`` [rad], in N."""
+        if self.dead:
+            return 0.0
+        th = wrap_2pi_scalar(theta)
+        t = self.thruster
+        if t.rotates:
+            for s in self.sectors:
+                if s.contains_at(th):
+                    return 0.0
+            return self.forward_n * self.loss_factor_at(th)
+        axis = self.segment_axis
+        axis_angle = math.atan2(float(axis[1]), float(axis[0]))
+        fwd = abs(wrap_neg_pi_scalar(th - axis_angle)) < 1e-9
+        rev = abs(wrap_neg_pi_scalar(th - (axis_angle + math.pi))) < 1e-9
+        cap = (self.forward_n if fwd else 0.0) + (self.reverse_n if rev else 0.0)
+        if t.type == "shaft" and t.rudder != "none":
+            cap = self.forward_n if fwd else cap
+            cap = max(cap, self._fan_capacity_at(th))
+        return cap * self.loss_factor_at(th) if self.allowed_at(th) else 0.0
+
+    def _fan_capacity_at(self, theta: float) -> float:
+        """:meth:`_fan_capacity` at one thrust angle ``theta`` [rad], in N."""
+        c_y, c_x = self.rudder
+        a_max = min(self.thruster.rudder_max_deg, 30.0)
+        if not math.cos(theta) > 0:
+            return 0.0
+        tan = math.tan(theta)
+        # x * x where the array path squares an array (numpy's ** 2 is x * x, Python's is pow)
+        disc = math.sqrt(c_y**2 + 4.0 * c_x * (tan * tan))
+        alpha = 2.0 * tan / (c_y + disc) if abs(tan) > 1e-15 else 0.0
+        if not abs(alpha) <= a_max + 1e-9:
+            return 0.0
+        # np.hypot, not math.hypot: they differ in the last bit; one call per angle is cheap
+        return self.forward_n * float(np.hypot(1.0 - c_x * (alpha * alpha), c_y * alpha))
 
 
 # --------------------------------------------------------------------------------------------

@@ -5,11 +5,13 @@ products of the stored vertices, the radial extent of the zones from half-planes
 Loss factors are hand computations of reference §6 (dnv_st_0111_level1.md).
 """
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
+from static_tool.interactions import table_loss
 from static_tool.regions import build_region, build_regions
 from static_tool.vessel import builtin_vessel_path, load_vessel, vessel_from_mapping
 
@@ -261,3 +263,63 @@ def test_working_neighbour_gives_forbidden_sector_instead():
     assert sector.half_width_rad == pytest.approx(math.atan(0.1 + 2.0 / 10.0), rel=1e-12)
     assert float(r.capacity_n(math.pi)) == 0.0
     assert r.losses == ()
+
+
+# ---------------------------------------------------------------------------------------------
+# One angle at a time: the scalar twins the nonlinear reference uses
+
+
+def _shaft_with_rudder():
+    hull = dict(lpp_m=80.0, breadth_m=16.0, draft_m=5.0, los_m=84.0, x_los_m=0.0, bow_angle_deg=25.0,
+                c_wl_aft=1.0, frontal_wind_area_m2=300.0, lateral_wind_area_m2=900.0, x_lateral_wind_m=3.0,
+                lateral_current_area_m2=400.0, x_lateral_current_m=0.0)
+    shaft = dict(type="shaft", propeller="open", pitch="cpp", reverse=True, rudder="flap", rudder_area_m2=9.0,
+                 rudder_max_deg=35.0, x_m=-38.0, z_m=2.0, diameter_m=3.5, brake_power_kw=2000.0)
+    tunnel = dict(type="tunnel", tunnel_inlet="rounded", x_m=35.0, y_m=0.0, z_m=2.0, diameter_m=2.0,
+                  brake_power_kw=800.0)
+    return vessel_from_mapping({"name": "twin screw", "hull": hull, "thrusters": [
+        dict(shaft, name="PS", y_m=4.0), dict(shaft, name="SB", y_m=-4.0), dict(tunnel, name="BT")]})
+
+
+def _twin_case_regions():
+    """Every kind of region and loss: the built-in vessels intact and with each unit dead (sectors,
+    skeg and dead-flushing losses, tunnels), shaft lines with rudders, a periodic Level 2 table."""
+    out = []
+    for name in VESSELS:
+        v = load_vessel(builtin_vessel_path(name)).full_scale()
+        out += build_regions(v)
+        for dead in range(len(v.thrusters)):
+            out += build_regions(v, frozenset({dead}))
+    out += build_regions(_shaft_with_rudder())
+    out.append(build_region(_two_azimuths(10.0, 2.0), 0, dead=frozenset({1})))
+    table = table_loss("table", [0.0, 45.0, 90.0, 180.0, 270.0, 330.0], [1.0, 0.8, 0.9, 0.7, 0.95, 1.0])
+    out.append(dataclasses.replace(out[0], losses=(table,)))
+    return out
+
+
+def test_scalar_capacity_loss_and_allowed_equal_the_array_path():
+    """capacity_at / loss_factor_at / allowed_at on one float equal capacity_n / loss_factor /
+    allowed on an array to 1e-12 relative, on random angles of several turns either way and on
+    the sector edges, loss breakpoints and segment axes, each hit and missed by 1e-12 to 2e-9."""
+    rng = np.random.default_rng(11)
+    seen = {"forbidden": 0, "loss": 0, "fan": 0}
+    for r in _twin_case_regions():
+        eps = np.array([0.0, 1e-12, -1e-12, 1e-9, -1e-9, 2e-9, -2e-9])
+        edges = [s.centre_rad + side * s.half_width_rad for s in r.sectors for side in (-1.0, 1.0)]
+        kinks = [b for loss in r.losses for b in loss.breakpoints_rad]
+        axes = [0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi]
+        special = (np.array(edges + kinks + axes)[:, None] + eps[None, :]).ravel()
+        theta = np.concatenate([rng.uniform(-4 * math.pi, 4 * math.pi, 2000), rng.uniform(-0.6, 0.6, 200),
+                                special, special + 2 * math.pi, special - 4 * math.pi])
+        cap, loss, ok = r.capacity_n(theta), r.loss_factor(theta), r.allowed(theta)
+        cap_at = np.array([r.capacity_at(t) for t in theta.tolist()])
+        loss_at = np.array([r.loss_factor_at(t) for t in theta.tolist()])
+        ok_at = np.array([r.allowed_at(t) for t in theta.tolist()])
+        name = r.thruster.name
+        np.testing.assert_allclose(cap_at, cap, rtol=1e-12, atol=0.0, err_msg=name)
+        np.testing.assert_allclose(loss_at, loss, rtol=1e-12, atol=0.0, err_msg=name)
+        np.testing.assert_array_equal(ok_at, ok, err_msg=name)
+        seen["forbidden"] += int(np.sum(~ok))
+        seen["loss"] += int(np.sum(loss < 0.999))
+        seen["fan"] += int(np.sum((cap > 0) & (np.abs(np.sin(theta)) > 0.01))) if r.rudder != (0.0, 0.0) else 0
+    assert min(seen.values()) > 100, seen  # every feature was exercised
