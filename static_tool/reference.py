@@ -57,6 +57,21 @@ class _Mode:
     bounds: tuple[tuple[float, float], ...]
 
 
+@dataclass(frozen=True)
+class _Layout:
+    """Where each actuator's parameters sit in the solver's vector z, for one mode combination:
+    ``slots`` (actuator, mode, first index, count) and ``rho`` (actuator, index of its ρ)."""
+
+    slots: tuple[tuple[int, _Mode, int, int], ...]
+    rho: tuple[tuple[int, int], ...]
+
+    @classmethod
+    def of(cls, combo: Sequence[_Mode]) -> _Layout:
+        starts = list(itertools.accumulate((len(m.bounds) for m in combo), initial=0))
+        slots = tuple((i, m, starts[i], len(m.bounds)) for i, m in enumerate(combo))
+        return cls(slots, tuple((i, k) for i, _, k, n_p in slots if n_p))
+
+
 def _modes(region: ThrustRegion) -> list[_Mode]:
     t = region.thruster
     if region.dead:
@@ -89,67 +104,82 @@ class ExactAllocator:
         self.starts = starts
         self.seed = seed
         self.mode_sets = [_modes(r) for r in self.regions]
+        self._brake = self.brake.tolist()
+        # a tunnel's or shaft line's axis and its capacity ahead and astern along it [N]
+        self._axis = [(float(r.segment_axis[0]), float(r.segment_axis[1])) for r in self.regions]
+        self._axis_cap = [(float(r.capacity_n(math.atan2(ay, ax))), float(r.capacity_n(math.atan2(ay, ax) + math.pi)))
+                          for r, (ax, ay) in zip(self.regions, self._axis)]
 
     # ---- mapping (ρ, angle) → force, with derivatives -----------------------------------
 
-    def _force(self, i: int, mode: _Mode, p: Array, vent: float) -> tuple[Array, Array]:
-        """Force (2,) of actuator ``i`` and its Jacobian (2, n_params) w.r.t. its parameters."""
+    def _force(self, i: int, mode: _Mode, p: Sequence[float], vent: float, jacobian: bool
+               ) -> tuple[tuple[float, float], tuple[tuple[float, float], ...]]:
+        """Force (fx, fy) of actuator ``i`` and, if ``jacobian``, its Jacobian's columns, one per
+        parameter (else none).
+
+        Python floats throughout: the solver calls this thousands of times per demand with one
+        angle per actuator, where numpy's per-call cost would be most of the time.
+        """
         r = self.regions[i]
         if mode.kind == "zero":
-            return np.zeros(2), np.zeros((2, 0))
+            return (0.0, 0.0), ()
         if mode.kind == "axis":
-            axis = r.segment_axis
-            angle = math.atan2(axis[1], axis[0])
-            cap = float(r.capacity_n(angle if p[0] >= 0 else angle + math.pi)) * vent
-            return p[0] * cap * axis, (cap * axis)[:, None]
-        rho, ang = float(p[0]), float(p[1])
+            ax, ay = self._axis[i]
+            cap = self._axis_cap[i][0 if p[0] >= 0 else 1] * vent
+            return (p[0] * cap * ax, p[0] * cap * ay), ((cap * ax, cap * ay),) if jacobian else ()
+        rho, ang = p[0], p[1]
         if mode.kind == "rotating":
+            c = r.capacity_at(ang) * vent
+            cos, sin = math.cos(ang), math.sin(ang)
+            f = (rho * c * cos, rho * c * sin)
+            if not jacobian:
+                return f, ()
             h = 1e-7
-            c = float(r.capacity_n(ang)) * vent
-            dc = (float(r.capacity_n(ang + h)) - float(r.capacity_n(ang - h))) * vent / (2 * h)
-            e = np.array([math.cos(ang), math.sin(ang)])
-            de = np.array([-math.sin(ang), math.cos(ang)])
-            return rho * c * e, np.stack([c * e, rho * (dc * e + c * de)], axis=1)
+            dc = (r.capacity_at(ang + h) - r.capacity_at(ang - h)) * vent / (2 * h)
+            return f, ((c * cos, c * sin), (rho * (dc * cos + c * -sin), rho * (dc * sin + c * cos)))
         # rudder fan, §3.10: α in degrees inside the formula
         c_y, c_x = r.rudder
         a_deg = math.degrees(ang)
-        direction = np.array([1.0 - c_x * a_deg**2, c_y * a_deg])
-        d_dir = np.array([-2.0 * c_x * a_deg, c_y]) * (180.0 / math.pi)
-        loss = float(r.loss_factor(math.atan2(direction[1], direction[0])))
-        cap = r.forward_n * loss * vent
-        return rho * cap * direction, np.stack([cap * direction, rho * cap * d_dir], axis=1)
+        dx, dy = 1.0 - c_x * a_deg**2, c_y * a_deg
+        cap = r.forward_n * r.loss_factor_at(math.atan2(dy, dx)) * vent
+        f = (rho * cap * dx, rho * cap * dy)
+        if not jacobian:
+            return f, ()
+        ddx, ddy = -2.0 * c_x * a_deg * (180.0 / math.pi), c_y * (180.0 / math.pi)
+        return f, ((cap * dx, cap * dy), (rho * cap * ddx, rho * cap * ddy))
 
-    def _unpack(self, combo: Sequence[_Mode], z: Array) -> list[Array]:
-        out, k = [], 0
-        for m in combo:
-            out.append(z[k: k + len(m.bounds)])
-            k += len(m.bounds)
-        return out
+    def _u(self, layout: _Layout, z: Array, vent: Sequence[float]) -> Array:
+        """Forces u (2N,)."""
+        zs = z.tolist()
+        u: list[float] = []
+        for i, m, k, n_p in layout.slots:
+            u += self._force(i, m, zs[k: k + n_p], vent[i], False)[0]
+        return np.array(u)
 
-    def _u(self, combo: Sequence[_Mode], z: Array, vent: Array) -> tuple[Array, Array]:
-        """Forces u (2N,) and du/dz (2N, len(z))."""
-        u = np.zeros(2 * self.n)
+    def _du_dz(self, layout: _Layout, z: Array, vent: Sequence[float]) -> Array:
+        """Jacobian du/dz (2N, len(z)) of :meth:`_u`."""
         jac = np.zeros((2 * self.n, len(z)))
-        k = 0
-        for i, (m, p) in enumerate(zip(combo, self._unpack(combo, z))):
-            f, j = self._force(i, m, p, float(vent[i]))
-            u[2 * i: 2 * i + 2] = f
-            jac[2 * i: 2 * i + 2, k: k + len(p)] = j
-            k += len(p)
-        return u, jac
+        zs = z.tolist()
+        for i, m, k, n_p in layout.slots:
+            for c, (jx, jy) in enumerate(self._force(i, m, zs[k: k + n_p], vent[i], True)[1]):
+                jac[2 * i, k + c], jac[2 * i + 1, k + c] = jx, jy
+        return jac
 
-    def _power(self, combo: Sequence[_Mode], z: Array) -> tuple[float, Array]:
-        """Σ P_B ρ^1.5 [kW] and its gradient."""
+    def _power(self, layout: _Layout, z: Array) -> float:
+        """Σ P_B ρ^1.5 [kW]."""
         total = 0.0
-        grad = np.zeros(len(z))
-        k = 0
-        for i, m in enumerate(combo):
-            if m.bounds:
-                rho = abs(z[k])
-                total += self.brake[i] * rho**1.5
-                grad[k] = 1.5 * self.brake[i] * math.sqrt(rho) * math.copysign(1.0, z[k])
-            k += len(m.bounds)
-        return total, grad
+        zs = z.tolist()
+        for i, k in layout.rho:
+            total += self._brake[i] * abs(zs[k])**1.5
+        return total
+
+    def _power_grad(self, layout: _Layout, z: Array) -> Array:
+        """Gradient of :meth:`_power` [kW per unit of z]."""
+        zs = z.tolist()
+        grad = [0.0] * len(zs)
+        for i, k in layout.rho:
+            grad[k] = 1.5 * self._brake[i] * math.sqrt(abs(zs[k])) * math.copysign(1.0, zs[k])
+        return np.array(grad)
 
     # ---- starts ----------------------------------------------------------------------------
 
@@ -218,8 +248,11 @@ class ExactAllocator:
         target = tau / self.row_scale
         bal = self.bal / self.row_scale[:, None]
         best: tuple[float, Array] | None = None
+        brake_total = float(self.brake.sum())
+        vents = vent.tolist()
         tried = 0
         for combo in itertools.product(*self.mode_sets):
+            layout = _Layout.of(combo)
             bounds = [b for m in combo for b in m.bounds]
             starts = []
             if qp_result is not None and qp_result.feasible:
@@ -228,31 +261,36 @@ class ExactAllocator:
                     starts.append(z0)
             starts += [self._random_start(combo, rng) for _ in range(self.starts)]
 
-            def fun(z: Array, combo: tuple[_Mode, ...] = combo) -> tuple[float, Array]:
-                p, g = self._power(combo, z)
-                return p / self.brake.sum(), g / self.brake.sum()
+            # objective and gradient apart, not jac=True: scipy's memoising wrapper costs more
+            # per call than the power itself
+            def fun(z: Array, layout: _Layout = layout) -> float:
+                return self._power(layout, z) / brake_total
 
-            def eq(z: Array, combo: tuple[_Mode, ...] = combo) -> Array:
-                return bal @ self._u(combo, z, vent)[0] - target
+            def grad(z: Array, layout: _Layout = layout) -> Array:
+                return self._power_grad(layout, z) / brake_total
 
-            def eq_jac(z: Array, combo: tuple[_Mode, ...] = combo) -> Array:
-                return bal @ self._u(combo, z, vent)[1]
+            # the line search asks for the balance about ten times as often as for its Jacobian
+            def eq(z: Array, layout: _Layout = layout) -> Array:
+                return bal @ self._u(layout, z, vents) - target
+
+            def eq_jac(z: Array, layout: _Layout = layout) -> Array:
+                return bal @ self._du_dz(layout, z, vents)
 
             for z0 in starts:
                 tried += 1
                 if np.max(np.abs(eq(z0))) <= 1e-9:  # a start may already be the best point
-                    p0 = self._power(combo, z0)[0]
+                    p0 = self._power(layout, z0)
                     if best is None or p0 < best[0]:
-                        best = (p0, self._u(combo, z0, vent)[0])
-                res = minimize(fun, z0, jac=True, method="SLSQP", bounds=bounds,
+                        best = (p0, self._u(layout, z0, vents))
+                res = minimize(fun, z0, jac=grad, method="SLSQP", bounds=bounds,
                                constraints=[{"type": "eq", "fun": eq, "jac": eq_jac}],
                                options={"maxiter": 200, "ftol": 1e-12})
                 z = np.clip(res.x, [b[0] for b in bounds], [b[1] for b in bounds])
                 if np.max(np.abs(eq(z))) > 1e-9:
                     continue
-                p = self._power(combo, z)[0]
+                p = self._power(layout, z)
                 if best is None or p < best[0]:
-                    best = (p, self._u(combo, z, vent)[0])
+                    best = (p, self._u(layout, z, vents))
         elapsed = time.perf_counter() - t0
         if best is None:
             return ReferenceResult(False, np.zeros(2 * self.n), math.nan, elapsed, tried)
