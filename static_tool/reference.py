@@ -13,8 +13,9 @@ actuators' own coordinates, as dissertation §4.3.1 does for its NSGA-II referen
 
 The objective Σ P_B,i ρ_i^1.5 and the box bounds are exact; only the balance (3 equations) is
 nonlinear. Every arc/mode combination is solved by SLSQP with analytic gradients from the QP's
-solution and from seeded random starts; the least power found wins. Tens of ms per demand:
-for tests and benchmarks, not for sweeps.
+solution and from seeded random starts; the least power found wins. About 0.2 s per demand
+(rescue vessel, MSV: one combination, four starts; measured on 2 shared cores), more than half
+of it in scipy's SLSQP driver: for tests and benchmarks, not for sweeps.
 """
 
 from __future__ import annotations
