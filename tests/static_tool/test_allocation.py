@@ -184,3 +184,39 @@ def test_propellers_with_rudders_against_exact_reference() -> None:
                 assert abs(t.ty_n) <= t.tx_n * math.tan(math.radians(35.0))
         b = exact.allocate(tau, qp_result=a)
         assert a.total_power_kw <= 1.02 * b.total_power_kw
+
+
+def _moment_by_hand(thrusters, allocation) -> float:
+    """Σ (x_i·Ty_i − y_i·Tx_i) over the allocated forces, positions from the vessel file (§1 of
+    the DNV reference: a force (fx, fy) at (x, y) gives Mz = x·fy − y·fx)."""
+    return sum(th.x_m * t.ty_n - th.y_m * t.tx_n for th, t in zip(thrusters, allocation.thrusters))
+
+
+def test_balance_matrix_is_the_hand_written_sum_of_forces_and_moments() -> None:
+    """τ = B u for a u with every component set: Fx = ΣTx, Fy = ΣTy, Mz = Σ(x·Ty − y·Tx)."""
+    from static_tool.allocation import balance_matrix
+
+    for name in VESSELS:
+        thrusters = load_vessel(builtin_vessel_path(name)).full_scale().thrusters
+        u = np.random.default_rng(2).normal(size=2 * len(thrusters)) * 1e4
+        tx, ty = u[0::2], u[1::2]
+        want = [tx.sum(), ty.sum(), sum(t.x_m * fy - t.y_m * fx for t, fx, fy in zip(thrusters, tx, ty))]
+        assert balance_matrix(_regions(name)) @ u == pytest.approx(want, rel=1e-12), name
+
+
+@pytest.mark.parametrize("name", VESSELS)
+def test_allocated_moment_is_the_sum_of_the_thrusters_moments(name: str) -> None:
+    """The QP's forces, intact and with a dead unit, deliver the demanded Mz by the hand formula
+    (a wrong sign of y·Tx in the allocator's balance row would still meet its own balance)."""
+    thrusters = load_vessel(builtin_vessel_path(name)).full_scale().thrusters
+    for dead in (frozenset(), frozenset({0})):
+        regions = _regions(name, dead)
+        qp = QpAllocator(regions)
+        for tau in sample_feasible_demands(regions, 8, seed=9):
+            res = qp.allocate(tau)
+            assert res.feasible
+            tx = sum(t.tx_n for t in res.thrusters)
+            ty = sum(t.ty_n for t in res.thrusters)
+            scale = float(np.abs(tau).max())
+            assert abs(tx - tau[0]) <= 1e-6 * scale and abs(ty - tau[1]) <= 1e-6 * scale
+            assert _moment_by_hand(thrusters, res) == pytest.approx(tau[2], rel=1e-6, abs=1e-6 * scale)
