@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import shutil
 
 import numpy as np
@@ -165,3 +166,41 @@ def test_level2_measured_thrust_and_loss_table(tmp_path) -> None:
     skeg_angle = np.deg2rad(115.7)
     assert float(l1.loss_factor(skeg_angle)) < 0.5
     assert float(l2.loss_factor(skeg_angle)) == pytest.approx(1.0)
+
+
+def _four_azimuths(z_m: float):
+    """Four identical open azimuths (D 2 m, 1000 kW) at height ``z_m`` above the base line of the
+    §9.1 round hull (draft 6 m), no skegs: the same β_vent for all four."""
+    from static_tool import vessel_from_mapping
+
+    hull = {"lpp_m": 80.0, "breadth_m": 18.0, "draft_m": 6.0, "los_m": 86.0, "x_los_m": -1.0, "bow_angle_deg": 23.0,
+            "c_wl_aft": 0.9, "frontal_wind_area_m2": 200.0, "lateral_wind_area_m2": 800.0, "x_lateral_wind_m": 5.0,
+            "lateral_current_area_m2": 490.0, "x_lateral_current_m": -1.5}
+    return vessel_from_mapping({"name": f"four azimuths at z {z_m} m", "hull": hull, "thrusters": [
+        {"name": f"A{i}", "type": "azimuth", "propeller": "open", "x_m": x, "y_m": y, "z_m": z_m, "diameter_m": 2.0,
+         "brake_power_kw": 1000.0} for i, (x, y) in enumerate(((-30, 5), (-30, -5), (30, 5), (30, -5)))]})
+
+
+def _phi(x: float) -> float:
+    return 0.5 * math.erfc(-x / math.sqrt(2.0))
+
+
+def test_ventilation_lowers_the_site_factor_by_the_square_root_of_beta_vent() -> None:
+    """A calm site (Hs 0: only the propeller-loading term of §3.9.4 is left, the same at every
+    factor) in wind and current, whose loads grow as factor². Four equal azimuths at 4 m above the
+    base line ventilate by β (reference §4.2, by hand below), every region shrinks by β, so the
+    largest factor held shrinks by √β against the same vessel with its azimuths on the base line
+    (β = 1 to double precision). The calm beam case held by the deep units is lost by the shallow."""
+    t_nom = 800.0 * (2.0 * 1000.0 * 0.93) ** (2.0 / 3.0)  # η1 open azimuth, η_M 0.93 (Tables 3-1, 3-4)
+    sigma = 0.25 * max(math.sqrt(t_nom / 2.0**3) / 15.2 - 1.0, 0.0)
+    beta_deep, beta_shallow = (_phi(2.0 * 2.0 * (6.0 - z) / 2.0 - 1.5 * sigma) for z in (0.0, 4.0))
+    assert beta_deep == 1.0 and 0.85 < beta_shallow < 0.95
+    dirs = (0.0, 60.0, 90.0, 150.0)
+    site = Site("calm, windy", 20.0, 0.0, 0.0, 1.0, dirs)
+    opts = CapabilityOptions(level="2-site", site=site, directions_deg=dirs, fraction_resolution=1e-4)
+    deep = capability(_four_azimuths(0.0), opts).cases["intact"]
+    shallow = capability(_four_azimuths(4.0), opts).cases["intact"]
+    assert np.all(deep.fractions > 0.5) and np.all(deep.fractions < opts.max_site_factor)
+    assert shallow.fractions == pytest.approx(math.sqrt(beta_shallow) * deep.fractions, abs=3e-4)
+    beam = dirs.index(90.0)
+    assert deep.directions[beam].holds and not shallow.directions[beam].holds
