@@ -268,3 +268,27 @@ def test_from_mapping_reads_the_section_and_refuses_the_printed_sign(tmp_path) -
     assert exc.value.field == "observer.K3"
     with pytest.raises(InputError):
         read_observer({"K2x": 1.0}, "s.yaml", "observer", **MSV)
+
+
+@pytest.mark.parametrize("valid", [True, False])
+@pytest.mark.parametrize("enabled", [True, False])
+def test_a_nan_tau_is_replaced_by_zero_exactly(valid: bool, enabled: bool) -> None:
+    """τ with a NaN: the step is exactly the step with τ = 0 (the module docstring: zero is used),
+    reported by ``tau_valid`` False; a finite τ is reported valid and does move the state. With
+    the measurement injected and dead-reckoning, observer on and bypassed."""
+    p = ob.ObserverParams.design(**MSV, enabled=enabled)
+    s = ob.ObserverState.initial()
+    for k in range(5):  # an initialised state with some velocity and wave estimate
+        _, s = ob.step(s, ob.ObserverInput(np.array([0.01 * k, -0.005 * k, 0.3 + 0.01 * k]), np.array([0.2, -0.1, 0.05])),
+                       DT, p)
+    y = np.array([0.06, -0.02, 0.36])
+    zero_out, zero = ob.step(s, ob.ObserverInput(y, np.zeros(3), valid), DT, p)
+    assert zero_out.tau_valid
+    for tau in ([np.nan, 1.0, 0.0], [0.5, np.nan, -0.2], [np.nan] * 3, [np.inf, 0.0, 0.0]):
+        out, new = ob.step(s, ob.ObserverInput(y, np.array(tau), valid), DT, p)
+        assert not out.tau_valid and out.measurement_used == valid
+        assert np.array_equal(new.vector(), zero.vector()), tau
+        assert np.array_equal(out.eta_hat_tank, zero_out.eta_hat_tank) and np.array_equal(out.nu_hat_body, zero_out.nu_hat_body)
+    if enabled:  # (the bypass ignores τ altogether)
+        _, pushed = ob.step(s, ob.ObserverInput(y, np.array([1.0, 1.0, 1.0]), valid), DT, p)
+        assert not np.array_equal(pushed.vector(), zero.vector())
