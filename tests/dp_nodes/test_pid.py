@@ -158,3 +158,39 @@ def test_from_mapping() -> None:
     assert exc.value.field == "controller.kd[1]" and exc.value.value == -1
     with pytest.raises(InputError):
         read_controller({"kp_x": 1}, "scenario.yaml")
+
+
+def test_conditional_integration_stops_the_integral_in_the_saturated_direction() -> None:
+    """pid.py's rule: on a saturated body axis the integral does not advance in the direction that
+    drives that axis further into saturation. Here the P term alone saturates body x (the integral
+    force stays far below the limit, so the clamp does not bind): the x integral must not move,
+    while the unsaturated y axis integrates e·dt every tick."""
+    limit = np.array([1.0, 100.0, 100.0])
+    params = pid.PidParams(Kp=[80.0] * 3, Ki=[8.0] * 3, Kd=[0.0] * 3, tau_max_body=limit)
+    eta = np.array([0.1, 0.02, 0.0])  # ψ = 0: body and tank axes coincide
+    s = pid.PidState.initial()
+    for k in range(1, 21):
+        out, s = pid.step(s, pid.PidInput(eta, np.zeros(3), np.zeros(3)), DT, params)
+        assert out.saturated == (True, False, False)
+        assert out.tau_body[0] == -1.0  # pushed back towards the reference, at the limit
+        assert s.integral[0] == 0.0
+        assert s.integral[1] == pytest.approx(k * 0.02 * DT, rel=1e-12)
+    # the same rule in the body frame: at ψ = 90° a tank-x error is a body-y force
+    params_y = pid.PidParams(Kp=[80.0] * 3, Ki=[8.0] * 3, Kd=[0.0] * 3, tau_max_body=[100.0, 1.0, 100.0])
+    eta_90 = np.array([0.1, 0.0, math.pi / 2])
+    out, s = pid.step(pid.PidState.initial(), pid.PidInput(eta_90, np.zeros(3), np.array([0.0, 0.0, math.pi / 2])),
+                      DT, params_y)
+    assert out.saturated == (False, True, False) and out.tau_body[1] == 1.0
+    assert np.allclose(s.integral, 0.0, rtol=0.0, atol=1e-15)  # round-off of cos 90°; e·dt would be 0.01
+
+
+def test_conditional_integration_lets_the_integral_unwind() -> None:
+    """An increment that drives a saturated axis back out of saturation is integrated: here the
+    damping term saturates body x positive while the small position error (e > 0) asks for a
+    negative integral force, so the integral advances by e·dt exactly."""
+    params = pid.PidParams(Kp=[80.0] * 3, Ki=[8.0] * 3, Kd=[150.0] * 3, tau_max_body=[1.0, 100.0, 100.0])
+    eta = np.array([0.001, 0.0, 0.0])
+    nu = np.array([-0.1, 0.0, 0.0])  # −Kd ν = +15 N ≫ 1 N
+    out, s = pid.step(pid.PidState.initial(), pid.PidInput(eta, nu, np.zeros(3)), DT, params)
+    assert out.saturated[0] and out.tau_body[0] == 1.0
+    assert s.integral[0] == pytest.approx(0.001 * DT, rel=1e-12)
