@@ -5,9 +5,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from dp_nodes.config.scenario import load_scenario
+from dp_nodes.core import indicators as ind
 from dp_nodes.loop.inprocess import run_inprocess
+from dp_nodes.loop.runners import PlantRunner
+from sim_plant.dynamics import plant_loads
 
 QUIET = ["qualisys.position_noise_m=0.0", "qualisys.heading_noise_deg=0.0", "qualisys.dropout_probability=0.0"]
 
@@ -42,3 +46,54 @@ def test_zero_environment_and_reference_at_the_start_keeps_the_vessel_at_rest():
     # exactly zero up to the round-off of R(90 deg) (cos(pi/2) = 6e-17)
     assert np.max(np.abs(rec["eta_truth"][:, :2])) < 1e-12
     assert np.max(np.abs(rec["tau_control"])) < 1e-12
+
+
+def _load_at_rest(scenario) -> np.ndarray:
+    """The plant's load on the hull held still at the initial pose in the full (ramped-up)
+    current, body frame [N, N, N·m]: what the thrusters must cancel on average once the vessel keeps
+    station (sim_plant's own model, not the control chain's)."""
+    plant = PlantRunner(scenario, 0.05).plant
+    x = (*scenario.initial_eta.tolist(), 0.0, 0.0, 0.0)
+    return np.sum([np.asarray(v) for v in plant_loads(100.0, x, plant.params).values()], axis=0)
+
+
+def _footprint_kept(scenario, rec) -> ind.Indicators:
+    """The DNV indicators of the true pose over the scenario's evaluation window."""
+    return ind.indicators(rec["t_truth"], rec["eta_truth"], scenario.evaluation)
+
+
+def test_qp_allocation_with_a_failed_azimuth_keeps_station_and_balances_the_current():
+    """Test 21 (beam current) with the simulator's QP and the port azimuth failed: that unit gets
+    exactly nothing on every tick (thrust, power, rpm), the station is kept within the DNV limits
+    (0.14 m, 3°), and over the last 20 s the allocated force cancels the current's load on the hull
+    (sway and yaw to 2 %; surge: none)."""
+    sc = load_scenario("test21", overrides=["allocation.method=qp", "failed_thrusters=[Thr1]"], duration_s=60.0)
+    rec = run_inprocess(sc).arrays()
+    assert np.all(rec["thrust_n"][:, 0] == 0.0) and np.all(rec["power_w"][:, 0] == 0.0)
+    assert np.all(rec["rpm_cmd"][:, 0] == 0.0)
+    assert np.max(rec["thrust_n"][:, 1]) > 0.1  # the starboard azimuth took over
+    kept = _footprint_kept(sc, rec)
+    assert kept.n_samples > 0 and kept.within_limits
+    assert kept.radius_max_m <= sc.evaluation.radius_limit_m and kept.heading_error_max_rad <= sc.evaluation.heading_limit_rad
+    load = _load_at_rest(sc)
+    assert abs(load[1]) > 0.1  # ~0.17 N: the current really pushes
+    mean = rec["tau_allocated"][rec["t"] >= 40.0].mean(axis=0)
+    assert mean[1:] == pytest.approx(-load[1:], rel=0.02)
+    # surge: the current is abeam (no load), what is left is the loop's slow transient
+    assert abs(load[0]) < 1e-12 and abs(mean[0]) < 0.05 * abs(load[1])
+
+
+def test_the_stands_allocation_with_a_failed_tunnel_keeps_station():
+    """Test 21 as on the stand (fixed azimuth angles, the tunnels lumped) with the aft tunnel Thr4
+    failed, its whole 185 s: Thr4 gets nothing, Thr3 carries the lumped sway thrust alone, and the
+    measured footprint is KEPT by the DNV indicators over the evaluation window."""
+    sc = load_scenario("test21", overrides=["failed_thrusters=[Thr4]"])
+    rec = run_inprocess(sc).arrays()
+    assert np.all(rec["thrust_n"][:, 3] == 0.0) and np.all(rec["power_w"][:, 3] == 0.0)
+    assert np.all(rec["rpm_cmd"][:, 3] == 0.0)
+    assert np.max(rec["thrust_n"][:, 2]) > 0.1
+    kept = _footprint_kept(sc, rec)
+    assert kept.duration_s >= 160.0 and kept.within_limits
+    valid = rec["valid"]
+    measured = ind.indicators(rec["t"][valid], rec["pose"][valid], sc.evaluation)
+    assert measured.within_limits and measured.radius_max_m <= sc.evaluation.radius_limit_m
