@@ -162,6 +162,7 @@ TWIN_SCREW = {
 }
 
 
+@pytest.mark.slow
 def test_propellers_with_rudders_against_exact_reference() -> None:
     """Shaft lines with flap rudders (fan ahead, CPP reverse astern, Fig. 4.4) and a tunnel: every
     allocation lies in the true regions (ahead within the §3.10 fan, astern on the shaft axis) and
