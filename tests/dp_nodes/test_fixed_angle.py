@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -38,7 +39,7 @@ def test_reproduces_a_solvable_demand_exactly(angles: tuple[float, float]) -> No
             + 0.5 * t34 * (X3 + X4),
         ])
         res = a.allocate(demand)
-        assert res.feasible
+        assert res.feasible and res.bounded == (False,) * 4
         assert np.allclose(res.tau_allocated, demand, atol=1e-12)
         assert np.allclose(res.thrust_signed_n, [t1, t2, t34 / 2, t34 / 2], atol=1e-12)
         assert np.allclose(res.tx_n, res.thrust_signed_n * np.cos(res.beta_rad))
@@ -91,6 +92,7 @@ def test_capacity_limit_and_failed_tunnel() -> None:
 def test_never_raises_on_a_non_finite_demand() -> None:
     res = allocator((315.0, 252.0)).allocate([math.nan, 0.0, 0.0])
     assert not res.feasible and np.all(res.thrust_n == 0.0)
+    assert res.residual.shape == (3,) and np.all(np.isnan(res.residual))
 
 
 def test_from_mapping() -> None:
@@ -105,3 +107,80 @@ def test_from_mapping() -> None:
         read_fixed_angle({"angles_deg": {"Thr1": 40, "Thr2": 320}, "lumped": [["Thr1", "Thr3"]]},
                                       "test27.yaml", "allocation", VESSEL)
     assert exc.value.field == "allocation.lumped[0]"
+
+
+def test_one_allocator_serves_every_failure_mask() -> None:
+    """The allocator keeps per-mask matrices: asking it for the intact case, then failure masks
+    (the first thruster too), then intact again gives what a fresh allocator gives for each."""
+    masks = [None, [True, False, False, False], [False, False, False, True], [False, True, True, False], None]
+    demand = np.array([0.3, 0.1, 0.05])
+    shared = allocator((40.0, 320.0))
+    for failed in masks:
+        got = shared.allocate(demand, failed)
+        want = allocator((40.0, 320.0)).allocate(demand, failed)
+        assert np.array_equal(got.thrust_signed_n, want.thrust_signed_n), failed
+        assert got.bounded == want.bounded
+        if failed is not None:
+            assert np.all(got.thrust_signed_n[np.array(failed)] == 0.0)
+            assert np.any(got.thrust_signed_n[~np.array(failed)] != 0.0)
+
+
+def test_every_thruster_failed_gives_no_thrust_and_no_error() -> None:
+    res = allocator((315.0, 252.0)).allocate([0.1, 0.0, 0.0], failed=[True] * 4)
+    assert not res.feasible and np.all(res.thrust_n == 0.0) and np.array_equal(res.tau_allocated, np.zeros(3))
+    assert res.residual == pytest.approx([-0.1, 0.0, 0.0])
+    assert allocator((315.0, 252.0)).allocate([0.0, 0.0, 0.0], failed=[True] * 4).feasible
+
+
+def bounded_least_squares_by_faces(L: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """L k of min ‖L k − b‖, lo ≤ k ≤ hi, by brute force: every face of the box (each unknown free
+    or at a finite bound) whose free columns are independent, least squares on the free ones,
+    the best point inside the box. Some optimum has independent free columns (a vertex of the set
+    of optima), so this finds the optimum; L k is unique there."""
+    best, best_force = math.inf, None
+    choices = [["free"] + (["lo"] if math.isfinite(lo[j]) else []) + (["hi"] if math.isfinite(hi[j]) else [])
+               for j in range(L.shape[1])]
+    for face in itertools.product(*choices):
+        k = np.array([lo[j] if c == "lo" else hi[j] if c == "hi" else 0.0 for j, c in enumerate(face)])
+        free = [j for j, c in enumerate(face) if c == "free"]
+        if free:
+            if np.linalg.matrix_rank(L[:, free]) < len(free):
+                continue
+            k[free] = np.linalg.lstsq(L[:, free], b - L @ k, rcond=None)[0]
+        scale = 1e-9 * np.maximum(1.0, np.abs(k))
+        if np.all(k >= lo - scale) and np.all(k <= hi + scale) and np.linalg.norm(L @ k - b) < best:
+            best, best_force = float(np.linalg.norm(L @ k - b)), L @ k
+    assert best_force is not None
+    return best_force
+
+
+@pytest.mark.parametrize("capped", [False, True])
+def test_more_unknowns_than_the_exact_solver_takes_give_the_bounded_least_squares_optimum(capped: bool) -> None:
+    """The Rescue Vessel (three non-reversing azimuths, two tunnels) with every unit its own
+    unknown: five, beyond box_lsq's four, so the non-negative (no capacities) or the BVLS
+    (capacities) fallback runs. The allocated force is the bounded least-squares optimum of a
+    brute-force search over the box's faces, every thrust within its bounds, and ``feasible``
+    says whether that optimum meets the demand."""
+    rv = load_vessel(builtin_vessel_path("rescue_vessel"))
+    caps = {"Thr1": 2.0e5, "Thr2": 2.0e5, "Thr3": 1.0e5, "Thr4": 5.0e4, "Thr5": 5.0e4} if capped else None
+    params = FixedAngleParams.for_vessel(rv, np.radians([200.0, 160.0, 90.0]).tolist(), lumped=[], max_thrust_n=caps)
+    a = FixedAngleAllocator(rv, params)
+    L, _, unknowns = a.columns()
+    assert len(unknowns) == 5
+    rng = np.random.default_rng(8)
+    met = 0
+    for _ in range(10):
+        demand = rng.normal(size=3) * np.array([2e5, 2e5, 5e6])
+        res = a.allocate(demand)
+        want = bounded_least_squares_by_faces(L, demand, params.min_thrust_n, params.max_thrust_n)
+        tol = 1e-7 * np.abs(demand).max()
+        assert res.tau_allocated == pytest.approx(want, rel=0.0, abs=tol)
+        assert np.all(res.thrust_signed_n >= params.min_thrust_n - 1e-6)
+        assert np.all(res.thrust_signed_n <= params.max_thrust_n + 1e-6)
+        assert res.feasible == bool(np.all(np.abs(want - demand) <= tol))
+        met += res.feasible
+        t = res.thrust_signed_n
+        at_bound = [any(math.isfinite(b) and abs(v - b) <= 1e-6 * max(1.0, abs(b)) for b in (lo, hi))
+                    for v, lo, hi in zip(t.tolist(), params.min_thrust_n.tolist(), params.max_thrust_n.tolist())]
+        assert res.bounded == tuple(bool(b) for b in at_bound) or res.feasible
+    assert 0 < met < 10  # both the exact and the least-squares case
