@@ -292,3 +292,39 @@ def test_a_nan_tau_is_replaced_by_zero_exactly(valid: bool, enabled: bool) -> No
     if enabled:  # (the bypass ignores τ altogether)
         _, pushed = ob.step(s, ob.ObserverInput(y, np.array([1.0, 1.0, 1.0]), valid), DT, p)
         assert not np.array_equal(pushed.vector(), zero.vector())
+
+
+def test_bypass_velocity_is_the_first_order_filter_of_the_finite_difference_step_by_step() -> None:
+    """Observer off, by hand: v_k = v_(k−1) + α (Δη / gap − v_(k−1)) with α = 1 − exp(−dt/T) and
+    v = 0 before the second frame; ν̂ = Rᵀ(ψ) v. Over a dropout η̂ is dead-reckoned with the last v
+    (ν̂ held), the time since the last frame grows, and the first difference after it spans the
+    whole gap. Before any valid frame nothing is initialised."""
+    T = 0.3
+    p = ob.ObserverParams.design(**MSV, enabled=False, bypass_velocity_time_s=T)
+    out, s = ob.step(ob.ObserverState.initial(), ob.ObserverInput(np.full(3, np.nan), np.zeros(3), False), DT, p)
+    assert not out.initialised and not s.initialised and not out.measurement_used
+    alpha = 1.0 - math.exp(-DT / T)
+    v = np.zeros(3)
+    last = None
+    gap = 0.0
+    eta_dr = None
+    rng = np.random.default_rng(3)
+    for k in range(40):
+        y = np.array([0.1 + 0.02 * k * DT, -0.05 * k * DT, 0.3 + 0.01 * k * DT]) + rng.normal(size=3) * 1e-4
+        valid = not (20 <= k < 24)
+        out, s = ob.step(s, ob.ObserverInput(y, np.zeros(3), valid), DT, p)
+        if valid:
+            gap += DT
+            if last is not None:
+                v = v + alpha * ((y - last) / gap - v)
+            last, gap, eta_dr = y, 0.0, None
+            assert np.allclose(out.eta_hat_tank, y, rtol=0.0, atol=1e-15)  # ψ through the wrap onto (−π, π]
+            assert out.time_since_measurement_s == 0.0
+        else:
+            gap += DT
+            eta_dr = (last if eta_dr is None else eta_dr) + v * DT
+            assert np.allclose(out.eta_hat_tank, eta_dr, rtol=0.0, atol=1e-15)
+            assert out.time_since_measurement_s == pytest.approx(gap, abs=1e-12)
+        psi = float(y[2]) if valid else float(last[2])
+        assert np.allclose(out.nu_hat_body, R_tank_from_body(psi).T @ v, rtol=0.0, atol=1e-12), k
+        assert out.initialised and out.measurement_used == valid
