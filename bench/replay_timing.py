@@ -33,6 +33,7 @@ from machine import machine  # noqa: E402
 
 from dp_nodes.launch.ros_env import child_env  # noqa: E402
 from dp_nodes.loop.lockstep import NS  # noqa: E402
+from dp_nodes.nodes.replay_node import PLAYBACK_WAIT_S  # noqa: E402
 
 BAG = REPO / "bags" / "test21" / "bag" / "bag_0.mcap"
 RUN29 = REPO / "bags" / "test29"
@@ -89,10 +90,12 @@ def looped(out: Path) -> None:
                              "/qualisys/pose", "--rate", "10", "--duration", "2", "--loop", "--out", str(loop)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(74), cwd=REPO)
     try:
-        time.sleep(12.0)
+        time.sleep(PLAYBACK_WAIT_S + 10.0)  # no reader: the wait for one, start-up, then 0.2 s per pass
     finally:
         proc.send_signal(signal.SIGINT)
-        proc.communicate(timeout=30)
+        _, err = proc.communicate(timeout=60)
+    if not (loop / "playback_timing.json").is_file():
+        sys.exit(f"replay_timing: looped playback wrote no timing (exit {proc.returncode}): {err}")
     t = json.loads((loop / "playback_timing.json").read_text())
     print(f"2  looped playback x10: {t['loops']} passes, {t['messages']} messages, replayer's own lateness p99 "
           f"{1e3 * t['lateness_p99_s']:.2f} ms (target < 5 ms)")
