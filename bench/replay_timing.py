@@ -90,7 +90,12 @@ def looped(out: Path) -> None:
                              "/qualisys/pose", "--rate", "10", "--duration", "2", "--loop", "--out", str(loop)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(74), cwd=REPO)
     try:
-        time.sleep(PLAYBACK_WAIT_S + 10.0)  # no reader: the wait for one, start-up, then 0.2 s per pass
+        log, deadline = loop / "logs" / "replay.log", time.monotonic() + PLAYBACK_WAIT_S + 120.0
+        while not (log.exists() and "playback started" in log.read_text(errors="replace")):
+            if proc.poll() is not None or time.monotonic() > deadline:
+                break
+            time.sleep(0.05)
+        time.sleep(10.0)  # 50 passes of 2 s at x10
     finally:
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)

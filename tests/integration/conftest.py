@@ -42,3 +42,17 @@ def run_graph(tmp_path):
         return proc, out
 
     return run
+
+
+def wait_for_line(log: Path, text: str, proc: subprocess.Popen, timeout_s: float) -> None:
+    """Wait until ``text`` appears in the log file ``log`` of the running ``proc``: a condition, not
+    a sleep that a loaded machine outlasts. Fails when ``proc`` ends first or after ``timeout_s``."""
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while not (log.exists() and text in log.read_text(errors="replace")):
+        if proc.poll() is not None:
+            pytest.fail(f"the process ended ({proc.returncode}) before {log.name} said {text!r}")
+        if time.monotonic() > deadline:
+            pytest.fail(f"{log.name} did not say {text!r} within {timeout_s:.0f} s")
+        time.sleep(0.05)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import wait_for_line
 from mcap.reader import make_reader
 
 from dp_nodes.nodes.replay_node import PLAYBACK_WAIT_S
@@ -76,7 +77,10 @@ def test_looped_playback_starts_again_until_ctrl_c(tmp_path, graph_env):
                              "--rate", "10", "--duration", "2", "--loop", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=graph_env, cwd=REPO)
     try:
-        time.sleep(PLAYBACK_WAIT_S + 6.0)  # no reader: the wait for one, start-up, then 0.2 s per pass of 2 s at x10
+        # the start depends on the machine (no reader: PLAYBACK_WAIT_S, and the start-up): wait for
+        # the replayer to say it started, then 3 s, 15 passes of 2 s at x10 (0.2 s each)
+        wait_for_line(out / "logs" / "replay.log", "playback started", proc, PLAYBACK_WAIT_S + 120.0)
+        time.sleep(3.0)
     finally:
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=30)

@@ -288,6 +288,8 @@ class PlaybackNode(DpNode):
                 # the latest after PLAYBACK_WAIT_S for readers that are not there
                 if (every_topic_read and waited > 2 * SETTLE_S) or waited > PLAYBACK_WAIT_S:
                     self.player.start()
+                    readers = "every topic has a reader" if every_topic_read else "not every topic has a reader"
+                    self.get_logger().info(f"playback started (after {waited:.1f} s; {readers})")
             return
         if self.player.error is not None:
             raise self.player.error
