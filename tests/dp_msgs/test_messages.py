@@ -202,13 +202,13 @@ def test_mocap_pose_from_a_child_process_arrives_with_exact_values(context, doma
         proc = subprocess.Popen([sys.executable, "-c", _CHILD, json.dumps(POSE)], env=env,
                                 stdout=subprocess.DEVNULL, stderr=err)
     try:
-        deadline = time.monotonic() + 10.0
+        deadline = time.monotonic() + 60.0  # a hang guard: the child's start-up is the machine's
         while not received and time.monotonic() < deadline and proc.poll() is None:
             executor.spin_once(timeout_sec=0.1)
         if not received:
             proc.kill()
             proc.wait()
-            pytest.fail(f"no MocapPose within 10 s; child rc={proc.returncode}, stderr: {err_path.read_text()[-2000:]}")
+            pytest.fail(f"no MocapPose within 60 s; child rc={proc.returncode}, stderr: {err_path.read_text()[-2000:]}")
     finally:
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)
