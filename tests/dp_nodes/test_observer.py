@@ -126,8 +126,14 @@ def test_a_step_is_the_trapezoidal_rule_of_the_continuous_system(valid: bool) ->
     implicit trapezoidal rule x⁺ = (I − A dt/2)⁻¹((I + A dt/2) x + dt B u) with ψ frozen at the
     measured heading (valid) or the estimated one (dead reckoning), for any state and heading."""
     rng = np.random.default_rng(7)
+    # and a mass matrix coupled in every pair of axes (the MSV's couples only sway and yaw), so that
+    # every entry of the 3×3 elimination counts
+    coupled = {"mass": MSV_MASS + np.array([[0.0, 9.0, -4.0], [9.0, 0.0, 2.0], [-4.0, 2.0, 0.0]]),
+               "damping": MSV_DAMPING + np.array([[0.0, 0.4, 0.1], [0.4, 0.0, 0.0], [0.1, 0.0, 0.0]])}
+    assert np.all(np.linalg.eigvalsh(coupled["mass"]) > 0)
     for p in (ob.ObserverParams.design(**MSV), ob.ObserverParams.design(**MSV, K3=(300.0, 900.0, 50.0), K4=(800.0, 2500.0, 90.0),
-                                                                   wave_peak_rad_s=(4.0, 5.5, 6.0))):
+                                                                   wave_peak_rad_s=(4.0, 5.5, 6.0)),
+              ob.ObserverParams.design(**coupled, K4=(800.0, 2500.0, 90.0))):
         for dt in (0.1, 0.37):
             for _ in range(20):
                 x = rng.normal(size=15) * np.repeat([0.02, 0.02, 0.3, 1.0, 0.05], 3)
@@ -328,3 +334,36 @@ def test_bypass_velocity_is_the_first_order_filter_of_the_finite_difference_step
         psi = float(y[2]) if valid else float(last[2])
         assert np.allclose(out.nu_hat_body, R_tank_from_body(psi).T @ v, rtol=0.0, atol=1e-12), k
         assert out.initialised and out.measurement_used == valid
+
+
+def test_the_outputs_flags_and_innovation() -> None:
+    """Before the first valid frame nothing happens (state returned as it was, not initialised);
+    the first valid frame initialises η̂ to it; then ỹ = y − η̂ − η̂_w of the state before the step
+    (Eq. 5.1), and zero (3,) while dead-reckoning."""
+    p = ob.ObserverParams.design(**MSV)
+    s0 = ob.ObserverState.initial()
+    for meas in (ob.ObserverInput(np.zeros(3), np.zeros(3), False), ob.ObserverInput(np.array([np.nan, 0.0, 0.0]), np.zeros(3))):
+        out, s = ob.step(s0, meas, DT, p)
+        assert s is s0 and not out.initialised and not out.measurement_used and out.dead_reckoning
+        assert np.array_equal(out.innovation_tank, np.zeros(3))
+    y0 = np.array([0.02, -0.01, 0.4])
+    out, s = ob.step(s0, ob.ObserverInput(y0, np.zeros(3)), DT, p)
+    assert out.initialised and out.measurement_used and not out.dead_reckoning
+    assert np.allclose(out.eta_hat_tank, y0, rtol=0.0, atol=1e-15) and np.array_equal(out.innovation_tank, np.zeros(3))
+    for k in range(1, 8):
+        y = y0 + 0.003 * np.array([math.sin(k), math.cos(k), 0.5 * math.sin(2 * k)])
+        valid = k != 5
+        before = s
+        out, s = ob.step(s, ob.ObserverInput(y, np.array([0.1, 0.0, 0.0]), valid), DT, p)
+        assert out.initialised and out.measurement_used == valid and out.dead_reckoning == (not valid)
+        want = y - before.eta - before.eta_w if valid else np.zeros(3)
+        assert out.innovation_tank.shape == (3,)
+        assert np.allclose(out.innovation_tank, want, rtol=0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("dt", [0.0, -0.1, math.nan, math.inf])
+def test_a_step_needs_a_finite_positive_dt(dt: float) -> None:
+    p = ob.ObserverParams.design(**MSV)
+    _, s = ob.step(ob.ObserverState.initial(), ob.ObserverInput(np.zeros(3), np.zeros(3)), DT, p)
+    with pytest.raises(ValueError, match="dt"):
+        ob.step(s, ob.ObserverInput(np.zeros(3), np.zeros(3)), dt, p)

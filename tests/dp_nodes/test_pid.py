@@ -194,3 +194,19 @@ def test_conditional_integration_lets_the_integral_unwind() -> None:
     out, s = pid.step(pid.PidState.initial(), pid.PidInput(eta, nu, np.zeros(3)), DT, params)
     assert out.saturated[0] and out.tau_body[0] == 1.0
     assert s.integral[0] == pytest.approx(0.001 * DT, rel=1e-12)
+
+
+@pytest.mark.parametrize("dt", [0.0, -0.1, math.nan, math.inf])
+def test_a_step_needs_a_finite_positive_dt(dt: float) -> None:
+    inp = pid.PidInput(np.zeros(3), np.zeros(3), np.zeros(3))
+    with pytest.raises(ValueError, match="dt"):
+        pid.step(pid.PidState.initial(), inp, dt, pid.PidParams.prototype())
+
+
+def test_the_state_is_read_only() -> None:
+    """The explicit-step shape: the node owns the state and nothing may change it in place."""
+    _, s = pid.step(pid.PidState.initial(), pid.PidInput(np.array([0.1, 0.0, 0.0]), np.zeros(3), np.zeros(3)), DT,
+                    pid.PidParams.prototype())
+    for a in (s.integral, s.eta_ref_tank):
+        with pytest.raises(ValueError):
+            a[0] = 1.0
