@@ -91,6 +91,26 @@ def test_outputs_are_consistent(cfd_model):
     assert outs[0].t == pytest.approx(0.05) and outs[-1].t == pytest.approx(10.0)
 
 
+def test_outputs_are_consistent_with_the_coriolis_terms_on(cfd_model):
+    """The same with C_RB and C_A switched on (the shipped files keep them off): both appear in the
+    loads, M ν̇ = τ_thr + Σ loads still holds, and C_RB's load is the hand-written −C_RB(ν) ν of the
+    rigid body, (m (v r + x_g r²), −m u r, −m x_g u r), which does no work (νᵀ load = 0)."""
+    import dataclasses
+
+    model = dataclasses.replace(cfd_model, coriolis_rigid_body=True, coriolis_added_mass=True)
+    outs = run(model, full_env(), 200)
+    assert {"coriolis_rigid_body", "coriolis_added_mass"} <= set(outs[0].loads)
+    m, xg = model.rigid_body.mass_kg, model.rigid_body.cog_x_m
+    for o in outs[::20]:
+        total = o.tau_thrusters + np.sum(list(o.loads.values()), axis=0)
+        np.testing.assert_allclose(model.mass_matrix @ o.nu_dot, total, rtol=1e-9, atol=1e-12)
+        u, v, r = o.nu
+        want = [m * (v * r + xg * r * r), -m * u * r, -m * xg * u * r]
+        np.testing.assert_allclose(o.loads["coriolis_rigid_body"], want, rtol=1e-12, atol=1e-15)
+        assert abs(float(np.dot(o.nu, o.loads["coriolis_rigid_body"]))) < 1e-15
+    assert np.max(np.abs([o.loads["coriolis_added_mass"] for o in outs])) > 0.0
+
+
 def test_ramp_scales_environmental_loads(cfd_model):
     """During the ramp the wave and wind loads are the ramp factor times the full ones."""
     plant = Plant(cfd_model, environment_from_mapping(full_env(), "<test>"), eta0=(0.0, 0.0, 1.2))
