@@ -4,6 +4,7 @@
 #   bench/mutation.sh TARGET [--max-children N]   a fresh full run; TARGET: core | static_tool | sim_plant
 #   bench/mutation.sh TARGET run NAME ...          re-run some mutants (globs allowed), results kept
 #   bench/mutation.sh TARGET results|show NAME|browse|export-cicd-stats   mutmut's other commands
+#   bench/mutation.sh TARGET report                counts per module, survivors by kind (bench/mutation_report.py)
 #
 # mutmut 3 reads [tool.mutmut] from the pyproject.toml of the directory it runs in, copies the
 # source into ./mutants, prepends ./mutants to sys.path and names each mutant by its path below
@@ -46,5 +47,8 @@ if [[ $# -eq 0 || "$1" == -* ]]; then
   set -- run "$@"
 fi
 cd "$work"
+if [[ "${1:-}" == report ]]; then
+  exec "$ROOT/dp" python "$ROOT/bench/mutation_report.py"
+fi
 # ./dp python sets the ROS environment and one BLAS thread, as the tests expect
 exec nice -n 19 "$ROOT/dp" python -m mutmut "$@"
