@@ -210,3 +210,62 @@ def test_the_state_is_read_only() -> None:
     for a in (s.integral, s.eta_ref_tank):
         with pytest.raises(ValueError):
             a[0] = 1.0
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_conditional_integration_decides_on_the_law_with_this_ticks_integral(axis: int) -> None:
+    """pid.py's rule, tick by tick around the limit: the saturation that stops the integrator is
+    that of the law with the trial integral z + e·dt, on each body axis (ψ = 0: body = tank).
+    Integral forces stay far below the limit (the clamp does not bind); the expected integral is
+    computed from the rule by hand."""
+    kp, ki, kd, limit, dt = 80.0, 8.0, 150.0, 1.0, DT
+    lim = np.full(3, 100.0)
+    lim[axis] = limit
+    params = pid.PidParams(Kp=[kp] * 3, Ki=[ki] * 3, Kd=[kd] * 3, tau_max_body=lim)
+    e = -0.01  # behind the reference: P pushes +0.8 and the integral increment pushes + too
+    decided = set()
+    for z_force in np.linspace(0.10, 0.30, 41):  # −Ki z0 [N]
+        z = np.zeros(3)
+        z[axis] = -z_force / ki
+        eta = np.zeros(3)
+        eta[axis] = e
+        out, s = pid.step(pid.PidState(z, np.zeros(3)), pid.PidInput(eta, np.zeros(3), np.zeros(3)), dt, params)
+        trial = -kp * e - ki * (z[axis] + e * dt)
+        d = -ki * e * dt
+        stopped = abs(trial) > limit and np.sign(d) == np.sign(trial)
+        decided.add(stopped)
+        assert s.integral[axis] == pytest.approx(z[axis] if stopped else z[axis] + e * dt, rel=1e-12, abs=1e-15), z_force
+        want = -kp * e - ki * s.integral[axis]
+        assert out.tau_unsaturated_body[axis] == pytest.approx(want, rel=1e-12)
+        assert out.tau_body[axis] == pytest.approx(min(max(want, -limit), limit), rel=1e-12)
+        assert out.saturated[axis] == (abs(want) > limit)
+    assert decided == {True, False}  # the sweep crossed the limit
+
+
+def test_the_allocators_capacity_replaces_the_configured_saturation() -> None:
+    """A per-call tau_max_body (the allocator's reported capacity; its sign is dropped) limits the
+    force instead of the parameters' saturation."""
+    params = pid.PidParams(Kp=[80.0] * 3, Ki=[0.0] * 3, Kd=[0.0] * 3, tau_max_body=[100.0, 100.0, 100.0])
+    inp = pid.PidInput(np.array([0.1, -0.1, 0.0]), np.zeros(3), np.array([0.0, 0.0, -0.1]),
+                       tau_max_body=np.array([2.0, -3.0, 0.5]))  # ψ̂ = 0: body = tank
+    out, s = pid.step(pid.PidState.initial(), inp, DT, params)
+    assert out.tau_body.tolist() == pytest.approx([-2.0, 3.0, -0.5])
+    assert out.saturated == (True, True, True) and out.tau_unsaturated_body.tolist() == pytest.approx([-8.0, 8.0, -8.0])
+    assert np.array_equal(s.integral, np.zeros(3))  # Ki = 0: no integral on any axis
+
+
+def test_the_reference_rate_limit_holds_in_both_directions() -> None:
+    params = pid.PidParams(Kp=[1.0] * 3, Ki=[0.0] * 3, Kd=[0.0] * 3, reference_rate=[0.05, 0.02, 0.1])
+    eta = np.zeros(3)
+    s = pid.step(pid.PidState.initial(), pid.PidInput(eta, np.zeros(3), eta), DT, params)[1]
+    out, s = pid.step(s, pid.PidInput(eta, np.zeros(3), np.array([-1.0, -1.0, -1.0])), DT, params)
+    assert out.eta_ref_tank.tolist() == pytest.approx([-0.005, -0.002, -0.01], abs=1e-15)
+
+
+@pytest.mark.parametrize("bad", [math.nan, -1.0])
+@pytest.mark.parametrize("name", ["Kp", "Ki", "Kd", "tau_max_body", "reference_rate"])
+def test_parameters_refuse_negative_or_nan_values(name: str, bad: float) -> None:
+    values = {"Kp": [80.0] * 3, "Ki": [0.3] * 3, "Kd": [70.0] * 3}
+    values[name] = [1.0, bad, 1.0]
+    with pytest.raises(ValueError, match=name):
+        pid.PidParams(**values)
