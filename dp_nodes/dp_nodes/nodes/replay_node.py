@@ -298,9 +298,11 @@ class PlaybackNode(DpNode):
         raise SystemExit(0)
 
     def close(self) -> None:
-        """A looped playback ends with Ctrl-C: its account is written then."""
+        """A looped playback ends with Ctrl-C: its account is written then. (Whether the player's
+        thread has already seen the stop does not matter: at real-time priority it may finish before
+        this line runs, and its account was then lost.)"""
         self.player.stop()
-        if self.player.started and not self.player.done.is_set():
+        if self.player.started:
             self.player.done.wait(1.0)
             _write_timing(self.args, self.player)
 
