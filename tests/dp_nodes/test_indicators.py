@@ -175,3 +175,12 @@ def test_online_from_a_fresh_state_takes_the_thruster_count_of_the_first_sample(
     assert live.total_thrust_n == pytest.approx(batch.total_thrust_n)
     assert (math.isnan(live.power_ratio_percent) and math.isnan(batch.power_ratio_percent)) or \
         live.power_ratio_percent == pytest.approx(batch.power_ratio_percent)
+
+
+def test_the_reference_is_kept_as_a_read_only_array() -> None:
+    ref = [0.5, -0.3, 1.0]
+    p = IndicatorParams(ref, **LIMITS)
+    ref[0] = 9.0  # the caller's list changes; the parameters do not
+    assert isinstance(p.eta_ref_tank, np.ndarray) and p.eta_ref_tank.tolist() == [0.5, -0.3, 1.0]
+    with pytest.raises(ValueError):
+        p.eta_ref_tank[0] = 1.0
