@@ -46,7 +46,17 @@ def test_worst_case_is_the_minimum_over_the_failure_groups(rv_all) -> None:
     """`worst` is the per-direction minimum over the redundancy-group failures (DNV §2.4.7)."""
     groups = [rv_all.cases[g.name] for g in rv_all.vessel.failure_groups]
     expect = np.min([g.dp_numbers for g in groups], axis=0)
-    assert np.array_equal(rv_all.cases["worst"].dp_numbers, expect)
+    worst = rv_all.cases["worst"]
+    assert worst.name == "worst" and set(worst.worst_of) == {g.name for g in groups}
+    assert np.array_equal(worst.dp_numbers, expect)
+    # its power polar: per direction the largest utilisation of the groups (NaN where one cannot
+    # hold the power DP number), and the allocation shown is that case's
+    power = np.array([g.power_utilisation for g in groups])
+    want = np.where(np.isnan(power).any(axis=0), np.nan, np.nanmax(np.nan_to_num(power, nan=-1.0), axis=0))
+    assert np.array_equal(worst.power_utilisation, want, equal_nan=True)
+    for k in range(len(worst.directions)):
+        top = max(groups, key=lambda g: np.nan_to_num(g.power_utilisation[k], nan=np.inf))
+        assert worst.power_allocations[k] is top.power_allocations[k]
 
 
 def test_notation_follows_its_definition(rv_all) -> None:

@@ -271,3 +271,58 @@ def test_wave_drift_table_reproduces_level1_and_interpolates_tp(round_hull, tmp_
     (tmp_path / "holes.csv").write_text("\n".join(rows[:-1]) + "\n")
     with pytest.raises(InputError, match="full grid"):
         WaveDriftTable.from_csv(str(tmp_path / "holes.csv"))
+
+
+def _drift_rows(tps, angles):
+    """A synthetic drift table whose value tells where it came from: fx = 1000 + angle, fy = tp,
+    mz = angle · tp (per Hs²)."""
+    return ["angle;tp;fx;fy;mz"] + [f"{a:g};{tp:g};{1000.0 + a:g};{tp:g};{a * tp:g}" for tp in tps for a in angles]
+
+
+def test_wave_drift_table_interpolation_by_hand(tmp_path):
+    """Three periods, 30° steps: linear in Tp between the two rows around it (here the 2nd and 3rd),
+    held at the end rows outside the range, periodic in angle across 360°/0°, times Hs²; a table
+    with a single period holds at every Tp; Hs = 0 is no load."""
+    from static_tool.loads import WaveDriftTable
+
+    angles = np.arange(0.0, 360.0, 30.0)
+    path = tmp_path / "drift.csv"
+    path.write_text("\n".join(_drift_rows((6.0, 8.0, 12.0), angles)) + "\n")
+    table = WaveDriftTable.from_csv(str(path))
+    assert table.source == str(path)
+    b = np.deg2rad([60.0, 345.0])
+
+    def at(tp: float) -> np.ndarray:  # fx, fy, mz per Hs² at 60° and at 345° (between 330° and 0°)
+        return np.array([[1060.0, tp, 60.0 * tp], [0.5 * (1330.0 + 1000.0), tp, 0.5 * 330.0 * tp]])
+
+    assert table.load(1.0, 10.0, b) == pytest.approx(at(10.0))          # w = 0.5 between 8 and 12 s
+    assert table.load(2.0, 7.0, b) == pytest.approx(4.0 * at(7.0))
+    assert table.load(1.0, 3.0, b) == pytest.approx(at(6.0))            # below the table: its first row
+    assert table.load(1.0, 20.0, b) == pytest.approx(at(12.0))          # above: its last
+    assert table.load(1.0, 8.0, 0.5 * b[:1]).shape == (1, 3)
+    assert np.array_equal(table.load(0.0, 10.0, b), np.zeros((2, 3)))
+    single = tmp_path / "single.csv"
+    single.write_text("\n".join(_drift_rows((9.0,), angles)) + "\n")
+    assert WaveDriftTable.from_csv(str(single)).load(1.0, 4.0, b) == pytest.approx(at(9.0))
+
+
+def test_wave_drift_table_errors_name_the_file_the_rows_and_their_count(tmp_path):
+    from static_tool.loads import WaveDriftTable
+
+    angles = (0.0, 90.0, 180.0, 270.0)
+    rows = _drift_rows((6.0, 8.0), angles)
+    for name, text, reason in (("holes", rows[:-1], "full grid"), ("dup", rows[:-1] + [rows[1]], "duplicate")):
+        path = tmp_path / f"{name}.csv"
+        path.write_text("\n".join(text) + "\n")
+        with pytest.raises(InputError, match=reason) as info:
+            WaveDriftTable.from_csv(str(path))
+        assert info.value.source == str(path) and info.value.field == "<rows>" and info.value.value == len(text) - 1
+
+
+def test_coefficient_table_is_periodic_across_north(tmp_path):
+    """Between the last tabulated angle (330°) and 360° = 0° the coefficients are interpolated
+    linearly towards the 0° row."""
+    path = tmp_path / "wind.csv"
+    path.write_text("angle;cx;cy;cn\n" + "\n".join(f"{a};{a / 100};{-a / 100};{a / 1000}" for a in range(0, 360, 30)) + "\n")
+    c = CoefficientTable.from_csv(str(path)).coefficients(np.deg2rad([345.0, 15.0]))
+    assert c == pytest.approx(np.array([[1.65, -1.65, 0.165], [0.15, -0.15, 0.015]]))

@@ -261,3 +261,13 @@ def test_working_neighbour_gives_forbidden_sector_instead():
     assert sector.half_width_rad == pytest.approx(math.atan(0.1 + 2.0 / 10.0), rel=1e-12)
     assert float(r.capacity_n(math.pi)) == 0.0
     assert r.losses == ()
+
+
+def test_a_level2_loss_table_is_linear_in_angle_and_periodic():
+    """angle;factor rows at 0, 90, 180, 270°: halfway values between them, across 360°/0° too."""
+    from static_tool.interactions import table_loss
+
+    loss = table_loss("measured", [0.0, 90.0, 180.0, 270.0], [1.0, 0.8, 0.6, 0.4])
+    assert loss.name == "measured"
+    assert loss.breakpoints_rad == pytest.approx((0.0, math.pi / 2, math.pi, 3 * math.pi / 2))
+    assert loss.evaluate(np.deg2rad([45.0, 315.0, -45.0, 360.0])) == pytest.approx([0.9, 0.7, 0.7, 1.0])
