@@ -214,3 +214,16 @@ def test_ventilation_lowers_the_site_factor_by_the_square_root_of_beta_vent() ->
     assert shallow.fractions == pytest.approx(math.sqrt(beta_shallow) * deep.fractions, abs=3e-4)
     beam = dirs.index(90.0)
     assert deep.directions[beam].holds and not shallow.directions[beam].holds
+
+
+def test_a_model_scale_site_is_froude_scaled_to_full_scale() -> None:
+    """Site files are written at the vessel's scale λ: speeds × √λ, Hs × λ, Tp × √λ; the site
+    factor multiplies wind, current and Hs (not Tp); the offsets come in radians."""
+    site = Site("tank", 2.0, 0.04, 0.92, 0.03, (0.0,), wind_offset_deg=10.0, current_offset_deg=-20.0,
+                waves_offset_deg=30.0)
+    env = site.environment(36.0)
+    assert (env.wind_speed_m_s, env.hs_m, env.tp_s, env.current_m_s) == pytest.approx((12.0, 1.44, 5.52, 0.18))
+    assert (env.wind_offset_rad, env.current_offset_rad, env.waves_offset_rad) == \
+        pytest.approx((math.radians(10.0), math.radians(-20.0), math.radians(30.0)))
+    half = site.environment(36.0, 0.5)
+    assert (half.wind_speed_m_s, half.hs_m, half.tp_s, half.current_m_s) == pytest.approx((6.0, 0.72, 5.52, 0.09))

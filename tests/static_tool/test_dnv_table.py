@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
 from static_tool import dnv_tables as T
@@ -68,4 +67,4 @@ def test_fractional_dp_number_interpolates_between_the_standards_rows() -> None:
         assert env.hs_m == pytest.approx(0.75 * h0 + 0.25 * h1, rel=1e-12)
         assert env.tp_s == pytest.approx(0.75 * p0 + 0.25 * p1, rel=1e-12)
         assert env.current_m_s == pytest.approx(0.75 * c0 + 0.25 * c1, rel=1e-12)
-    assert np.isfinite(dp_environment(0.5).tp_s)  # below DP 1 the period of DP 1
+    assert dp_environment(0.5).tp_s == 3.5  # below DP 1 the period of DP 1 (DP 0 has none)

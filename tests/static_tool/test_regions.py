@@ -271,3 +271,35 @@ def test_a_level2_loss_table_is_linear_in_angle_and_periodic():
     assert loss.name == "measured"
     assert loss.breakpoints_rad == pytest.approx((0.0, math.pi / 2, math.pi, 3 * math.pi / 2))
     assert loss.evaluate(np.deg2rad([45.0, 315.0, -45.0, 360.0])) == pytest.approx([0.9, 0.7, 0.7, 1.0])
+
+
+def _pair(spacing_m: float, propeller: str, dead_type: str = "azimuth"):
+    hull = dict(lpp_m=80.0, breadth_m=18.0, draft_m=6.0, los_m=86.0, x_los_m=-1.0, bow_angle_deg=22.9,
+                c_wl_aft=0.9, frontal_wind_area_m2=200.0, lateral_wind_area_m2=800.0, x_lateral_wind_m=5.0,
+                lateral_current_area_m2=490.0, x_lateral_current_m=-1.5)
+    aft = dict(name="Aft", type="azimuth", propeller=propeller, x_m=-spacing_m / 2, y_m=0.0, z_m=-1.0, diameter_m=2.0,
+               brake_power_kw=1000.0)
+    fwd = dict(name="Fwd", type=dead_type, x_m=spacing_m / 2, y_m=0.0, z_m=-1.0, diameter_m=2.0, brake_power_kw=1000.0)
+    fwd.update({"propeller": "open"} if dead_type != "tunnel" else {"tunnel_inlet": "broken"})
+    return vessel_from_mapping({"name": "pair", "hull": hull, "thrusters": [aft, fwd]})
+
+
+@pytest.mark.parametrize("propeller, reach_d, spread", [("open", 8.0, 0.6), ("ducted", 4.0, 0.35)])
+def test_dead_thruster_flushing_reach_and_width_by_propeller(propeller: str, reach_d: float, spread: float):
+    """§3.11.4: the loss applies below 8 D (open) / 4 D (ducted) and spans ±atan(0.6 D/s) / ±atan(0.35 D/s)
+    about the direction towards the dead unit (its sector edges are the breakpoints, the boundary a
+    chord); at the edge the factor is back to 1. A dead tunnel is never flushed."""
+    from static_tool.interactions import dead_flushing_loss
+
+    d = 2.0
+    s = 0.75 * reach_d * d
+    loss = dead_flushing_loss(_pair(s, propeller), 0, 1)
+    assert loss is not None and loss.cartesian and "Fwd" in loss.name
+    phi = math.atan(spread * d / s)
+    assert loss.breakpoints_rad == pytest.approx((math.pi - phi, math.pi, math.pi + phi))
+    beta_c = 1.0 - 1.0 / (0.02 * (s / d) ** 2 + 0.25 * (s / d) + 1.2)
+    assert loss.evaluate(np.array([math.pi, math.pi + 0.999 * phi, math.pi - 1.001 * phi])) == \
+        pytest.approx([beta_c, 1.0, 1.0], abs=2e-3)
+    assert dead_flushing_loss(_pair(1.01 * reach_d * d, propeller), 0, 1) is None
+    assert dead_flushing_loss(_pair(0.99 * reach_d * d, propeller), 0, 1) is not None
+    assert dead_flushing_loss(_pair(s, propeller, dead_type="tunnel"), 0, 1) is None
