@@ -30,6 +30,7 @@ work="$ROOT/out/mutation/$target"
 mkdir -p "$work"
 ln -sfn "$package_dir" "$work/$package_link"
 ln -sfn "$ROOT/tests" "$work/tests"
+ln -sfn "$ROOT/bench/mutation/fast_first.py" "$work/fast_first.py"
 for d in "${extra[@]}"; do ln -sfn "$ROOT/$d" "$work/$d"; done
 # MUTMUT_ONLY="glob ..." replaces the target's only_mutate (its default subset; see its .toml)
 config="$(cat "$ROOT/bench/mutation/$target.toml")"
