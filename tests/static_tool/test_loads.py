@@ -326,3 +326,36 @@ def test_coefficient_table_is_periodic_across_north(tmp_path):
     path.write_text("angle;cx;cy;cn\n" + "\n".join(f"{a};{a / 100};{-a / 100};{a / 1000}" for a in range(0, 360, 30)) + "\n")
     c = CoefficientTable.from_csv(str(path)).coefficients(np.deg2rad([345.0, 15.0]))
     assert c == pytest.approx(np.array([[1.65, -1.65, 0.165], [0.15, -0.15, 0.015]]))
+
+
+def test_current_table_holding_the_level1_coefficients_gives_the_level1_current(round_hull, tmp_path):
+    """Level 2 current table, normalised as Fx = q·B·T·cx, Fy = q·A_L,c·cy, Mz = q·A_L,c·Lpp·cn,
+    holding the Level 1 coefficients (§3.2): the Level 1 current load at its angles."""
+    h = round_hull
+    lines = ["angle;cx;cy;cn"]
+    for deg in range(0, 360, 10):
+        b = math.radians(deg)
+        d = b if b <= math.pi else 2 * math.pi - b
+        cy = 0.6 * math.sin(b)
+        lever = min(max(0.4 * (1 - 2 * d / math.pi), -0.2), 0.25)
+        lines.append(f"{deg};{-0.07 * math.cos(b)!r};{cy!r};{cy * (h.x_lateral_current_m / h.lpp_m + lever)!r}")
+    (tmp_path / "current.csv").write_text("\n".join(lines) + "\n")
+    model = LoadModel(h, current_table=CoefficientTable.from_csv(str(tmp_path / "current.csv")))
+    betas = np.radians(np.arange(0.0, 360.0, 10.0))
+    got = model.loads(Environment(wind_speed_m_s=0.0, hs_m=0.0, tp_s=0.0, current_m_s=1.3), betas).current
+    np.testing.assert_allclose(got, current_load_l1(h, 1.3, betas), rtol=1e-9, atol=1e-6)
+
+
+def test_each_component_comes_from_beta_plus_its_own_offset(round_hull):
+    """Non-collinear environments (Level 2-site): wind, current and waves come from β plus their
+    own offsets (Environment's docstring)."""
+    beta = np.radians([0.0, 70.0, 200.0])
+    offsets = dict(wind_offset_rad=math.radians(20.0), current_offset_rad=math.radians(-35.0),
+                   waves_offset_rad=math.radians(50.0))
+    env = Environment(wind_speed_m_s=12.0, hs_m=2.0, tp_s=8.0, current_m_s=0.8, **offsets)
+    got = LoadModel(round_hull).loads(env, beta)
+    np.testing.assert_allclose(got.wind, wind_load_l1(round_hull, 12.0, beta + offsets["wind_offset_rad"]), rtol=1e-12)
+    np.testing.assert_allclose(got.current, current_load_l1(round_hull, 0.8, beta + offsets["current_offset_rad"]),
+                               rtol=1e-12)
+    np.testing.assert_allclose(got.waves, wave_drift_load_l1(round_hull, 2.0, 8.0, beta + offsets["waves_offset_rad"]),
+                               rtol=1e-12)

@@ -216,3 +216,27 @@ def test_rudder_fan_limited_by_rudder_max_and_nozzle_factor():
     assert math.degrees(angles[-1]) == pytest.approx(20.0)
     assert force[-1, 1] == pytest.approx(c_y * 20.0, rel=1e-12)
     assert force[-1, 0] == pytest.approx(1.0 - 0.02 * c_y * 400.0, rel=1e-12)
+
+
+def _vent_by_hand(x_m, z_m, d_m, p_kw, lpp, draft, hs, tp, wave_dir):
+    """Reference §4.2 written out for an open azimuth (η1 800, η_M 0.93), Φ by erf."""
+    t_nom = 800.0 * (d_m * p_kw * 0.93) ** (2.0 / 3.0)
+    plf = math.sqrt(t_nom / d_m**3) / 15.2
+    fold = abs((wave_dir + math.pi) % (2 * math.pi) - math.pi)
+    bf = 1.0 + 0.38 * fold / math.pi if fold <= math.pi / 2 else 1.38 - 0.38 * fold / math.pi
+    c = 1.0 if x_m >= 0 else 1.0 + 0.4 * x_m / lpp
+    t0 = 0.64 * math.sqrt(lpp) / (tp / 1.4049)
+    sigma = 0.25 * (0.85 * bf * c * hs * min(t0, 1.0) + max(plf - 1.0, 0.0))
+    arg = 2.0 * 2.0 * (draft - z_m) / d_m - 1.5 * sigma
+    return 0.5 * math.erfc(-arg / math.sqrt(2.0)), plf, t0
+
+
+@pytest.mark.parametrize("x_m", [30.0, -30.0])                  # C = 1 forward of Lpp/2, 1 + 0.4 x/Lpp aft
+@pytest.mark.parametrize("d_m, p_kw", [(2.0, 1000.0), (8.0, 100.0)])   # PLF above and below 1
+@pytest.mark.parametrize("wave_deg", [30.0, 150.0, 250.0])     # both B_f ranges, and from port
+@pytest.mark.parametrize("tp", [6.0, 14.0])                    # T0 above and below 1
+def test_ventilation_factor_over_every_branch_by_hand(round_hull, x_m, d_m, p_kw, wave_deg, tp):
+    t = make(type="azimuth", propeller="open", diameter_m=d_m, brake_power_kw=p_kw, motor="azimuth", x_m=x_m, z_m=2.0)
+    want, plf, t0 = _vent_by_hand(x_m, 2.0, d_m, p_kw, round_hull.lpp_m, round_hull.draft_m, 2.5, tp, math.radians(wave_deg))
+    assert (plf > 1.0) == (d_m == 2.0) and (t0 > 1.0) == (tp == 6.0)
+    assert float(thrust.ventilation_factor(t, round_hull, 2.5, tp, math.radians(wave_deg))) == pytest.approx(want, rel=1e-12)
