@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,6 +23,8 @@ from mcap.writer import CompressionType, Writer
 
 from static_tool.fields import dump_yaml, parse_yaml
 
+from ..config.graph import QosSpec
+
 
 @dataclass(frozen=True)
 class TopicCount:
@@ -32,10 +34,27 @@ class TopicCount:
     count: int
 
 
-def rosbag2_metadata(file_name: str, topics: Iterable[TopicCount], start_ns: int, end_ns: int) -> str:
-    """rosbag2's ``metadata.yaml`` (version 9) for a one-file MCAP bag directory."""
+def qos_yaml(spec: QosSpec) -> str:
+    """rosbag2 (v9) ``offered_qos_profiles`` string for one publisher of ``spec``."""
+    inf = "    sec: 9223372036\n    nsec: 854775807\n"
+    return ("- history: keep_last\n"
+            f"  depth: {spec.depth}\n"
+            f"  reliability: {spec.reliability}\n"
+            f"  durability: {spec.durability}\n"
+            f"  deadline:\n{inf}  lifespan:\n{inf}  liveliness: automatic\n"
+            f"  liveliness_lease_duration:\n{inf}  avoid_ros_namespace_conventions: false")
+
+
+def rosbag2_metadata(file_name: str | Sequence[tuple[str, int, int, int]], topics: Iterable[TopicCount], start_ns: int,
+                     end_ns: int) -> str:
+    """rosbag2's ``metadata.yaml`` (version 9) for an MCAP bag directory: one file named
+    ``file_name``, or split files given as (name, first stamp [ns], last stamp [ns], messages)."""
     topics = list(topics)
     total = sum(t.count for t in topics)
+    if isinstance(file_name, str):
+        files = [(file_name, start_ns, end_ns, total)]
+    else:
+        files = list(file_name)
     info = {
         "version": 9, "storage_identifier": "mcap",
         "duration": {"nanoseconds": end_ns - start_ns}, "starting_time": {"nanoseconds_since_epoch": start_ns},
@@ -45,9 +64,9 @@ def rosbag2_metadata(file_name: str, topics: Iterable[TopicCount], start_ns: int
                                 "offered_qos_profiles": parse_yaml(t.qos_yaml) or [], "type_description_hash": ""},
              "message_count": t.count} for t in topics],
         "compression_format": "", "compression_mode": "",
-        "relative_file_paths": [file_name],
-        "files": [{"path": file_name, "starting_time": {"nanoseconds_since_epoch": start_ns},
-                   "duration": {"nanoseconds": end_ns - start_ns}, "message_count": total}],
+        "relative_file_paths": [f[0] for f in files],
+        "files": [{"path": name, "starting_time": {"nanoseconds_since_epoch": a},
+                   "duration": {"nanoseconds": b - a}, "message_count": n} for name, a, b, n in files],
         "custom_data": {}, "ros_distro": "jazzy",
     }
     return dump_yaml({"rosbag2_bagfile_information": info})

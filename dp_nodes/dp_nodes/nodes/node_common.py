@@ -28,6 +28,11 @@ from .stand_executor import StandExecutor
 
 #: The nodes between a measurement and the actuator set-points it leads to.
 CONTROL_CHAIN = ("qualisys", "observer", "controller", "allocator", "actuator_bridge")
+#: A node that files what others sent (recorder, live view) drains on SIGINT: it keeps taking
+#: messages until none came for DRAIN_IDLE_S, at most DRAIN_MAX_S (the runner's SIGTERM comes
+#: STOP_GRACE_S = 3 s after its SIGINT), so that what was in flight when the senders stopped is kept.
+DRAIN_IDLE_S = 0.3
+DRAIN_MAX_S = 2.0
 REALTIME_PRIORITY = 20
 
 

@@ -15,36 +15,29 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import struct
 import sys
+import time
 from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
+from rclpy.clock import Clock, ClockType
 
-from ..bags.files import TopicCount, rosbag2_metadata
+from ..bags.files import TopicCount, qos_yaml, rosbag2_metadata
 from ..bags.schema import schema_text
 from ..loop.lockstep import NS, all_present
 from ..loop.run_metadata import run_metadata
-from .node_common import DpNode, qos_profile, run_node
+from .node_common import DRAIN_IDLE_S, DRAIN_MAX_S, DpNode, qos_profile, run_node
 
 LIBRARY = "dp-stand recorder"
 RECORDER_NICENESS = 10
 #: The recorder's reader queues, whatever the publishers keep: a reader's KEEP_LAST depth is its own,
 #: and /clock's 10 would be only 25 ms of slack at 20x the graph's rate (bench/bag_io.py).
 READER_DEPTH = 2000
+DRAIN_TICK_S = 0.05
 FLUSH_EVERY_NS = 2 * NS  # sim time between closed chunks (crash safety)
 _TIME = struct.Struct("<iI")  # builtin_interfaces/Time, the first field of every recorded type (after the CDR header)
-
-
-def qos_yaml(spec) -> str:
-    """rosbag2 (v9) ``offered_qos_profiles`` string for one publisher of ``spec``."""
-    inf = "    sec: 9223372036\n    nsec: 854775807\n"
-    return ("- history: keep_last\n"
-            f"  depth: {spec.depth}\n"
-            f"  reliability: {spec.reliability}\n"
-            f"  durability: {spec.durability}\n"
-            f"  deadline:\n{inf}  lifespan:\n{inf}  liveliness: automatic\n"
-            f"  liveliness_lease_duration:\n{inf}  avoid_ros_namespace_conventions: false")
 
 
 class RecorderNode(DpNode):
@@ -87,12 +80,35 @@ class RecorderNode(DpNode):
                                              qos, raw=True), key)
         self.writer.add_metadata("dp_run", run_metadata(self.scenario, args))
         self.closed = False
+        # A clean stop (SIGINT) drains first: in real time (a --rate replay) the last messages can
+        # still be in flight when the runner, after the others have exited, stops the recorder.
+        # SIGTERM stays rclpy's (stop now; close() still writes the summary).
+        self.last_msg = time.monotonic()
+        self.stop_requested: float | None = None
+        self.quiet_ticks = 0
+        self.create_timer(DRAIN_TICK_S, self.on_drain_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        signal.signal(signal.SIGINT, self.on_sigint)
+
+    def on_sigint(self, _signum: int, _frame: object) -> None:
+        if self.stop_requested is None:
+            self.stop_requested = time.monotonic()
+
+    def on_drain_timer(self) -> None:
+        if self.stop_requested is None:
+            return
+        now = time.monotonic()
+        idle = now - max(self.last_msg, self.stop_requested)
+        # two ticks in a row without a message: a starved process cannot mistake its own lateness for quiet
+        self.quiet_ticks = self.quiet_ticks + 1 if idle >= DRAIN_TICK_S else 0
+        if (idle >= DRAIN_IDLE_S and self.quiet_ticks >= 2) or now - self.stop_requested >= DRAIN_MAX_S:
+            raise SystemExit(0)  # run_node then calls close()
 
     def on_message(self, key: str, data: bytes, info: dict) -> None:
         sec, nsec = _TIME.unpack_from(data, 4)
         t = sec * NS + nsec
         self.writer.add_message(self.channels[key], log_time=t, data=data,
                                 publish_time=int(info.get("source_timestamp", t)), sequence=0)
+        self.last_msg = time.monotonic()
         self.counts[key] = self.counts.get(key, 0) + 1
         self.first_ns.setdefault(key, t)
         self.last_ns[key] = t

@@ -36,7 +36,7 @@ from rclpy.serialization import deserialize_message
 
 from ..config.sections import evaluation_limits
 from ..view.rerun_log import APP_ID, TOPIC_KEYS, RunFrames, blueprint
-from .node_common import DpNode, message_class, run_node
+from .node_common import DRAIN_IDLE_S, DRAIN_MAX_S, DpNode, message_class, run_node
 
 NICENESS = 10
 LIVE_DEPTH = 5000        # per topic: a lag of 250 s of sim time at 20 Hz before anything is lost
@@ -44,8 +44,6 @@ FLUSH_S = 0.25           # wall time between sends to Rerun
 TIMER_S = 0.05           # wall time between polls of the subscriptions
 TAKE_PER_ROUND = 8
 MAX_PER_POLL = 5000
-DRAIN_IDLE_S = 0.3
-DRAIN_MAX_S = 2.0        # the runner's SIGTERM comes 3 s after its SIGINT
 FLUSH_TIMEOUT_S = 2.0
 SERVER_MEMORY = "512MiB"
 
