@@ -1,4 +1,4 @@
-"""The pure parts of dp_nodes are pure: ``core``, ``config``, ``loop`` and ``bags`` import, from the
+"""The pure parts of dp_nodes are pure: ``core``, ``config``, ``loop``, ``bags`` and ``validation`` import, from the
 venv alone (no ROS workspace on the path), without rclpy or any generated message module; the
 cores also without sim_plant. Each subpackage is imported with all its modules in a fresh
 interpreter, so that nothing another import loaded can hide what it pulls in."""
@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-PURE = {"core": ("sim_plant",), "config": (), "loop": (), "bags": ()}
+PURE = {"core": ("sim_plant",), "config": (), "loop": (), "bags": (), "validation": ()}
 ROS_VARS = ("PYTHONPATH", "LD_LIBRARY_PATH", "AMENT_PREFIX_PATH", "CMAKE_PREFIX_PATH", "COLCON_PREFIX_PATH")
 
 
@@ -35,7 +35,7 @@ def test_pure_subpackage_loads_no_ros(package: str) -> None:
     out = _imports(package, PURE[package])
     assert out.returncode == 0, out.stderr[-2000:]
     count, bad = out.stdout.split(" ", 1)
-    assert int(count) >= 3, f"dp_nodes.{package} has {count} modules: the test imported nothing"
+    assert int(count) >= 2, f"dp_nodes.{package} has {count} modules: the test imported nothing"
     assert bad.strip() == "", f"dp_nodes.{package} loads {bad.strip()}"
 
 

@@ -1,0 +1,432 @@
+"""Compare a plant model with a measured run: where it fails (model_validation_design.md §1, §3.3).
+
+Three views, each with its horizon and initial-condition policy stated, as the anchors advise:
+
+1. **k-step-ahead prediction** (MATLAB ``compare(data, sys, k)``): from start times every
+   ``stride_s``, the plant is started from the smoothed measured state (η, ν from the kinematic
+   RTS smoother, the same for every start) and driven by the *measured* rpm and thrust directions
+   (the actuators' feedback, linear between samples, the short way round in angle, held over
+   each plant step at its midpoint); its pose ``h`` seconds later is compared with the measured
+   frame there, for h in ``horizons_s`` (1, 5, 20 s). Per DOF: RMSE, NRMSE = ‖y − ŷ‖ / ‖y − ȳ‖
+   (MATLAB ``goodnessOfFit``) and FIT = 100 (1 − NRMSE) %; NRMSE_hold = ‖y − ŷ‖ / ‖y − y(t)‖
+   (1 = no better than standing still). Heading errors are wrapped onto [−π, π).
+2. **The actuator model** (set-points → rpm and direction): the drives' rate-limited lags of
+   the model run free from the first feedback sample with the recorded set-points (held), and are
+   compared with the feedback per thruster.
+3. **The residual generalised force** f = M ν̂̇ − (τ_thr + Σ loads)(η̂, ν̂) (body frame, N, N,
+   N·m) on a uniform 10 Hz grid: what the model misses to explain the smoothed motion. It is
+   low-passed (zero-phase Butterworth at ``lowpass_hz``) before its statistics, because the
+   smoother removes from ν̂̇ high frequencies that the measured thrust still has (the design
+   note's "filter the equation", §3.2), and split by time window, each azimuthing thruster's
+   sector, the sign of u, v, r and by frequency band (Welch PSD of the unfiltered residual).
+
+Residual tests (MATLAB ``resid``): the autocorrelation of the 1-s prediction errors (starts
+``stride_s`` apart) with its 99 % band ±2.58/√N and the Ljung–Box Q, and their
+cross-correlation with each thruster's thrust at lags ≥ 0 (closed loop: negative lags are
+feedback, not a defect) with the band for coloured signals, 2.58·√(Σ ρ_e ρ_u / N).
+
+Wave loads are not predicted: their realisation is not measured (a wave run's first-order motion
+shows as error in the wave band). Current and wind come from the environment given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import signal, stats
+
+from static_tool.kinematics import wrap_neg_pi
+
+from ..dynamics import plant_derivative
+from ..environment import EnvironmentSpec
+from ..model import PlantModel
+from ..simulator import Plant, PlantState
+from ..thrusters import actuator_step, thrust_from_rpm
+from .measured import ActuatorSeries, MeasuredRun
+from .smoothing import SmoothedMotion, SmootherSettings, smooth_pose
+
+Array = NDArray[np.float64]
+DOFS = ("x", "y", "psi")
+FORCE_DOFS = ("X", "Y", "N")
+#: Frequency bands of the force residual [Hz] (below the slow-drift band … the wave band … noise).
+BANDS_HZ = ((0.0, 0.02), (0.02, 0.1), (0.1, 0.3), (0.3, 1.0), (1.0, 5.0))
+Z99 = 2.576
+
+
+@dataclass(frozen=True)
+class CompareSettings:
+    """How the comparison is made (every number reported with it)."""
+
+    horizons_s: tuple[float, ...] = (1.0, 5.0, 20.0)
+    stride_s: float = 1.0
+    dt_s: float = 0.05
+    window_s: float = 60.0
+    lowpass_hz: float = 0.1
+    max_lag: int = 10
+    match_tolerance_s: float = 0.15
+    smoother: SmootherSettings = field(default_factory=SmootherSettings)
+
+    def __post_init__(self) -> None:
+        for h in self.horizons_s:
+            if not h > 0.0 or abs(h / self.dt_s - round(h / self.dt_s)) > 1e-9:
+                raise ValueError(f"horizon {h} s must be a positive multiple of dt_s = {self.dt_s} s")
+        if abs(self.stride_s / self.dt_s - round(self.stride_s / self.dt_s)) > 1e-9 or self.stride_s <= 0.0:
+            raise ValueError(f"stride_s {self.stride_s} must be a positive multiple of dt_s = {self.dt_s} s")
+
+
+@dataclass(frozen=True)
+class Predictions:
+    """k-step predictions: per horizon, start times (K,), predicted and measured η (K, 3)."""
+
+    horizon_s: float
+    start_s: Array
+    predicted: Array
+    measured: Array
+    at_start: Array
+
+    @property
+    def error(self) -> Array:
+        """ŷ − y, heading wrapped [m, m, rad]."""
+        e = self.predicted - self.measured
+        e[:, 2] = wrap_neg_pi(e[:, 2])
+        return e
+
+
+@dataclass(frozen=True)
+class CompareResult:
+    """Everything :func:`compare_run` found; :meth:`summary` is its JSON form."""
+
+    run: MeasuredRun
+    settings: CompareSettings
+    motion: SmoothedMotion
+    predictions: tuple[Predictions, ...]
+    grid_s: Array
+    force_residual: Array
+    force_residual_raw: Array
+    force_supported: NDArray[np.bool_]
+    actuators: dict[str, Any] | None
+    summary_data: dict[str, Any]
+
+    def summary(self) -> dict[str, Any]:
+        return self.summary_data
+
+    def horizon(self, h: float) -> Predictions:
+        for p in self.predictions:
+            if abs(p.horizon_s - h) < 1e-9:
+                return p
+        raise KeyError(h)
+
+
+def thruster_order(run: MeasuredRun, model: PlantModel) -> NDArray[np.int64]:
+    """Column of each model thruster in the run's arrays; refuses names the model lacks or misses."""
+    names = model.thrusters.names
+    extra = [n for n in run.thruster_names if n not in names]
+    missing = [n for n in names if n not in run.thruster_names]
+    if extra or missing:
+        parts = []
+        if extra:
+            parts.append(f"the run has {', '.join(extra)}, which the model ({model.source}) lacks")
+        if missing:
+            parts.append(f"the model's {', '.join(missing)} are not in the run")
+        raise ValueError(f"{run.source}: thrusters do not match: " + "; ".join(parts))
+    return np.array([run.thruster_names.index(n) for n in names], dtype=np.int64)
+
+
+def actuators_at(series: ActuatorSeries, t_s: Array, order: NDArray[np.int64]) -> tuple[Array, Array]:
+    """(rpm, azimuth [rad]) (len(t), n) at times ``t_s``: linear in rpm, the short way in angle,
+    held beyond the ends; columns in ``order``."""
+    t = series.t_s
+    rpm = np.stack([np.interp(t_s, t, series.rpm[:, i]) for i in order], axis=1)
+    az_unwrapped = np.unwrap(series.azimuth_rad[:, order], axis=0)
+    az = np.stack([np.interp(t_s, t, az_unwrapped[:, k]) for k in range(len(order))], axis=1)
+    return rpm, wrap_neg_pi(az)
+
+
+def _plant(model: PlantModel, env: EnvironmentSpec, dt_s: float, env_offset_s: float) -> Plant:
+    """An imposed-mode plant without wave loads whose clock reads run time t at step
+    round((t + env_offset_s) / dt), so that the environment's ramp sees its own time."""
+    return Plant(model, dataclasses.replace(env, waves=None), dt_s=dt_s, mode="imposed", t0_s=-env_offset_s)
+
+
+def _measured_at(run: MeasuredRun, t_s: Array, tol_s: float) -> Array:
+    """The measured η at ``t_s`` (linear between the two valid frames around it, ψ unwrapped);
+    NaN where either is farther than ``tol_s``."""
+    p = run.pose
+    tv = p.t_s[p.valid]
+    ev = p.eta_tank[p.valid].copy()
+    ev[:, 2] = np.unwrap(ev[:, 2])
+    idx = np.clip(np.searchsorted(tv, t_s), 1, len(tv) - 1)
+    t0, t1 = tv[idx - 1], tv[idx]
+    ok = (t_s - t0 <= tol_s) & (t1 - t_s <= tol_s) & (t_s >= tv[0]) & (t_s <= tv[-1])
+    w = np.where(t1 > t0, (t_s - t0) / np.where(t1 > t0, t1 - t0, 1.0), 0.0)[:, None]
+    out = ev[idx - 1] * (1.0 - w) + ev[idx] * w
+    out[~ok] = np.nan
+    return out
+
+
+def predict_k_step(model: PlantModel, env: EnvironmentSpec, run: MeasuredRun, motion: SmoothedMotion,
+                   settings: CompareSettings = CompareSettings(), *, env_offset_s: float = 0.0) -> tuple[Predictions, ...]:
+    """k-step-ahead predictions for every horizon (see the module docstring, view 1).
+
+    ``env_offset_s``: the environment's time at the run's t = 0 (a project bag's first stamp in
+    sim time, where the scenario's load ramp started at 0; 0 for a stand bag).
+    """
+    order = thruster_order(run, model)
+    dt = settings.dt_s
+    plant = _plant(model, env, dt, env_offset_s)
+    steps = [int(round(h / dt)) for h in settings.horizons_s]
+    longest = max(steps)
+    t_lo = max(run.pose.t_s[run.pose.valid][0], run.feedback.t_s[0])
+    t_hi = min(run.pose.t_s[run.pose.valid][-1], run.feedback.t_s[-1]) - longest * dt
+    stride = int(round(settings.stride_s / dt))
+    k0 = int(math.ceil(t_lo / dt - 1e-9))
+    k1 = int(math.floor(t_hi / dt + 1e-9))
+    starts = np.arange(k0, k1 + 1, stride) * dt
+    fb_gaps = np.diff(run.feedback.t_s)
+    big = fb_gaps > 0.3
+    gap_lo, gap_hi = run.feedback.t_s[:-1][big], run.feedback.t_s[1:][big]
+    mot_t = motion.t_s
+    ok_start = np.interp(starts, mot_t, motion.supported.astype(float)) > 0.999
+    for a, b in zip(gap_lo, gap_hi):
+        ok_start &= ~((starts < b) & (starts + longest * dt > a))
+    starts = starts[ok_start]
+    # actuator state over every plant step's midpoint, on the run's dt grid
+    grid_k = np.arange(k0, k1 + longest + 1)
+    mid_rpm, mid_az = actuators_at(run.feedback, np.asarray((grid_k + 0.5) * dt, dtype=float), order)
+    rpm_l, az_l = mid_rpm.tolist(), mid_az.tolist()
+    start_rpm, start_az = actuators_at(run.feedback, starts, order)
+    pred = {s: np.full((len(starts), 3), np.nan) for s in steps}
+    at_start = np.zeros((len(starts), 3))
+    for i, t0 in enumerate(starts):
+        eta0, nu0 = motion.at(float(t0))
+        at_start[i] = eta0
+        step0 = int(round((t0 + env_offset_s) / dt))
+        plant.restore(PlantState(step0, float(t0), tuple(eta0.tolist()), tuple(nu0.tolist()),
+                                 tuple(start_rpm[i].tolist()), tuple(start_az[i].tolist())))
+        g = int(round(t0 / dt)) - k0
+        for j in range(1, longest + 1):
+            plant.advance(rpm_l[g + j - 1], az_l[g + j - 1])
+            if j in pred:
+                pred[j][i] = plant.eta
+    out = []
+    for h, s in zip(settings.horizons_s, steps):
+        meas = _measured_at(run, starts + h, settings.match_tolerance_s)
+        keep = np.isfinite(meas).all(axis=1)
+        p = pred[s][keep]
+        m = meas[keep]
+        p[:, 2] = m[:, 2] + wrap_neg_pi(p[:, 2] - m[:, 2])  # the same turn as the measurement
+        a = at_start[keep].copy()
+        a[:, 2] = m[:, 2] + wrap_neg_pi(a[:, 2] - m[:, 2])
+        out.append(Predictions(h, starts[keep], p, m, a))
+    return tuple(out)
+
+
+def fit_metrics(pred: Predictions) -> dict[str, dict[str, float]]:
+    """RMSE, NRMSE, FIT % and NRMSE_hold per DOF (units: m, m, deg for the RMSE)."""
+    e = pred.error
+    y = pred.measured
+    out: dict[str, dict[str, float]] = {}
+    for j, dof in enumerate(DOFS):
+        n = len(e)
+        if n < 2:
+            out[dof] = {"rmse": math.nan, "nrmse": math.nan, "fit_percent": math.nan, "nrmse_hold": math.nan, "n": n}
+            continue
+        err = float(np.linalg.norm(e[:, j]))
+        spread = float(np.linalg.norm(y[:, j] - y[:, j].mean()))
+        moved = float(np.linalg.norm(y[:, j] - pred.at_start[:, j]))
+        nrmse = err / spread if spread > 0.0 else math.inf
+        scale = math.degrees(1.0) if dof == "psi" else 1.0
+        out[dof] = {"rmse": scale * err / math.sqrt(n), "nrmse": nrmse, "fit_percent": 100.0 * (1.0 - nrmse),
+                    "nrmse_hold": err / moved if moved > 0.0 else math.inf, "n": n}
+    return out
+
+
+def actuator_check(model: PlantModel, run: MeasuredRun, dt_s: float) -> dict[str, Any] | None:
+    """View 2: the model's drives from the recorded set-points vs the feedback (None without set-points).
+
+    Per thruster: rpm RMSE [rpm], rpm FIT %, direction RMSE [deg] (azimuthing units only).
+    """
+    if run.setpoints is None or run.setpoints.count == 0:
+        return None
+    order = thruster_order(run, model)
+    tp = model.thrusters
+    fb, sp = run.feedback, run.setpoints
+    t_a = max(fb.t_s[0], sp.t_s[0])
+    times = np.arange(t_a, fb.t_s[-1] + 1e-9, dt_s)
+    rpm0, az0 = actuators_at(fb, np.array([t_a]), order)
+    rpm, az = rpm0[0], az0[0]
+    sp_idx = np.searchsorted(sp.t_s, times, side="right") - 1
+    traj_rpm = np.zeros((len(times), len(order)))
+    traj_az = np.zeros((len(times), len(order)))
+    for k in range(len(times)):
+        traj_rpm[k], traj_az[k] = rpm, az
+        j = sp_idx[k]
+        rpm, az = actuator_step(rpm, az, sp.rpm[j, order], sp.azimuth_rad[j, order], dt_s, tp)
+    sel = (fb.t_s >= t_a) & (fb.t_s <= times[-1])
+    tf = fb.t_s[sel]
+    out: dict[str, Any] = {}
+    for k, i in enumerate(order):
+        name = tp.names[k]
+        pr = np.interp(tf, times, traj_rpm[:, k])
+        me = fb.rpm[sel, i]
+        e = pr - me
+        spread = float(np.linalg.norm(me - me.mean()))
+        entry: dict[str, float | int | None] = {
+            "rpm_rmse": float(np.sqrt(np.mean(e * e))),
+            "rpm_fit_percent": 100.0 * (1.0 - float(np.linalg.norm(e)) / spread) if spread > 0.0 else None,
+            "n": int(sel.sum()),
+        }
+        if tp.azimuthing[k]:
+            pa = np.interp(tf, times, np.unwrap(traj_az[:, k]))
+            ea = wrap_neg_pi(pa - fb.azimuth_rad[sel, i])
+            entry["azimuth_rmse_deg"] = math.degrees(float(np.sqrt(np.mean(ea * ea))))
+        out[name] = entry
+    return out
+
+
+def force_residual(model: PlantModel, env: EnvironmentSpec, run: MeasuredRun, motion: SmoothedMotion,
+                   settings: CompareSettings, *,
+                   env_offset_s: float = 0.0) -> tuple[Array, Array, Array, NDArray[np.bool_], Array, Array]:
+    """View 3: (grid t, filtered f, raw f, supported, rpm, azimuth on the grid); f (G, 3) [N, N, N·m]."""
+    order = thruster_order(run, model)
+    plant = _plant(model, env, settings.dt_s, env_offset_s)
+    lo = max(motion.t_s[0], run.feedback.t_s[0])
+    hi = min(motion.t_s[-1], run.feedback.t_s[-1])
+    grid = np.arange(math.ceil(lo * 10.0) / 10.0, hi + 1e-9, 0.1)
+    cols = [np.interp(grid, motion.t_s, motion.eta[:, j]) for j in range(3)]
+    cols += [np.interp(grid, motion.t_s, motion.nu[:, j]) for j in range(3)]
+    x = np.stack(cols, axis=1)
+    nu_dot = np.stack([np.interp(grid, motion.t_s, motion.nu_dot[:, j]) for j in range(3)], axis=1)
+    supported = np.interp(grid, motion.t_s, motion.supported.astype(float)) > 0.999
+    rpm, az = actuators_at(run.feedback, grid, order)
+    m = model.mass_matrix
+    raw = np.zeros((len(grid), 3))
+    for k in range(len(grid)):
+        _, tau = plant.bank.forces(rpm[k].tolist(), az[k].tolist())
+        d = plant_derivative(float(grid[k]), x[k].tolist(), tau, plant.params)
+        raw[k] = m @ (nu_dot[k] - np.array(d[3:]))
+    filtered = raw.copy()
+    if len(grid) > 30:
+        sos = signal.butter(4, settings.lowpass_hz, fs=10.0, output="sos")
+        filtered = signal.sosfiltfilt(sos, raw, axis=0)
+    return grid, filtered, raw, supported, rpm, az
+
+
+def _rms(a: Array) -> float:
+    return float(np.sqrt(np.mean(a * a))) if len(a) else math.nan
+
+
+def _splits(grid: Array, f: Array, raw: Array, ok: NDArray[np.bool_], motion: SmoothedMotion, az: Array,
+            model: PlantModel, settings: CompareSettings) -> dict[str, Any]:
+    fo, go = f[ok], grid[ok]
+    out: dict[str, Any] = {"rms": {d: _rms(fo[:, j]) for j, d in enumerate(FORCE_DOFS)},
+                           "mean": {d: float(fo[:, j].mean()) if len(fo) else math.nan for j, d in enumerate(FORCE_DOFS)}}
+    windows = []
+    w = settings.window_s
+    for a in np.arange(go[0] if len(go) else 0.0, (go[-1] if len(go) else 0.0), w):
+        sel = (go >= a) & (go < a + w)
+        if sel.sum() > 10:
+            windows.append({"from_s": float(a), "to_s": float(a + w),
+                            **{d: _rms(fo[sel, j]) for j, d in enumerate(FORCE_DOFS)}})
+    out["time_windows"] = windows
+    sectors: dict[str, list[dict[str, Any]]] = {}
+    tp = model.thrusters
+    for k, name in enumerate(tp.names):
+        if not tp.azimuthing[k]:
+            continue
+        b = np.degrees(np.mod(az[ok, k], 2.0 * np.pi))
+        rows = []
+        for lo in range(0, 360, 45):
+            sel = (b >= lo) & (b < lo + 45)
+            if sel.any():
+                rows.append({"sector_deg": [lo, lo + 45], "n": int(sel.sum()),
+                             **{d: _rms(fo[sel, j]) for j, d in enumerate(FORCE_DOFS)}})
+        sectors[name] = rows
+    out["azimuth_sectors"] = sectors
+    nu = np.stack([np.interp(go, motion.t_s, motion.nu[:, j]) for j in range(3)], axis=1)
+    signs = {}
+    for j, vel in enumerate(("u", "v", "r")):
+        for label, sel in (("positive", nu[:, j] > 0.0), ("negative", nu[:, j] < 0.0)):
+            signs[f"{vel}_{label}"] = {"n": int(sel.sum()), **{d: _rms(fo[sel, i]) for i, d in enumerate(FORCE_DOFS)}}
+    out["velocity_sign"] = signs
+    bands = []
+    if len(raw) > 64:
+        freq, psd = signal.welch(raw, fs=10.0, nperseg=min(len(raw), 1024), axis=0, detrend="constant")
+        df = freq[1] - freq[0]
+        for f_lo, f_hi in BANDS_HZ:
+            sel = (freq >= f_lo) & (freq < f_hi)
+            bands.append({"band_hz": [f_lo, f_hi], **{d: float(np.sqrt(np.sum(psd[sel, j]) * df))
+                                                  for j, d in enumerate(FORCE_DOFS)}})
+    out["frequency_bands"] = bands
+    return out
+
+
+def _acf(e: Array, lags: int) -> Array:
+    e = e - e.mean()
+    d = float(np.dot(e, e))
+    return np.array([float(np.dot(e[k:], e[:len(e) - k])) / d if d > 0 else 0.0 for k in range(lags + 1)])
+
+
+def residual_tests(pred: Predictions, run: MeasuredRun, model: PlantModel, max_lag: int) -> dict[str, Any]:
+    """Whiteness (ACF, Ljung–Box) of the prediction errors and their cross-correlation with each
+    thruster's thrust at lags 0..max_lag (the error after the thrust), 99 % bands."""
+    e = pred.error
+    n = len(e)
+    out: dict[str, Any] = {"horizon_s": pred.horizon_s, "n": n, "band_99": Z99 / math.sqrt(n) if n else math.nan}
+    if n <= max_lag + 2:
+        out["too_short"] = True
+        return out
+    order = thruster_order(run, model)
+    rpm, _ = actuators_at(run.feedback, pred.start_s, order)
+    thrust = thrust_from_rpm(rpm, model.thrusters)
+    per_dof = {}
+    for j, dof in enumerate(DOFS):
+        rho = _acf(e[:, j], max_lag)
+        q = n * (n + 2) * float(np.sum(rho[1:] ** 2 / (n - np.arange(1, max_lag + 1))))
+        cross = {}
+        for k, name in enumerate(model.thrusters.names):
+            u = thrust[:, k] - thrust[:, k].mean()
+            ee = e[:, j] - e[:, j].mean()
+            den = math.sqrt(float(np.dot(u, u)) * float(np.dot(ee, ee)))
+            if den == 0.0:
+                continue
+            r_eu = [float(np.dot(ee[lag:], u[:n - lag])) / den for lag in range(max_lag + 1)]
+            rho_u = _acf(thrust[:, k], max_lag)
+            p_sum = float(rho[0] * rho_u[0] + 2.0 * np.sum(rho[1:] * rho_u[1:]))
+            band = Z99 * math.sqrt(max(p_sum, 1.0) / n)
+            cross[name] = {"ccf": r_eu, "band_99": band, "outside": int(np.sum(np.abs(r_eu) > band))}
+        per_dof[dof] = {"acf": rho[1:].tolist(), "outside_band": int(np.sum(np.abs(rho[1:]) > out["band_99"])),
+                        "ljung_box_q": q, "p_value": float(stats.chi2.sf(q, max_lag)), "cross_thrust": cross}
+    out["dofs"] = per_dof
+    return out
+
+
+def compare_run(model: PlantModel, env: EnvironmentSpec, run: MeasuredRun,
+                settings: CompareSettings = CompareSettings(), *, env_offset_s: float = 0.0) -> CompareResult:
+    """All three views of one run (module docstring); :meth:`CompareResult.summary` for JSON.
+    ``env_offset_s`` as in :func:`predict_k_step`."""
+    thruster_order(run, model)
+    motion = smooth_pose(run.pose, settings.smoother)
+    preds = predict_k_step(model, env, run, motion, settings, env_offset_s=env_offset_s)
+    grid, f, raw, ok, _, az = force_residual(model, env, run, motion, settings, env_offset_s=env_offset_s)
+    act = actuator_check(model, run, settings.dt_s)
+    summary: dict[str, Any] = {
+        "run": run.name, "source": run.source, "model": model.source, "duration_s": run.duration_s,
+        "notes": list(run.notes),
+        "settings": {"horizons_s": list(settings.horizons_s), "stride_s": settings.stride_s, "dt_s": settings.dt_s,
+                     "initial_state": "RTS-smoothed measured eta, nu at each start",
+                     "input": "measured rpm and azimuth (actuator feedback)",
+                     "force_lowpass_hz": settings.lowpass_hz, "smoother_q": list(motion.q)},
+        "k_step": {f"{p.horizon_s:g}": fit_metrics(p) for p in preds},
+        "actuators": act,
+        "force_residual": _splits(grid, f, raw, ok, motion, az, model, settings),
+        "residual_tests": residual_tests(preds[0], run, model, settings.max_lag) if preds else None,
+    }
+    return CompareResult(run=run, settings=settings, motion=motion, predictions=preds, grid_s=grid,
+                         force_residual=f, force_residual_raw=raw, force_supported=ok, actuators=act,
+                         summary_data=summary)

@@ -1,0 +1,113 @@
+"""Stand-like measured runs from a simulation: the plant driven open loop by set-points, sampled as the
+stand samples it (motion capture with noise, stamp jitter and dropped frames; drive feedback;
+the set-points sent). The truth for testing validation and for hidden-effect datasets.
+
+Excitation (model_validation_design.md §1.6: station keeping does not excite the hull):
+:func:`prbs_setpoints` switches each thruster's rpm between random levels at random intervals
+(a pseudo-random binary-like sequence), the azimuths held at given angles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from static_tool.kinematics import wrap_neg_pi
+
+from ..environment import EnvironmentSpec
+from ..model import PlantModel
+from ..simulator import Plant
+from .measured import ActuatorSeries, MeasuredRun, PoseSeries
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SamplingSpec:
+    """How the stand samples a run: rates [Hz], 1σ noise [m, rad, rpm], stamp jitter [s] (uniform,
+    0..jitter), the probability that a camera frame is invalid."""
+
+    pose_rate_hz: float = 10.0
+    position_noise_m: float = 5e-4
+    heading_noise_rad: float = float(np.radians(0.05))
+    rpm_noise: float = 0.0
+    jitter_s: float = 0.002
+    invalid_probability: float = 0.005
+
+
+@dataclass(frozen=True)
+class Setpoints:
+    """Commanded rpm and azimuth [rad] (S, n) from times ``t_s`` (S,) on, held."""
+
+    t_s: Array
+    rpm: Array
+    azimuth_rad: Array
+
+
+def prbs_setpoints(model: PlantModel, duration_s: float, *, seed: int, rpm_fraction: float = 0.6,
+                   hold_s: tuple[float, float] = (3.0, 8.0), azimuth_deg: dict[str, float] | None = None,
+                   step_s: float = 0.1) -> Setpoints:
+    """Each thruster's rpm jumps to a new uniform random level in ±rpm_fraction·max_rpm (0..+ for units
+    that do not reverse) after a random hold in ``hold_s``; azimuths fixed (``azimuth_deg`` by name,
+    default 0 for azimuthing units). On a ``step_s`` grid (the ACS's 10 Hz)."""
+    rng = np.random.default_rng(seed)
+    tp = model.thrusters
+    t = np.arange(0.0, duration_s + 1e-9, step_s)
+    rpm = np.zeros((len(t), tp.count))
+    for i in range(tp.count):
+        k = 0
+        while k < len(t):
+            hold = int(rng.uniform(*hold_s) / step_s)
+            lo = tp.rpm_min[i] * rpm_fraction
+            level = rng.uniform(lo, tp.rpm_max[i] * rpm_fraction)
+            rpm[k:k + hold, i] = level
+            k += hold
+    az = np.array([np.radians((azimuth_deg or {}).get(n, 0.0)) if tp.azimuthing[i] else tp.fixed_azimuth_rad[i]
+                   for i, n in enumerate(tp.names)])
+    return Setpoints(t, rpm, np.tile(az, (len(t), 1)))
+
+
+def simulate_run(model: PlantModel, env: EnvironmentSpec, setpoints: Setpoints, *, name: str, seed: int,
+                 sampling: SamplingSpec = SamplingSpec(), dt_s: float = 0.05,
+                 eta0: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> MeasuredRun:
+    """The run the stand would record of ``model`` in ``env`` under ``setpoints`` (see the module docstring).
+
+    The pose is sampled every 1/pose_rate_hz at the plant's state, stamped up to ``jitter_s``
+    later; feedback at the same ticks (the drives' actual rpm and angle); set-points as given.
+    """
+    rng = np.random.default_rng(seed)
+    plant = Plant(model, env, dt_s=dt_s, eta0=eta0, azimuth0_rad=setpoints.azimuth_rad[0])
+    per_sample = int(round(1.0 / (sampling.pose_rate_hz * dt_s)))
+    duration = float(setpoints.t_s[-1])
+    n_steps = int(round(duration / dt_s))
+    t_samples, eta, rpm, az = [], [], [], []
+    sp_idx = 0
+    for k in range(n_steps + 1):
+        t = k * dt_s
+        if k % per_sample == 0:
+            st = plant.state
+            t_samples.append(t)
+            eta.append(st.eta)
+            rpm.append(st.rpm)
+            az.append(st.azimuth_rad)
+        if k == n_steps:
+            break
+        while sp_idx + 1 < len(setpoints.t_s) and setpoints.t_s[sp_idx + 1] <= t + 1e-9:
+            sp_idx += 1
+        plant.advance(setpoints.rpm[sp_idx], setpoints.azimuth_rad[sp_idx])
+    ts = np.array(t_samples)
+    stamps = ts + rng.uniform(0.0, sampling.jitter_s, len(ts))
+    e = np.array(eta)
+    e = e + rng.normal(0.0, 1.0, e.shape) * np.array([sampling.position_noise_m, sampling.position_noise_m,
+                                                       sampling.heading_noise_rad])
+    e[:, 2] = wrap_neg_pi(e[:, 2])
+    valid = rng.uniform(size=len(ts)) >= sampling.invalid_probability
+    pose = PoseSeries(stamps, e, valid, np.arange(1, len(ts) + 1), np.full(len(ts), 2e-4))
+    fb_rpm = np.array(rpm) + rng.normal(0.0, sampling.rpm_noise, (len(ts), model.thrusters.count))
+    feedback = ActuatorSeries(stamps + 1e-4, fb_rpm, np.array(az), np.full(fb_rpm.shape, 3))
+    sp = ActuatorSeries(setpoints.t_s + 5e-5, setpoints.rpm, setpoints.azimuth_rad, np.zeros(setpoints.rpm.shape, dtype=np.int64))
+    return MeasuredRun(name=name, source=f"<simulated {name}>", thruster_names=model.thrusters.names, pose=pose,
+                       feedback=feedback, setpoints=sp)
+
