@@ -23,6 +23,7 @@ from rclpy.executors import SingleThreadedExecutor
 
 from dp_nodes.config.graph import load_graph
 from dp_nodes.config.scenario import resolve_scenario
+from dp_nodes.loop.lockstep import READY_STEP
 from dp_nodes.nodes.node_common import message_class, qos_profile
 
 pytestmark = [pytest.mark.slow,
@@ -47,11 +48,19 @@ def test_a_recorder_stopped_while_behind_drains_before_it_closes(tmp_path, graph
         ex.add_node(node)
         cls = message_class(spec.type)
         pub = node.create_publisher(cls, spec.name, qos_profile(spec.qos))
+        ready = []
+        graph = load_graph()
+        node.create_subscription(message_class("dp_msgs/msg/StepAck"), graph.ack_topic,
+                                 lambda m: ready.append(m) if m.node == "recorder" and m.step == READY_STEP else None,
+                                 qos_profile(graph.ack_qos))
         deadline = time.monotonic() + 60.0
-        while pub.get_subscription_count() < 1:
-            assert time.monotonic() < deadline and rec.poll() is None, "the recorder did not subscribe"
+        while not ready or pub.get_subscription_count() < 1:  # its ready: constructed, signal handler set
+            assert time.monotonic() < deadline and rec.poll() is None, "the recorder did not get ready"
             ex.spin_once(timeout_sec=0.05)
-        time.sleep(0.5)  # its reader matched on both sides
+        # a first message, acknowledged: the recorder's reader has matched this writer too (volatile
+        # durability: what is published before that is not delivered to it)
+        pub.publish(cls())
+        assert pub.wait_for_all_acked(rclpy.duration.Duration(seconds=30))
         rec.send_signal(signal.SIGSTOP)
         for k in range(COUNT):
             msg = cls()
@@ -71,4 +80,4 @@ def test_a_recorder_stopped_while_behind_drains_before_it_closes(tmp_path, graph
     assert rec.returncode == 0, log
     with open(out / "bag" / "bag_0.mcap", "rb") as f:
         stamps = [m.log_time for _, _, m in make_reader(f).iter_messages(log_time_order=True)]
-    assert stamps == [(k + 1) * 100_000_000 for k in range(COUNT)], f"{len(stamps)} of {COUNT} filed"
+    assert stamps == [0] + [(k + 1) * 100_000_000 for k in range(COUNT)], f"{len(stamps) - 1} of {COUNT} filed"

@@ -28,6 +28,9 @@ from .ros_env import child_env
 
 POLL_S = 0.05
 STOP_GRACE_S = 3.0
+#: The recorder's grace after SIGINT: it drains first (at most RECORDER_DRAIN_MAX_S = 8 s, a quiet
+#: machine 0.3 s), and a starved one must not be cut off with messages still to file.
+RECORDER_STOP_GRACE_S = 10.0
 FAILED_STOP_GRACE_S = 0.6
 
 
@@ -82,15 +85,16 @@ def stop(children: list[Child], *, failed: bool = False) -> None:
     """SIGINT, then SIGTERM, then SIGKILL, by PID, only to the processes this runner started.
 
     After a clean run the recorder is stopped last, so that it files everything the others sent,
-    and each signal gets :data:`STOP_GRACE_S`. After a failure everything is stopped at once with a
+    and each signal gets :data:`STOP_GRACE_S` (the draining recorder :data:`RECORDER_STOP_GRACE_S`).
+    After a failure everything is stopped at once with a
     short grace: the run is lost anyway and the runner has to answer within 2 s.
     """
     if failed:
-        groups, grace = [children], FAILED_STOP_GRACE_S
+        groups = [(children, FAILED_STOP_GRACE_S)]
     else:
-        groups = [[c for c in children if c.name != "recorder"], [c for c in children if c.name == "recorder"]]
-        grace = STOP_GRACE_S
-    for group in groups:
+        groups = [([c for c in children if c.name != "recorder"], STOP_GRACE_S),
+                  ([c for c in children if c.name == "recorder"], RECORDER_STOP_GRACE_S)]
+    for group, grace in groups:
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
             alive = [c for c in group if c.proc.poll() is None]
             if not alive:

@@ -28,7 +28,7 @@ from ..bags.files import TopicCount, qos_yaml, rosbag2_metadata
 from ..bags.schema import schema_text
 from ..loop.lockstep import NS, all_present
 from ..loop.run_metadata import run_metadata
-from .node_common import DRAIN_IDLE_S, DRAIN_MAX_S, DpNode, qos_profile, run_node
+from .node_common import DRAIN_IDLE_S, DpNode, qos_profile, run_node
 
 LIBRARY = "dp-stand recorder"
 RECORDER_NICENESS = 10
@@ -36,6 +36,8 @@ RECORDER_NICENESS = 10
 #: and /clock's 10 would be only 25 ms of slack at 20x the graph's rate (bench/bag_io.py).
 READER_DEPTH = 2000
 DRAIN_TICK_S = 0.05
+#: The longest drain on SIGINT [s]; the runner's SIGTERM to the recorder comes later (RECORDER_STOP_GRACE_S).
+RECORDER_DRAIN_MAX_S = 8.0
 FLUSH_EVERY_NS = 2 * NS  # sim time between closed chunks (crash safety)
 _TIME = struct.Struct("<iI")  # builtin_interfaces/Time, the first field of every recorded type (after the CDR header)
 
@@ -98,9 +100,11 @@ class RecorderNode(DpNode):
             return
         now = time.monotonic()
         idle = now - max(self.last_msg, self.stop_requested)
-        # two ticks in a row without a message: a starved process cannot mistake its own lateness for quiet
+        # quiet counted in ticks this process ran, not in wall time: a recorder starved of CPU on a
+        # busy machine (it runs niced) must not take the time it did not get for silence
         self.quiet_ticks = self.quiet_ticks + 1 if idle >= DRAIN_TICK_S else 0
-        if (idle >= DRAIN_IDLE_S and self.quiet_ticks >= 2) or now - self.stop_requested >= DRAIN_MAX_S:
+        if (idle >= DRAIN_IDLE_S and self.quiet_ticks >= DRAIN_IDLE_S / DRAIN_TICK_S) \
+                or now - self.stop_requested >= RECORDER_DRAIN_MAX_S:
             raise SystemExit(0)  # run_node then calls close()
 
     def on_message(self, key: str, data: bytes, info: dict) -> None:

@@ -38,6 +38,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from mcap.reader import make_reader
+from rclpy.duration import Duration
 
 from ..bags.read import bag_topics
 from ..loop.lockstep import NS
@@ -47,6 +48,8 @@ from .node_common import DpNode, message_class, qos_profile, run_node
 
 #: Plain playback waits at most this long for a reader on every topic before it starts [s, wall]
 PLAYBACK_WAIT_S = 5.0
+#: In real time, the longest a finished replayer waits for its readers to acknowledge the last messages [s].
+DELIVERY_WAIT_S = 2.0
 
 Message = tuple[int, str, bytes]  # (log time = stamp [ns], topic, raw CDR)
 
@@ -143,6 +146,16 @@ class _Publishers:
     def publish(self, topic: str, data: bytes) -> None:
         self.pubs[topic].publish(data)  # raw CDR, exactly as recorded
 
+    def wait_delivered(self, timeout_s: float) -> None:
+        """Until every reader has acknowledged everything sent (reliable QoS), at most ``timeout_s``:
+        a replayer that exits right after its last message must not take it with it."""
+        deadline = time.monotonic() + timeout_s
+        for pub in self.pubs.values():
+            left = deadline - time.monotonic()
+            if left <= 0.0:
+                break
+            pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+
 
 def _write_timing(args, player: TimedPlayer | None) -> None:
     if args.out is not None and player is not None:
@@ -201,6 +214,7 @@ class ReplayNode(ClockDriver):
         if self.player.done.is_set():
             self.t_ns = self.end_ns
             _write_timing(self.args, self.player)
+            self.out.wait_delivered(DELIVERY_WAIT_S)
             self.finish()
 
     def close(self) -> None:
