@@ -46,6 +46,11 @@ Vessel file sections, with defaults::
           azimuth_rate_deg_s: 90                       # azimuthing units
           azimuth_time_constant_s: 0.3
 
+    effects:                          # sim_plant.effects: terms the sections above lack, in order
+      - {name: thrust_coefficient, thruster: Thr1, kappa: -0.15}
+      - {name: hull_interaction, thruster: Thr2, loss: 0.3, centre_deg: 225, width_deg: 30}
+      - {name: mocap_latency, delay_s: 0.1}
+
 A vessel without ``dynamics`` cannot be simulated (error); without ``hydrodynamics`` it gets
 the parametric wave model and the wind table or formula; ``actuators`` is required.
 
@@ -82,7 +87,8 @@ from .wind import WindModel
 def load_plant_model(vessel_path: str | Path) -> PlantModel:
     """Read a vessel file (through static_tool.vessel.load_vessel) and build its plant model.
 
-    Relative file names in the sections are resolved against the vessel file's folder.
+    Relative file names in a section are resolved against the folder of the file that holds the
+    section (the vessel file's, or a ``base:`` file's for a section it inherits).
 
     Raises
     ------
@@ -120,7 +126,7 @@ def plant_model_from_vessel(vessel: Vessel, base_dir: Path | None = None) -> Pla
         added_mass=added,
         damping=damping,
         thrusters=_thrusters(r, vessel, sections["actuators"]),
-        waves=_waves(r, vessel, hydro.get("waves", {}), base),
+        waves=_waves(r, vessel, hydro.get("waves", {}), vessel.section_dirs.get("hydrodynamics", base)),
         wind=_wind(r, vessel, hydro.get("wind", {})),
         coriolis_rigid_body=r.flag(dyn, "coriolis_rigid_body", "dynamics", default=False),
         coriolis_added_mass=r.flag(dyn, "coriolis_added_mass", "dynamics", default=False),
@@ -132,7 +138,36 @@ def plant_model_from_vessel(vessel: Vessel, base_dir: Path | None = None) -> Pla
     m = model.mass_matrix
     if np.linalg.eigvalsh(m).min() <= 0.0:
         raise r.fail("dynamics.added_mass.a26_kg_m", added.a26_kg_m, "M_RB + M_A must be positive definite")
-    return model
+    return _effects(r, sections.get("effects"), model)
+
+
+def _effects(r: FieldReader, raw: object, model: PlantModel) -> PlantModel:
+    """The ``effects:`` section: a list of ``{name, [thruster], parameter: value …}`` applied in order
+    (sim_plant.effects; each value in its parameter's file unit and range)."""
+    from .effects import REGISTRY, apply_effects
+
+    if raw is None:
+        return model
+    out = model
+    for i, item in enumerate(r.items({"effects": raw}, "effects", "", required=True)):
+        where = f"effects[{i}]"
+        entry = r.mapping(item, where)
+        name = r.choice(entry, "name", where, tuple(REGISTRY))
+        effect = REGISTRY[name]
+        keys = {p.key for p in effect.parameters} | {"name"} | ({"thruster"} if effect.per_thruster else set())
+        r.check_keys(entry, where, keys)
+        thruster = r.text(entry, "thruster", where) if effect.per_thruster else None
+        values = {}
+        for p in effect.parameters:
+            v = r.number(entry, p.key, where, default=p.default)
+            if not p.low <= v <= p.high:
+                raise r.fail(f"{where}.{p.key}", v, f"outside the physical range [{p.low:g}, {p.high:g}] {p.unit}")
+            values[p.key] = v
+        try:
+            out = apply_effects(out, [effect.setting(thruster, **values)])
+        except ValueError as exc:
+            raise r.fail(f"{where}.thruster" if thruster is not None else where, thruster or name, str(exc)) from exc
+    return out
 
 
 def _added_mass(r: FieldReader, raw: object) -> AddedMass:

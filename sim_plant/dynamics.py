@@ -111,7 +111,9 @@ class PlantParams:
         self.coriolis_rb = model.coriolis_rigid_body
         self.coriolis_a = model.coriolis_added_mass
         self.current_accel = model.current_acceleration
-        self.vcx, self.vcy = env.water_velocity_tank_m_s
+        vx, vy = env.water_velocity_tank_m_s
+        mx, my = model.current_tank_m_s
+        self.vcx, self.vcy = (vx + mx, vy + my) if (mx, my) != (0.0, 0.0) else (vx, vy)
         self.has_current = self.vcx != 0.0 or self.vcy != 0.0
         self.ramp_time = float(env.ramp_time_s)
         self.waves = waves

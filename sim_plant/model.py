@@ -6,7 +6,7 @@ effects are on."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -15,6 +15,7 @@ from static_tool.tables import read_angle_table
 from static_tool.vessel import Vessel
 
 from .hull import AddedMass, Damping, RigidBody
+from .measurement import MeasurementModel
 from .thrusters import LOSS_GRID, ThrusterParams
 from .waves import WaveLoadTable
 from .wind import WindModel
@@ -43,6 +44,20 @@ class Effect:
 
 
 @dataclass(frozen=True)
+class EffectSetting:
+    """One entry of a vessel file's ``effects:`` section: the effect's name, its thruster (for a
+    per-thruster effect) and its parameter values in SI, by the parameter's SI name
+    (``Parameter.si_key`` of sim_plant.effects.base: ``centre_deg`` in the file is ``centre_rad`` here)."""
+
+    name: str
+    thruster: str | None
+    values: tuple[tuple[str, float], ...]
+
+    def value(self, key: str) -> float:
+        return dict(self.values)[key]
+
+
+@dataclass(frozen=True)
 class PlantModel:
     """Everything the simulator needs about the vessel, at the vessel's scale (SI)."""
 
@@ -58,6 +73,12 @@ class PlantModel:
     current_acceleration: bool = True
     interaction_losses: bool = False
     source: str = "<memory>"
+    #: An earth-fixed current the model itself holds (the ``current`` effect), on top of the
+    #: environment's: (v_x, v_y) in the tank frame [m/s].
+    current_tank_m_s: tuple[float, float] = (0.0, 0.0)
+    measurement: MeasurementModel = field(default_factory=MeasurementModel)
+    #: The vessel file's ``effects:`` entries that made this model from its sections (sim_plant.effects).
+    effect_settings: tuple[EffectSetting, ...] = ()
 
     @property
     def mass_matrix(self) -> np.ndarray:

@@ -155,8 +155,8 @@ class Plant:
         self.t0_s = float(t0_s)
         self.mode = mode
         self.failed = tuple(n in failed for n in tp.names)
-        if model.interaction_losses:
-            tp = replace(tp, loss_factor=interaction_loss_factors(model.vessel, self.failed))
+        if model.interaction_losses:  # on top of the effects' losses (ones without)
+            tp = replace(tp, loss_factor=tp.loss_factor * interaction_loss_factors(model.vessel, self.failed))
         self.thruster_params = tp
         self.bank = ActuatorBank(tp, self.failed, self.dt_s)
         eta = tuple(float(v) for v in np.asarray(eta0, dtype=float).reshape(3))
@@ -178,7 +178,7 @@ class Plant:
         if model.wind is not None and env.wind.speed_m_s > 0.0:
             wind_term = WindTerm(model.wind, env.wind.speed_m_s, env.wind.from_rad)
         self.params = PlantParams(model, env, t0_s=self.t0_s, dt_s=self.dt_s, waves=wave_term, wind=wind_term)
-        vx, vy = env.water_velocity_tank_m_s
+        vx, vy = self.params.vcx, self.params.vcy  # the environment's, and the model's own (an effect)
         self._current_speed = math.hypot(vx, vy)
         self._current_dir = math.atan2(vy, vx) if self._current_speed > 0.0 else env.current.going_to_rad
         self._wind_to = wrap_pi_scalar(env.wind.from_rad + math.pi)

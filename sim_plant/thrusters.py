@@ -45,6 +45,9 @@ class ThrusterParams:
     loss_factor
         (n, LOSS_GRID) thrust-efficiency factor sampled uniformly over β ∈ [0, 2π) [-]; all ones
         without interaction losses.
+    azimuth_offset_rad
+        The thrust's true direction minus the reported one [rad] (a zero error of the angle
+        sensor, the ``azimuth_offset`` effect); the loss factor is read at the true direction.
     """
 
     names: tuple[str, ...]
@@ -61,6 +64,12 @@ class ThrusterParams:
     azimuth_rate_rad_s: Array
     azimuth_time_constant_s: Array
     loss_factor: Array
+    azimuth_offset_rad: Array | None = None
+
+    @property
+    def offset_rad(self) -> Array:
+        """:attr:`azimuth_offset_rad`, zeros when not given."""
+        return np.zeros(self.count) if self.azimuth_offset_rad is None else self.azimuth_offset_rad
 
     @property
     def count(self) -> int:
@@ -144,8 +153,11 @@ def loss_factor(azimuth_rad: ArrayLike, params: ThrusterParams) -> Array:
 
 
 def thruster_forces(rpm: ArrayLike, azimuth_rad: ArrayLike, params: ThrusterParams) -> tuple[Array, Array]:
-    """(effective thrust of each unit [N], total τ_thr = Σ T_i [cos β, sin β, x sin β − y cos β] [N, N, N·m])."""
+    """(effective thrust of each unit [N], total τ_thr = Σ T_i [cos β, sin β, x sin β − y cos β] [N, N, N·m]),
+    β the reported direction plus the thruster's :attr:`~ThrusterParams.azimuth_offset_rad`."""
     beta = np.asarray(azimuth_rad, dtype=float)
+    if params.azimuth_offset_rad is not None:
+        beta = beta + params.azimuth_offset_rad
     thrust = thrust_from_rpm(rpm, params) * loss_factor(beta, params)
     fx, fy = thrust * np.cos(beta), thrust * np.sin(beta)
     tau = np.array([fx.sum(), fy.sum(), float(np.sum(params.x_m * fy - params.y_m * fx))])
@@ -182,6 +194,8 @@ class ActuatorBank:
         self.az_step = [rate * dt_s for rate in p.azimuth_rate_rad_s.tolist()]
         self.loss = [row.tolist() + row[:1].tolist() for row in p.loss_factor]
         self.has_loss = [bool(np.any(row != 1.0)) for row in p.loss_factor]
+        self.offset = p.offset_rad.tolist()
+        self.has_offset = any(o != 0.0 for o in self.offset)
 
     def step(self, rpm: list[float], beta: list[float], rpm_cmd: list[float],
              beta_cmd: list[float]) -> tuple[list[float], list[float]]:
@@ -222,7 +236,7 @@ class ActuatorBank:
         for i in range(self.n):
             n = rpm[i]
             t = (self.a_fwd[i] if n >= 0.0 else self.a_rev[i]) * n * abs(n)
-            b = beta[i]
+            b = beta[i] + self.offset[i] if self.has_offset else beta[i]  # no +0.0: keep a −0.0 as it was
             if self.has_loss[i]:
                 pos = (b % TWO_PI) * (LOSS_GRID / TWO_PI)
                 k = min(int(pos), LOSS_GRID - 1)

@@ -36,7 +36,7 @@ TUNNEL_INLETS = tuple(ETA2_TUNNEL)
 RUDDERS = ("none", *RUDDER_K1)
 MOTORS = tuple(ETA_M)
 #: Top-level sections owned by other packages of the project (kept, not interpreted here).
-EXTRA_SECTIONS: set[str] = {"dynamics", "hydrodynamics", "actuators"}
+EXTRA_SECTIONS: set[str] = {"dynamics", "hydrodynamics", "actuators", "effects"}
 
 
 @dataclass(frozen=True)
@@ -140,6 +140,9 @@ class Vessel:
     water_density_kg_m3: float = RHO_SEA_KG_M3
     source: str = "<memory>"
     extra_sections: dict[str, Any] = field(default_factory=dict, compare=False)
+    #: The folder each extra section came from (a ``base:`` file's for an inherited one): relative
+    #: file names inside a section are relative to it. Missing: the vessel file's own folder.
+    section_dirs: dict[str, Path] = field(default_factory=dict, compare=False)
 
     def thruster_index(self, name: str) -> int:
         """Index of the thruster called ``name``; :class:`KeyError` if there is none."""
@@ -318,7 +321,8 @@ def _resolve_file(r: FieldReader, value: object, where: str, base_dir: Path) -> 
     return p
 
 
-def vessel_from_mapping(raw: object, source: str = "<memory>", base_dir: Path | None = None) -> Vessel:
+def vessel_from_mapping(raw: object, source: str = "<memory>", base_dir: Path | None = None, *,
+                        section_dirs: dict[str, Path] | None = None) -> Vessel:
     """Validate a parsed vessel mapping and build a :class:`Vessel`.
 
     Raises
@@ -377,19 +381,21 @@ def vessel_from_mapping(raw: object, source: str = "<memory>", base_dir: Path | 
         water_density_kg_m3=r.number(top, "water_density_kg_m3", "", default=RHO_SEA_KG_M3, positive=True),
         source=source,
         extra_sections={k: top[k] for k in EXTRA_SECTIONS if k in top},
+        section_dirs={k: v for k, v in (section_dirs or {}).items() if k in EXTRA_SECTIONS and k in top},
     )
 
 
-def _read_with_base(path: Path, chain: tuple[Path, ...] = ()) -> tuple[object, str]:
-    """The file's mapping with its ``base:`` chain resolved (sections replace the base's)."""
+def _read_with_base(path: Path, chain: tuple[Path, ...] = ()) -> tuple[object, str, dict[str, Path]]:
+    """The file's mapping with its ``base:`` chain resolved (sections replace the base's), and the
+    folder each top-level section came from."""
     raw, source = read_yaml(path)
     if not isinstance(raw, dict) or "base" not in raw:
-        return raw, source
+        return raw, source, ({k: path.parent for k in raw} if isinstance(raw, dict) else {})
     r = FieldReader(source)
     base_path = _resolve_file(r, raw["base"], "base", path.parent).resolve()
     if base_path in chain or base_path == path.resolve():
         raise r.fail("base", raw["base"], "the base chain refers back to this file")
-    base_raw, base_source = _read_with_base(base_path, (*chain, path.resolve()))
+    base_raw, base_source, dirs = _read_with_base(base_path, (*chain, path.resolve()))
     if not isinstance(base_raw, dict):
         raise r.fail("base", raw["base"], f"{base_source} is not a vessel mapping")
     base_raw = dict(base_raw)
@@ -398,7 +404,8 @@ def _read_with_base(path: Path, chain: tuple[Path, ...] = ()) -> tuple[object, s
         base_raw["level2"] = {k: str(base_path.parent / v) if isinstance(v, str) else v
                               for k, v in base_raw["level2"].items()}
     merged = {**base_raw, **{k: v for k, v in raw.items() if k != "base"}}
-    return merged, f"{source} (base {base_source})"
+    dirs = {**dirs, **{k: path.parent for k in raw if k != "base"}}
+    return merged, f"{source} (base {base_source})", dirs
 
 
 def load_vessel(path: str | Path) -> Vessel:
@@ -409,8 +416,8 @@ def load_vessel(path: str | Path) -> Vessel:
     InputError
         When the file is missing, is not YAML, or a field is missing/unknown/invalid.
     """
-    raw, source = _read_with_base(Path(path))
-    return vessel_from_mapping(raw, source, Path(path).parent)
+    raw, source, dirs = _read_with_base(Path(path))
+    return vessel_from_mapping(raw, source, Path(path).parent, section_dirs=dirs)
 
 
 BUILTIN_VESSELS = ("rescue_vessel", "msv", "msv_1to36")

@@ -196,15 +196,19 @@ def predict_k_step(model: PlantModel, env: EnvironmentSpec, run: MeasuredRun, mo
         ok_start &= ~((starts < b) & (starts + longest * dt > a))
     starts = starts[ok_start]
     # actuator state over every plant step's midpoint, on the run's dt grid
+    # the model's measurement: a frame stamped t shows the state at t − d, seen from the tracked point
+    meas = model.measurement
+    lag = meas.latency_s
     grid_k = np.arange(k0, k1 + longest + 1)
-    mid_rpm, mid_az = actuators_at(run.feedback, np.asarray((grid_k + 0.5) * dt, dtype=float), order)
+    mid_rpm, mid_az = actuators_at(run.feedback, np.asarray(grid_k * dt - lag, dtype=float), order)
     rpm_l, az_l = mid_rpm.tolist(), mid_az.tolist()
-    start_rpm, start_az = actuators_at(run.feedback, starts, order)
+    start_rpm, start_az = actuators_at(run.feedback, starts - lag, order)
     pred = {s: np.full((len(starts), 3), np.nan) for s in steps}
     at_start = np.zeros((len(starts), 3))
     for i, t0 in enumerate(starts):
-        eta0, nu0 = motion.at(float(t0))
-        at_start[i] = eta0
+        eta_m, nu_m = motion.at(float(t0))
+        at_start[i] = eta_m
+        eta0, nu0 = meas.state_of(eta_m, nu_m) if not meas.ideal else (eta_m, nu_m)
         step0 = int(round((t0 + env_offset_s) / dt))
         plant.restore(PlantState(step0, float(t0), tuple(eta0.tolist()), tuple(nu0.tolist()),
                                  tuple(start_rpm[i].tolist()), tuple(start_az[i].tolist())))
@@ -212,13 +216,13 @@ def predict_k_step(model: PlantModel, env: EnvironmentSpec, run: MeasuredRun, mo
         for j in range(1, longest + 1):
             plant.advance(rpm_l[g + j - 1], az_l[g + j - 1])
             if j in pred:
-                pred[j][i] = plant.eta
+                pred[j][i] = meas.measured(np.array(plant.eta)) if not meas.ideal else plant.eta
     out = []
     for h, s in zip(settings.horizons_s, steps):
-        meas = _measured_at(run, starts + h, settings.match_tolerance_s)
-        keep = np.isfinite(meas).all(axis=1)
+        observed = _measured_at(run, starts + h, settings.match_tolerance_s)
+        keep = np.isfinite(observed).all(axis=1)
         p = pred[s][keep]
-        m = meas[keep]
+        m = observed[keep]
         p[:, 2] = m[:, 2] + wrap_neg_pi(p[:, 2] - m[:, 2])  # the same turn as the measurement
         a = at_start[keep].copy()
         a[:, 2] = m[:, 2] + wrap_neg_pi(a[:, 2] - m[:, 2])
@@ -303,7 +307,15 @@ def force_residual(model: PlantModel, env: EnvironmentSpec, run: MeasuredRun, mo
     x = np.stack(cols, axis=1)
     nu_dot = np.stack([np.interp(grid, motion.t_s, motion.nu_dot[:, j]) for j in range(3)], axis=1)
     supported = np.interp(grid, motion.t_s, motion.supported.astype(float)) > 0.999
-    rpm, az = actuators_at(run.feedback, grid, order)
+    meas = model.measurement
+    if not meas.ideal:  # the body origin's motion; ν̇ of the point differs from the origin's by ṙ × l
+        eta_o, nu_o = meas.state_of(x[:, :3], x[:, 3:])
+        lx, ly = meas.lever_arm_m
+        cb, sb = np.cos(meas.heading_bias_rad), np.sin(meas.heading_bias_rad)
+        ud = cb * nu_dot[:, 0] - sb * nu_dot[:, 1] + nu_dot[:, 2] * ly
+        vd = sb * nu_dot[:, 0] + cb * nu_dot[:, 1] - nu_dot[:, 2] * lx
+        x, nu_dot = np.hstack([eta_o, nu_o]), np.stack([ud, vd, nu_dot[:, 2]], axis=1)
+    rpm, az = actuators_at(run.feedback, grid - meas.latency_s, order)
     m = model.mass_matrix
     raw = np.zeros((len(grid), 3))
     for k in range(len(grid)):
@@ -421,7 +433,8 @@ def compare_run(model: PlantModel, env: EnvironmentSpec, run: MeasuredRun,
         "settings": {"horizons_s": list(settings.horizons_s), "stride_s": settings.stride_s, "dt_s": settings.dt_s,
                      "initial_state": "RTS-smoothed measured eta, nu at each start",
                      "input": "measured rpm and azimuth (actuator feedback)",
-                     "force_lowpass_hz": settings.lowpass_hz, "smoother_q": list(motion.q)},
+                     "force_lowpass_hz": settings.lowpass_hz, "smoother_q": list(motion.q),
+                     "measurement_noise": list(motion.sigma)},
         "k_step": {f"{p.horizon_s:g}": fit_metrics(p) for p in preds},
         "actuators": act,
         "force_residual": _splits(grid, f, raw, ok, motion, az, model, settings),

@@ -30,14 +30,34 @@ Q_GRID_POS = tuple(10.0 ** k for k in np.arange(-9.0, -1.9, 0.5))
 Q_GRID_YAW = tuple(10.0 ** k for k in np.arange(-9.0, -1.9, 0.5))
 
 
+#: The smallest measurement noise assumed [m or rad] (a noise-free record would make the filter singular).
+SIGMA_FLOOR = 1e-6
+
+
 @dataclass(frozen=True)
 class SmootherSettings:
-    """Measurement noise of the motion capture (1σ) and the q grids searched."""
+    """Measurement noise of the motion capture (1σ; None: estimated from the record itself, see
+    :func:`noise_of`) and the q grids searched."""
 
-    sigma_position_m: float = 1.0e-3
-    sigma_heading_rad: float = float(np.radians(0.1))
+    sigma_position_m: float | None = None
+    sigma_heading_rad: float | None = None
     q_grid_position: tuple[float, ...] = Q_GRID_POS
     q_grid_heading: tuple[float, ...] = Q_GRID_YAW
+
+
+def noise_of(t_s: Array, z: Array, valid: NDArray[np.bool_]) -> float:
+    """1σ of white measurement noise on ``z`` from its second differences over consecutive valid
+    frames: Δ²z = noise·(1, −2, 1) + O(a h²), variance 6σ² for the noise; a robust scale (MAD) so
+    that manoeuvres and the odd outlier do not count. At 10 Hz a model's accelerations add
+    ~a·0.01 s², far below a millimetre."""
+    zv, tv = z[valid], t_s[valid]
+    h = np.diff(tv)
+    ok = (h[:-1] < 0.15) & (h[1:] < 0.15)
+    d2 = (zv[2:] - 2.0 * zv[1:-1] + zv[:-2])[ok]
+    if len(d2) < 10:
+        return 1e-3
+    mad = float(np.median(np.abs(d2 - np.median(d2))))
+    return max(mad / 0.6745 / np.sqrt(6.0), SIGMA_FLOOR)
 
 
 @dataclass(frozen=True)
@@ -45,7 +65,8 @@ class SmoothedMotion:
     """Smoothed pose and its derivatives at the pose sample times.
 
     ``eta``, ``eta_dot``, ``eta_ddot``: (N, 3) tank frame (ψ unwrapped) [m, m/s, m/s² and rad …];
-    ``sigma_eta``: (N, 3) their 1σ [m, rad]; ``q``: the jerk density chosen per axis; ``nu``,
+    ``sigma_eta``: (N, 3) their 1σ [m, rad]; ``q``: the jerk density chosen per axis; ``sigma``:
+    the measurement noise used per axis [m, m, rad]; ``nu``,
     ``nu_dot``: (N, 3) body frame. ``supported``: False before the first and after the last valid
     frame, and inside gaps longer than ``max_gap_s`` (estimates there are extrapolations).
     """
@@ -56,6 +77,7 @@ class SmoothedMotion:
     eta_ddot: Array
     sigma_eta: Array
     q: tuple[float, float, float]
+    sigma: tuple[float, float, float]
     nu: Array
     nu_dot: Array
     supported: NDArray[np.bool_]
@@ -142,10 +164,12 @@ def smooth_pose(pose: PoseSeries, settings: SmootherSettings = SmootherSettings(
         raise ValueError("fewer than three valid pose frames to smooth")
     psi = pose.eta_tank[:, 2].copy()
     psi[valid] = np.unwrap(psi[valid])
-    out, cov, qs = [], [], []
+    out, cov, qs, sigmas = [], [], [], []
     for z, sigma, grid in ((pose.eta_tank[:, 0], settings.sigma_position_m, settings.q_grid_position),
                            (pose.eta_tank[:, 1], settings.sigma_position_m, settings.q_grid_position),
                            (psi, settings.sigma_heading_rad, settings.q_grid_heading)):
+        sigma = noise_of(t, z, valid) if sigma is None else sigma
+        sigmas.append(sigma)
         q, xs, ps = _best_q(t, np.where(valid, z, 0.0), valid, sigma, grid)
         out.append(xs)
         cov.append(ps)
@@ -162,7 +186,7 @@ def smooth_pose(pose: PoseSeries, settings: SmootherSettings = SmootherSettings(
     v_dot = -s * eta_ddot[:, 0] + c * eta_ddot[:, 1] - r * u
     supported = _supported(t, valid, max_gap_s)
     return SmoothedMotion(t_s=t, eta=eta, eta_dot=eta_dot, eta_ddot=eta_ddot, sigma_eta=sigma_eta,
-                          q=(qs[0], qs[1], qs[2]), nu=np.stack([u, v, r], axis=1),
+                          q=(qs[0], qs[1], qs[2]), sigma=(sigmas[0], sigmas[1], sigmas[2]), nu=np.stack([u, v, r], axis=1),
                           nu_dot=np.stack([u_dot, v_dot, eta_ddot[:, 2]], axis=1), supported=supported)
 
 

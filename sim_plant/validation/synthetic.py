@@ -74,22 +74,24 @@ def simulate_run(model: PlantModel, env: EnvironmentSpec, setpoints: Setpoints, 
                  eta0: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> MeasuredRun:
     """The run the stand would record of ``model`` in ``env`` under ``setpoints`` (see the module docstring).
 
-    The pose is sampled every 1/pose_rate_hz at the plant's state, stamped up to ``jitter_s``
-    later; feedback at the same ticks (the drives' actual rpm and angle); set-points as given.
+    The pose is sampled every 1/pose_rate_hz through the model's measurement (latency, lever arm,
+    heading bias: sim_plant.measurement), stamped up to ``jitter_s`` later; feedback at the same
+    ticks (the drives' actual rpm and angle); set-points as given.
     """
     rng = np.random.default_rng(seed)
     plant = Plant(model, env, dt_s=dt_s, eta0=eta0, azimuth0_rad=setpoints.azimuth_rad[0])
     per_sample = int(round(1.0 / (sampling.pose_rate_hz * dt_s)))
     duration = float(setpoints.t_s[-1])
     n_steps = int(round(duration / dt_s))
-    t_samples, eta, rpm, az = [], [], [], []
+    t_samples, rpm, az = [], [], []
+    trajectory = np.zeros((n_steps + 1, 3))
     sp_idx = 0
     for k in range(n_steps + 1):
         t = k * dt_s
+        trajectory[k] = plant.eta
         if k % per_sample == 0:
             st = plant.state
             t_samples.append(t)
-            eta.append(st.eta)
             rpm.append(st.rpm)
             az.append(st.azimuth_rad)
         if k == n_steps:
@@ -99,7 +101,14 @@ def simulate_run(model: PlantModel, env: EnvironmentSpec, setpoints: Setpoints, 
         plant.advance(setpoints.rpm[sp_idx], setpoints.azimuth_rad[sp_idx])
     ts = np.array(t_samples)
     stamps = ts + rng.uniform(0.0, sampling.jitter_s, len(ts))
-    e = np.array(eta)
+    # what the camera shows at each frame: the state d earlier, seen from the tracked point
+    meas = model.measurement
+    t_grid = np.arange(n_steps + 1) * dt_s
+    psi_track = np.unwrap(trajectory[:, 2])
+    seen = np.clip(ts - meas.latency_s, 0.0, None)
+    e = np.stack([np.interp(seen, t_grid, trajectory[:, 0]), np.interp(seen, t_grid, trajectory[:, 1]),
+                  np.interp(seen, t_grid, psi_track)], axis=1)
+    e = meas.measured(e)
     e = e + rng.normal(0.0, 1.0, e.shape) * np.array([sampling.position_noise_m, sampling.position_noise_m,
                                                        sampling.heading_noise_rad])
     e[:, 2] = wrap_neg_pi(e[:, 2])

@@ -1,0 +1,227 @@
+"""Effects as terms (sim_plant.effects): each does to the model what its equation says, the vessel
+file's ``effects:`` section switches them on (or refuses in one line), and a model with the right
+effect added predicts a run made with it as the truth far better than the one without."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import textwrap
+
+import numpy as np
+import pytest
+
+from sim_plant.config import load_plant_model
+from sim_plant.effects import REGISTRY, apply_effects
+from sim_plant.effects.base import ACTS_ON
+from sim_plant.effects.hull_interaction import loss
+from sim_plant.environment import CurrentSpec, EnvironmentSpec
+from sim_plant.measurement import MeasurementModel
+from sim_plant.simulator import Plant
+from sim_plant.thrusters import thruster_forces
+from sim_plant.validation.compare import CompareSettings, compare_run
+from sim_plant.validation.synthetic import SamplingSpec, prbs_setpoints, simulate_run
+from static_tool.errors import InputError
+from tests.msv_model import MSV_CFD_PATH
+
+NAMES = {"current", "coriolis", "coupled_damping", "added_mass", "damping", "thrust_coefficient", "reverse_thrust",
+         "hull_interaction", "thruster_lag", "azimuth_offset", "mocap_latency", "lever_arm", "heading_bias"}
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_plant_model(MSV_CFD_PATH)
+
+
+def _with(model, name, thruster=None, **values):
+    return apply_effects(model, [REGISTRY[name].setting(thruster, **values)])
+
+
+def test_the_registry_holds_every_effect_module_with_sound_declarations():
+    assert NAMES <= set(REGISTRY)
+    for name, e in REGISTRY.items():
+        assert e.name == name and e.acts_on in ACTS_ON and e.catalogue and e.doc.strip()
+        assert e.main in {p.key for p in e.parameters}
+        for p in e.parameters:
+            assert p.low <= p.default <= p.high and p.unit, (name, p.key)
+        with pytest.raises(ValueError):
+            e.setting(None if e.per_thruster else "Thr1")  # thruster where none belongs, or none where one must be
+        with pytest.raises(ValueError, match="outside its range"):
+            e.setting("Thr1" if e.per_thruster else None, **{e.parameters[0].key: e.parameters[0].high + 1.0})
+
+
+def test_thrust_coefficient_scales_one_thrusters_thrust_both_ways(model):
+    m = _with(model, "thrust_coefficient", "Thr3", kappa=-0.25)
+    rpm = np.array([500.0, 600.0, -700.0, 800.0])
+    az = np.array([0.3, -1.0, math.pi / 2, math.pi / 2])
+    t0, _ = thruster_forces(rpm, az, model.thrusters)
+    t1, _ = thruster_forces(rpm, az, m.thrusters)
+    np.testing.assert_array_equal(t1[[0, 1, 3]], t0[[0, 1, 3]])
+    assert t1[2] == pytest.approx(0.75 * t0[2], rel=1e-15)
+
+
+def test_reverse_thrust_changes_astern_only_and_only_for_units_that_reverse(model):
+    m = _with(model, "reverse_thrust", "Thr4", kappa=0.2)
+    for n, factor in ((-600.0, 1.2), (600.0, 1.0)):
+        rpm = np.array([0.0, 0.0, 0.0, n])
+        az = np.array([0.0, 0.0, math.pi / 2, math.pi / 2])
+        assert thruster_forces(rpm, az, m.thrusters)[0][3] == pytest.approx(
+            factor * thruster_forces(rpm, az, model.thrusters)[0][3], rel=1e-15)
+    with pytest.raises(ValueError, match="does not reverse"):
+        _with(model, "reverse_thrust", "Thr1", kappa=0.2)
+
+
+def test_hull_interaction_is_a_bump_of_the_given_depth_centre_and_width(model):
+    lam, centre, width = 0.4, 225.0, 20.0
+    m = _with(model, "hull_interaction", "Thr1", loss=lam, centre_deg=centre, width_deg=width)
+    b = np.radians([centre, centre + width, centre - width, centre + 180.0])
+    expected = 1.0 - lam * np.exp((np.cos(np.radians([0.0, width, width, 180.0])) - 1.0) / math.radians(width) ** 2)
+    rpm = np.array([800.0, 0.0, 0.0, 0.0])
+    got = [thruster_forces(rpm, np.array([bb, 0.0, math.pi / 2, math.pi / 2]), m.thrusters)[0][0]
+           / thruster_forces(rpm, np.array([bb, 0.0, math.pi / 2, math.pi / 2]), model.thrusters)[0][0] for bb in b]
+    np.testing.assert_allclose(got, expected, atol=2e-4)  # the loss curve is sampled every 0.25 deg
+    assert got[0] == pytest.approx(1.0 - lam, abs=1e-9) and got[3] == pytest.approx(1.0, abs=1e-6)
+    assert expected[1] == pytest.approx(1.0 - lam * math.exp(-0.5), abs=2e-3)  # the width's meaning
+    np.testing.assert_array_equal(m.thrusters.loss_factor[1:], model.thrusters.loss_factor[1:])
+    assert loss(np.array([math.radians(centre)]), lam, math.radians(centre), 0.3)[0] == pytest.approx(lam)
+
+
+def test_an_azimuth_offset_turns_the_thrust_the_drive_reports(model):
+    m = _with(model, "azimuth_offset", "Thr2", offset_deg=7.0)
+    rpm = np.array([0.0, 900.0, 0.0, 0.0])
+    beta = 1.1
+    _, tau1 = thruster_forces(rpm, np.array([0.0, beta, math.pi / 2, math.pi / 2]), m.thrusters)
+    _, tau0 = thruster_forces(rpm, np.array([0.0, beta + math.radians(7.0), math.pi / 2, math.pi / 2]),
+                              model.thrusters)
+    np.testing.assert_allclose(tau1, tau0, rtol=1e-14)
+    # the simulator's scalar path agrees
+    p0 = Plant(m, EnvironmentSpec(), mode="imposed")
+    _, tau_bank = p0.bank.forces(rpm.tolist(), [0.0, beta, math.pi / 2, math.pi / 2])
+    np.testing.assert_allclose(tau_bank, tau1, rtol=1e-14)
+
+
+def test_thruster_lag_and_the_hull_retunes_change_exactly_their_coefficients(model):
+    m = _with(model, "thruster_lag", "Thr1", rpm_time_factor=3.0, azimuth_time_factor=2.0, rpm_rate_factor=0.5)
+    tp0, tp1 = model.thrusters, m.thrusters
+    assert tp1.rpm_time_constant_s[0] == 3.0 * tp0.rpm_time_constant_s[0]
+    assert tp1.azimuth_time_constant_s[0] == 2.0 * tp0.azimuth_time_constant_s[0]
+    assert tp1.rpm_rate_rpm_s[0] == 0.5 * tp0.rpm_rate_rpm_s[0]
+    np.testing.assert_array_equal(tp1.rpm_time_constant_s[1:], tp0.rpm_time_constant_s[1:])
+    d = _with(model, "damping", y_vv_factor=1.6, x_u_factor=0.5).damping
+    assert d.y_vv == 1.6 * model.damping.y_vv and d.x_u == 0.5 * model.damping.x_u and d.n_r == model.damping.n_r
+    c = _with(model, "coupled_damping", n_v_kg_m_s=-2.0, y_abs_v_r_kg=5.0).damping
+    assert c.n_v == model.damping.n_v - 2.0 and c.y_vr == model.damping.y_vr + 5.0 and c.y_r == model.damping.y_r
+    a = _with(model, "added_mass", a66_factor=0.33).added_mass
+    assert a.a66_kg_m2 == 0.33 * model.added_mass.a66_kg_m2 and a.a11_kg == model.added_mass.a11_kg
+    on = _with(model, "coriolis")
+    assert on.coriolis_rigid_body and on.coriolis_added_mass and not model.coriolis_rigid_body
+
+
+def test_the_models_own_current_acts_as_the_environments_would(model):
+    """A model holding the current (0.02, −0.01) m/s moves as the plain model in that current."""
+    m = _with(model, "current", x_m_s=0.02, y_m_s=-0.01)
+    speed, to = math.hypot(0.02, -0.01), math.atan2(-0.01, 0.02)
+    a = Plant(m, EnvironmentSpec(), eta0=(0.0, 0.0, 0.4))
+    b = Plant(model, EnvironmentSpec(current=CurrentSpec(speed, to)), eta0=(0.0, 0.0, 0.4))
+    for _ in range(200):
+        a.advance([300.0, 300.0, 100.0, -100.0], [0.2, -0.2, 0.0, 0.0])
+        b.advance([300.0, 300.0, 100.0, -100.0], [0.2, -0.2, 0.0, 0.0])
+    np.testing.assert_allclose(a.state.eta, b.state.eta, rtol=0, atol=1e-12)
+    assert a.state.eta[0] > 0.01  # it moved
+
+
+def test_measurement_model_round_trip_and_a_lever_arm_circle():
+    mm = MeasurementModel(lever_arm_m=(0.3, -0.1), heading_bias_rad=0.05)
+    eta = np.array([[1.0, 2.0, 0.7], [-0.5, 0.1, -2.9]])
+    nu = np.array([[0.1, -0.02, 0.05], [0.0, 0.03, -0.1]])
+    # the measured point's velocity: ν + r(−l_y, l_x), in axes turned by δ
+    lx, ly = mm.lever_arm_m
+    point = np.stack([nu[:, 0] - nu[:, 2] * ly, nu[:, 1] + nu[:, 2] * lx, nu[:, 2]], axis=1)
+    c, s = math.cos(0.05), math.sin(0.05)
+    turned = np.stack([c * point[:, 0] + s * point[:, 1], -s * point[:, 0] + c * point[:, 1], point[:, 2]], axis=1)
+    e2, n2 = mm.state_of(mm.measured(eta), turned)
+    np.testing.assert_allclose(e2, eta, atol=1e-14)
+    np.testing.assert_allclose(n2, nu, atol=1e-14)
+    psi = np.linspace(0.0, 2 * math.pi, 50)
+    ring = MeasurementModel(lever_arm_m=(0.3, -0.1)).measured(np.stack([np.zeros(50), np.zeros(50), psi], axis=1))
+    np.testing.assert_allclose(np.hypot(ring[:, 0], ring[:, 1]), math.hypot(0.3, 0.1), rtol=1e-14)
+
+
+def test_a_simulated_run_shows_the_pose_d_seconds_late_with_mocap_latency(model):
+    sp = prbs_setpoints(model, 20.0, seed=5, azimuth_deg={"Thr1": 0.0, "Thr2": 0.0})
+    quiet = SamplingSpec(position_noise_m=0.0, heading_noise_rad=0.0, jitter_s=0.0, invalid_probability=0.0)
+    late = simulate_run(_with(model, "mocap_latency", delay_s=0.3), EnvironmentSpec(), sp, name="l", seed=1,
+                        sampling=quiet)
+    now = simulate_run(model, EnvironmentSpec(), sp, name="n", seed=1, sampling=quiet)
+    np.testing.assert_allclose(late.pose.eta_tank[3:], now.pose.eta_tank[:-3], atol=1e-12)  # 3 frames of 0.1 s
+
+
+def _vessel_file(tmp_path, effects_yaml: str):
+    f = tmp_path / "v.yaml"
+    f.write_text(f"base: {MSV_CFD_PATH}\n" + textwrap.dedent(effects_yaml), encoding="utf-8")
+    return f
+
+
+def test_the_vessel_files_effects_section_switches_effects_on(tmp_path, model):
+    f = _vessel_file(tmp_path, """\
+        effects:
+          - {name: thrust_coefficient, thruster: Thr1, kappa: -0.2}
+          - {name: mocap_latency, delay_s: 0.15}
+          - {name: hull_interaction, thruster: Thr2, loss: 0.5, centre_deg: 135}
+        """)
+    m = load_plant_model(f)
+    assert m.thrusters.thrust_coefficient_n_per_rpm2[0] == pytest.approx(0.8 * model.thrusters.thrust_coefficient_n_per_rpm2[0])
+    assert m.measurement.latency_s == 0.15
+    assert [s.name for s in m.effect_settings] == ["thrust_coefficient", "mocap_latency", "hull_interaction"]
+    assert dict(m.effect_settings[2].values) == pytest.approx({"loss": 0.5, "centre_rad": math.radians(135.0),
+                                                               "width_rad": math.radians(30.0)})
+
+
+@pytest.mark.parametrize("entry, field, message", [
+    ("{name: thrust_coefficent, thruster: Thr1}", "effects[0].name", "must be one of"),
+    ("{name: thrust_coefficient, kappa: 0.1}", "effects[0].thruster", "required"),
+    ("{name: thrust_coefficient, thruster: Thr9, kappa: 0.1}", "effects[0].thruster", "no thruster 'Thr9'"),
+    ("{name: mocap_latency, delay_s: 3.0}", "effects[0].delay_s", "outside the physical range"),
+    ("{name: mocap_latency, delay: 0.1}", "effects[0]", "delay"),
+    ("{name: reverse_thrust, thruster: Thr1, kappa: 0.1}", "effects[0].thruster", "does not reverse"),
+])
+def test_a_wrong_effects_entry_is_refused_naming_file_field_and_value(tmp_path, entry, field, message):
+    f = _vessel_file(tmp_path, f"effects:\n  - {entry}\n")
+    with pytest.raises(InputError) as err:
+        load_plant_model(f)
+    text = str(err.value)
+    assert str(f) in text and field in text and message in text and "\n" not in text
+
+
+@pytest.mark.parametrize("name, thruster, values", [
+    ("thrust_coefficient", "Thr1", {"kappa": -0.3}),
+    ("mocap_latency", None, {"delay_s": 0.3}),
+    ("hull_interaction", "Thr1", {"loss": 0.5, "centre_deg": 315.0, "width_deg": 30.0}),
+])
+def test_adding_the_missing_effect_makes_the_prediction_error_fall(model, name, thruster, values):
+    """A run made by the model with one effect (the truth), with the stand's mocap noise (0.5 mm,
+    0.05 deg), against the model without it and with it: the 5-s NRMSE falls in every DOF and the
+    20-s NRMSE by at least half in two DOFs. (At 5 s the noise floor — the smoothed initial
+    velocity — limits the fall to 35–50 %; measured at 20 s: thrust 0.15–0.24, hull interaction
+    0.09–0.15, latency 0.3 s 0.23/0.71/0.42: it shows at thrust changes, least in y.)"""
+    truth = _with(model, name, thruster, **values)
+    sp = prbs_setpoints(model, 90.0, seed=21, azimuth_deg={"Thr1": 315.0, "Thr2": 45.0})
+    run = simulate_run(truth, EnvironmentSpec(), sp, name=name, seed=22)
+    settings = CompareSettings(horizons_s=(5.0, 20.0))
+    before = compare_run(model, EnvironmentSpec(), run, settings).summary()["k_step"]
+    after = compare_run(truth, EnvironmentSpec(), run, settings).summary()["k_step"]
+    falls = {h: {d: after[h][d]["nrmse"] / before[h][d]["nrmse"] for d in ("x", "y", "psi")} for h in ("5", "20")}
+    assert max(falls["5"].values()) < 0.95, falls
+    assert sorted(falls["20"].values())[1] < 0.5, falls
+
+
+def test_effects_keep_a_model_without_them_bit_identical(model):
+    """No effect: the plant steps exactly as before the effects existed (the reference bags depend on it)."""
+    assert model.effect_settings == () and model.thrusters.azimuth_offset_rad is None
+    assert model.measurement.ideal and model.current_tank_m_s == (0.0, 0.0)
+    same = dataclasses.replace(model)
+    a, b = Plant(model, EnvironmentSpec()), Plant(same, EnvironmentSpec())
+    for _ in range(50):
+        a.advance([400.0, 400.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0])
+        b.advance([400.0, 400.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0])
+    assert a.state == b.state
