@@ -171,3 +171,34 @@ def test_the_compare_command_on_a_stand_bag(tmp_path, run):
     assert entry["environment_from"] == "calm water (no --env)"
     for name in ("prediction.png", "force_residual.png", "residual_acf.png", "compare.json"):
         assert (tmp_path / "figs" / "cli_run" / name).stat().st_size > 1000, name
+
+
+def test_a_stand_run_goes_onto_the_tick_grid_for_lockstep_replay(tmp_path):
+    """Each sample to its nearest 0.1 s tick (the later of two on one tick), a tick without a frame
+    an invalid frame, one without feedback the last feedback held; /clock at the plant's step; the
+    feedback also as /sim/actuators; the dp_run record as given."""
+    from dp_nodes.bags.read import run_record
+    from dp_nodes.bags.replayable import write_lockstep_bag
+    from dp_nodes.config.graph import load_graph
+    from sim_plant.validation.measured import ActuatorSeries, MeasuredRun, PoseSeries
+
+    t = np.array([0.0015, 0.0985, 0.1010, 0.3020])
+    eta = np.array([[0.0, 0.0, 0.1], [1.0, 0.0, 0.1], [2.0, 0.0, 0.1], [3.0, 0.0, 0.1]])
+    pose = PoseSeries(t, eta, np.ones(4, bool), np.arange(1, 5), np.zeros(4))
+    fb = ActuatorSeries(np.array([0.0, 0.1, 0.3]), np.array([[10.0], [20.0], [30.0]]), np.zeros((3, 1)),
+                        np.full((3, 1), 3))
+    run = MeasuredRun("grid", "<test>", ("Thr1",), pose, fb)
+    bag = tmp_path / "g.mcap"
+    notes = write_lockstep_bag(run, bag, load_graph(), 0.3, {"scenario_yaml": "{}", "scenario": "grid"})
+    assert any("1 ticks without a frame" in n for n in notes) and any("1 ticks without a sample" in n for n in notes)
+    back = read_measured_run(bag)
+    np.testing.assert_allclose(back.pose.t_s, [0.0, 0.1, 0.2, 0.3], atol=1e-12)
+    np.testing.assert_array_equal(back.pose.valid, [True, True, False, True])
+    assert back.pose.eta_tank[1, 0] == 2.0  # the later of the two frames on tick 1
+    np.testing.assert_array_equal(back.feedback.rpm[:, 0], [10.0, 20.0, 20.0, 30.0])
+    with open(bag, "rb") as f:
+        counts = {}
+        for _, ch, _m in make_reader(f).iter_messages():
+            counts[ch.topic] = counts.get(ch.topic, 0) + 1
+    assert counts == {"/clock": 7, "/qualisys/pose": 4, "/acs/feedback": 4, "/sim/actuators": 4}
+    assert run_record(bag)["scenario"] == "grid"

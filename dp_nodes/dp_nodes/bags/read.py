@@ -9,6 +9,7 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -17,6 +18,10 @@ NS = 1_000_000_000
 
 class BagError(ValueError):
     """A bag that cannot be used: unreadable, or missing a topic the caller needs (named)."""
+
+
+class TruncatedBag(BagError):
+    """A bag whose writer died before its summary and index: ``./dp bag repair`` gives them back."""
 
 
 def iter_decoded(path: str | Path, topics: Iterable[str] | None = None) -> Iterator[tuple[str, float, Any]]:
@@ -79,9 +84,13 @@ def run_record(bag: Path) -> dict[str, str]:
     """The MCAP metadata record ``dp_run`` of a run (:mod:`dp_nodes.loop.run_metadata`: scenario,
     scenario file, vessel file, seed, versions), with its scenario."""
     with open(bag, "rb") as f:
-        for record in make_reader(f).iter_metadata():
-            if record.name == "dp_run" and "scenario_yaml" in record.metadata:
-                return dict(record.metadata)
+        try:
+            for record in make_reader(f).iter_metadata():
+                if record.name == "dp_run" and "scenario_yaml" in record.metadata:
+                    return dict(record.metadata)
+        except (McapError, EOFError) as exc:
+            raise TruncatedBag(f"{bag}: the bag is truncated or unindexed ({exc}); ./dp bag repair {bag} "
+                               "writes a readable copy beside it") from exc
     raise BagError(f"{bag}: no dp_run metadata with the scenario (not a dp-stand run?)")
 
 

@@ -19,7 +19,7 @@ from mcap_ros2._dynamic import serialize_dynamic
 
 from sim_plant.validation.measured import ActuatorSeries, MeasuredRun
 
-from ..config.graph import load_graph
+from ..config.graph import TopicSpec, load_graph
 from .files import TopicCount, qos_yaml, rosbag2_metadata
 from .read import NS
 from .schema import schema_text
@@ -63,6 +63,30 @@ def _actuator_messages(series: ActuatorSeries, names: tuple[str, ...], epoch_ns:
     return out
 
 
+Stream = tuple[TopicSpec, list[tuple[int, dict]]]
+
+
+def write_mcap(path: Path, streams: list[Stream], messages: list[tuple[int, int, dict]], *,
+               metadata: dict[str, dict[str, str]] | None = None, library: str = "dp-stand stand bag") -> None:
+    """One MCAP file: every stream's channel (with rosbag2's QoS metadata), then ``messages`` as
+    (stamp = log time [ns], stream index, message as a dict), CDR-encoded from the ros2msg schemas."""
+    encoders: dict[int, Any] = {}
+    with open(path, "wb") as fh:
+        writer = Writer(fh, compression=CompressionType.ZSTD)
+        writer.start(profile="ros2", library=library)
+        channels = {}
+        for j, (spec, _) in enumerate(streams):
+            text = schema_text(spec.type)
+            sid = writer.register_schema(spec.type, "ros2msg", text.encode())
+            channels[j] = writer.register_channel(spec.name, "cdr", sid, {"offered_qos_profiles": qos_yaml(spec.qos)})
+            encoders[j] = serialize_dynamic(spec.type, text)[spec.type]
+        for name, record in (metadata or {}).items():
+            writer.add_metadata(name, record)
+        for ns, i, msg in messages:
+            writer.add_message(channels[i], log_time=ns, data=encoders[i](msg), publish_time=ns)
+        writer.finish()
+
+
 def write_stand_bag(run: MeasuredRun, directory: str | Path, *, epoch_s: float = 1.7e9,
                     split_s: float | None = None) -> Path:
     """Write ``run`` as a stand bag directory (see the module docstring); returns the directory.
@@ -74,51 +98,23 @@ def write_stand_bag(run: MeasuredRun, directory: str | Path, *, epoch_s: float =
     out.mkdir(parents=True, exist_ok=False)
     graph = load_graph()
     epoch_ns = int(round(epoch_s * NS))
-    streams = [(graph.topic("pose"), _pose_messages(run, epoch_ns)),
-               (graph.topic("feedback"), _actuator_messages(run.feedback, run.thruster_names, epoch_ns, True))]
+    streams: list[Stream] = [
+        (graph.topic("pose"), _pose_messages(run, epoch_ns)),
+        (graph.topic("feedback"), _actuator_messages(run.feedback, run.thruster_names, epoch_ns, True))]
     if run.setpoints is not None:
         streams.append((graph.topic("setpoints"),
                         _actuator_messages(run.setpoints, run.thruster_names, epoch_ns, False)))
     merged = sorted(((t, i, msg) for i, (_, msgs) in enumerate(streams) for t, msg in msgs), key=lambda x: (x[0], x[1]))
     t_first = merged[0][0]
     split_ns = int(round(split_s * NS)) if split_s else 0
-    part_of = (lambda t: (t - t_first) // split_ns) if split_ns else (lambda t: 0)
+    parts: dict[int, list[tuple[int, int, dict]]] = {}
+    for item in merged:
+        parts.setdefault((item[0] - t_first) // split_ns if split_ns else 0, []).append(item)
     files: list[tuple[str, int, int, int]] = []
-    counts = [0] * len(streams)
-    current = -1
-    writer = fh = None
-    channels: dict[int, int] = {}
-    encoders: dict[int, Any] = {}
-    first_ns = last_ns = n_in_file = 0
-    for ns, i, msg in merged:
-        part = part_of(ns)
-        if part != current:
-            if writer is not None and fh is not None:
-                writer.finish()
-                fh.close()
-                files.append((f"{out.name}_{current}.mcap", first_ns, last_ns, n_in_file))
-            current = part
-            fh = open(out / f"{out.name}_{part}.mcap", "wb")
-            writer = Writer(fh, compression=CompressionType.ZSTD)
-            writer.start(profile="ros2", library="dp-stand stand bag")
-            channels = {}
-            for j, (spec, _) in enumerate(streams):
-                text = schema_text(spec.type)
-                sid = writer.register_schema(spec.type, "ros2msg", text.encode())
-                channels[j] = writer.register_channel(spec.name, "cdr", sid,
-                                                      {"offered_qos_profiles": qos_yaml(spec.qos)})
-                if j not in encoders:
-                    encoders[j] = serialize_dynamic(spec.type, text)[spec.type]
-            first_ns, n_in_file = ns, 0
-        assert writer is not None
-        writer.add_message(channels[i], log_time=ns, data=encoders[i](msg), publish_time=ns)
-        counts[i] += 1
-        n_in_file += 1
-        last_ns = ns
-    assert writer is not None and fh is not None
-    writer.finish()
-    fh.close()
-    files.append((f"{out.name}_{current}.mcap", first_ns, last_ns, n_in_file))
-    topics = [TopicCount(spec.name, spec.type, qos_yaml(spec.qos), counts[j]) for j, (spec, _) in enumerate(streams)]
-    (out / "metadata.yaml").write_text(rosbag2_metadata(files, topics, files[0][1], last_ns), encoding="utf-8")
+    for k, (_, items) in enumerate(sorted(parts.items())):
+        name = f"{out.name}_{k}.mcap"
+        write_mcap(out / name, streams, items)
+        files.append((name, items[0][0], items[-1][0], len(items)))
+    topics = [TopicCount(spec.name, spec.type, qos_yaml(spec.qos), len(msgs)) for spec, msgs in streams]
+    (out / "metadata.yaml").write_text(rosbag2_metadata(files, topics, files[0][1], files[-1][2]), encoding="utf-8")
     return out

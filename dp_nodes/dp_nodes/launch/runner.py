@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import subprocess
@@ -20,7 +21,7 @@ from pathlib import Path
 
 from static_tool.errors import InputError
 
-from ..bags.read import BagError, bag_of, bag_topics, run_record
+from ..bags.read import BagError, TruncatedBag, bag_of, bag_topics, run_record
 from ..config.graph import GRAPH_FILE, PLANT_REPLAY_NODES, PLANT_REPLAY_TOPICS, REPLAY_NODES, REPLAYED, load_graph
 from ..config.scenario import Scenario, load_scenario, resolve_scenario, scenario_from_mapping, scenario_yaml
 from .cpu_latency import CpuLatencyRequest
@@ -58,6 +59,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    help="with --replay: plain playback of these topics (and /clock) at --rate (default 1); "
                         "no other node is started")
     p.add_argument("--loop", action="store_true", help="with --replay --topics: start again at the end, until Ctrl-C")
+    p.add_argument("--model", type=Path, default=None, metavar="VESSEL.yaml",
+                   help="with --replay of a stand bag (one without this project's dp_run record): the vessel file")
+    p.add_argument("--env", type=Path, default=None, metavar="ENV.yaml",
+                   help="with --replay of a stand bag: its environment (an environment: section; default calm water)")
     p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s, sim time]")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--lockstep", dest="mode", action="store_const", const="lockstep",
@@ -145,7 +150,8 @@ def check_modes(args: argparse.Namespace) -> None:
     """Settle --lockstep/--realtime/--rate/--topics/--loop/--use, or say which combination is wrong."""
     if args.replay is None:
         for flag, given in (("--rate", args.rate is not None), ("--topics", bool(args.topics)), ("--loop", args.loop),
-                            ("--use", args.use != "control")):
+                            ("--use", args.use != "control"), ("--model", args.model is not None),
+                            ("--env", args.env is not None)):
             if given:
                 raise InputError("argument", flag, "given", "is an option of a replay (--replay BAG)")
         args.mode = args.mode or "lockstep"
@@ -180,6 +186,81 @@ def scenario_of_replay(bag: Path, overrides: list[str], duration_s: float | None
                                  overrides=overrides, duration_s=duration_s)
 
 
+def _project_bag(source: Path) -> Path | None:
+    """The .mcap of a run this project recorded (it has the ``dp_run`` record), else None."""
+    try:
+        bag = bag_of(source)
+    except BagError:
+        return None
+    try:
+        run_record(bag)
+    except TruncatedBag:
+        raise
+    except BagError:
+        return None
+    return bag
+
+
+def _clipped(duration: float | None, available: float, source: Path) -> float | None:
+    if duration is not None and duration > available + 1e-9:
+        print(f"dp run: --duration {duration:g} s is past the last sample of {source} at {available:g} s: "
+              f"replaying {available:g} s", file=sys.stderr)
+        return available
+    return duration
+
+
+def replay_source(args: argparse.Namespace, graph) -> tuple[Path, float | None, Path]:
+    """(bag to replay, duration to use, run directory). A project bag as it is; a stand bag (no
+    ``dp_run`` record: any rosbag2 directory or .mcap, wall-clock stamps, jitter) put on the tick grid
+    into RUN_DIR/input/bag_0.mcap with a scenario from ``--model``/``--env`` (dp_nodes.bags.replayable)."""
+    from ..bags.read import topic_counts
+
+    source = Path(args.replay)
+    bag = _project_bag(source)
+    if bag is not None:
+        for flag in ("model", "env"):
+            if getattr(args, flag) is not None:
+                raise InputError("argument", f"--{flag}", str(getattr(args, flag)),
+                                 "is for a stand bag; a bag of this project carries its scenario (use --set)")
+        with open(bag, "rb") as f:
+            from mcap.reader import make_reader
+
+            summary = make_reader(f).get_summary()
+        end = summary.statistics.message_end_time / 1e9 if summary is not None and summary.statistics else None
+        duration = _clipped(args.duration, end, source) if end is not None else args.duration
+        if summary is None:
+            topic_counts(bag)  # the one-line error naming ./dp bag repair
+        return bag, duration, (args.out or Path("out") / "replays" / bag.parent.parent.name).resolve()
+    from ..bags.measured import read_measured_run
+    from ..bags.replayable import stand_record, write_lockstep_bag
+
+    if args.model is None:
+        raise BagError(f"{source}: a stand bag (no dp_run record of this project): give --model VESSEL.yaml "
+                       "(and --env ENV.yaml if the tank was not calm)")
+    run = read_measured_run(source)
+    step = graph.step_s
+    available = math.floor((min(run.pose.t_s[-1], run.feedback.t_s[-1]) + 0.5 * step) / step) * step
+    duration = _clipped(args.duration, available, source) or available
+    first = next(i for i, ok in enumerate(run.pose.valid.tolist()) if ok)
+    x, y, psi = (float(v) for v in run.pose.eta_tank[first])
+    pose = {"x_m": x, "y_m": y, "heading_deg": math.degrees(psi)}
+    env_raw: object = {}
+    if args.env is not None:
+        from static_tool.fields import read_yaml
+
+        env_raw, _ = read_yaml(args.env)
+        if isinstance(env_raw, dict) and "environment" in env_raw:
+            env_raw = env_raw["environment"]
+    raw = {"name": f"stand bag {run.name}", "vessel": str(Path(args.model).resolve()), "duration_s": duration,
+           "initial": pose, "reference": pose, "environment": env_raw or {}}
+    out = (args.out or Path("out") / "replays" / run.name).resolve()
+    converted = out / "input" / "bag_0.mcap"
+    notes = write_lockstep_bag(run, converted, graph, duration, stand_record(raw, str(source), run))
+    for note in (*run.notes, *notes):
+        print(f"dp run: {source}: {note}", file=sys.stderr)
+    return converted, duration if args.duration is not None else None, out
+
+
 def run(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)
@@ -190,9 +271,8 @@ def run(argv: list[str] | None = None) -> int:
         check_modes(args)
         nodes, driver = graph.nodes, "plant"
         if args.replay is not None:
-            bag = bag_of(args.replay)
+            bag, args.duration, out = replay_source(args, graph)  # --duration clipped to the bag's end
             scenario = scenario_of_replay(bag, args.set, args.duration)
-            out = (args.out or Path("out") / "replays" / bag.parent.parent.name).resolve()
             nodes, driver, extra = replay_plan(args, graph, bag)
         elif args.scenario is None:
             raise InputError("argument", "SCENARIO", "<missing>", "give a scenario (or --replay BAG)")
