@@ -307,6 +307,9 @@ def force_residual(model: PlantModel, env: EnvironmentSpec, run: MeasuredRun, mo
     x = np.stack(cols, axis=1)
     nu_dot = np.stack([np.interp(grid, motion.t_s, motion.nu_dot[:, j]) for j in range(3)], axis=1)
     supported = np.interp(grid, motion.t_s, motion.supported.astype(float)) > 0.999
+    # the smoother's and the zero-phase filter's ends: half a filter period at either end is not used
+    edge = 0.5 / settings.lowpass_hz
+    supported &= (grid >= grid[0] + edge) & (grid <= grid[-1] - edge)
     meas = model.measurement
     if not meas.ideal:  # the body origin's motion; ν̇ of the point differs from the origin's by ṙ × l
         eta_o, nu_o = meas.state_of(x[:, :3], x[:, 3:])
@@ -351,13 +354,15 @@ def _splits(grid: Array, f: Array, raw: Array, ok: NDArray[np.bool_], motion: Sm
     for k, name in enumerate(tp.names):
         if not tp.azimuthing[k]:
             continue
-        b = np.degrees(np.mod(az[ok, k], 2.0 * np.pi))
+        # 45° sectors centred on 0°, 45°, …: the angles a stand fixes its azimuths at fall mid-sector
+        centre = (np.floor(np.mod(np.degrees(az[ok, k]) + 22.5, 360.0) / 45.0) * 45.0).astype(int)
         rows = []
-        for lo in range(0, 360, 45):
-            sel = (b >= lo) & (b < lo + 45)
+        for c in range(0, 360, 45):
+            sel = centre == c
             if sel.any():
-                rows.append({"sector_deg": [lo, lo + 45], "n": int(sel.sum()),
-                             **{d: _rms(fo[sel, j]) for j, d in enumerate(FORCE_DOFS)}})
+                rows.append({"sector_deg": [(c - 22.5) % 360.0, c + 22.5], "centre_deg": c, "n": int(sel.sum()),
+                             **{d: _rms(fo[sel, j]) for j, d in enumerate(FORCE_DOFS)},
+                             **{f"mean_{d}": float(fo[sel, j].mean()) for j, d in enumerate(FORCE_DOFS)}})
         sectors[name] = rows
     out["azimuth_sectors"] = sectors
     nu = np.stack([np.interp(go, motion.t_s, motion.nu[:, j]) for j in range(3)], axis=1)

@@ -138,3 +138,23 @@ def test_thrusters_the_model_lacks_are_refused_by_name(model, run):
     renamed = dataclasses.replace(run, thruster_names=("Thr1", "Thr2", "Thr3", "BowX"))
     with pytest.raises(ValueError, match="BowX.*lacks.*Thr4 are not in the run"):
         thruster_order(renamed, model)
+
+
+def test_the_residual_force_is_the_thrust_the_model_has_too_much_of(model):
+    """Truth: Thr1 gives 30 % less thrust. The baseline's mean residual force in Thr1's sector
+    (its fixed 315°, mid-sector) is −0.3·T̄₁·b(315°) in X and Y (b = (cos β, sin β)) within 25 %
+    — the smoothing and the low-pass take a little of it — and its sign says which way."""
+    from sim_plant.effects import REGISTRY, apply_effects
+    from sim_plant.thrusters import thrust_from_rpm
+
+    truth = apply_effects(model, [REGISTRY["thrust_coefficient"].setting("Thr1", kappa=-0.3)])
+    sp = prbs_setpoints(model, 120.0, seed=9, azimuth_deg={"Thr1": 315.0, "Thr2": 45.0})
+    run = simulate_run(truth, EnvironmentSpec(), sp, name="loss", seed=10)
+    s = compare_run(model, EnvironmentSpec(), run, SETTINGS).summary()
+    (sector,) = s["force_residual"]["azimuth_sectors"]["Thr1"]
+    assert sector["centre_deg"] == 315 and sector["sector_deg"] == [292.5, 337.5]
+    t1 = float(np.mean(thrust_from_rpm(run.feedback.rpm, truth.thrusters)[:, 0]))
+    b = np.array([math.cos(math.radians(315.0)), math.sin(math.radians(315.0))])
+    expected = -(0.3 / 0.7) * t1 * b  # the model's thrust is 1/0.7 of the truth's
+    got = np.array([sector["mean_X"], sector["mean_Y"]])
+    np.testing.assert_allclose(got, expected, rtol=0.25)

@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
                 return 2
             summary = _finite(dict(result.summary(), model_from=case.model_from,
                                    environment_from=case.environment_from))
-            label = Path(case.model.source).stem
+            label = Path(case.model_from.split(" (")[0]).stem
             print(_table(summary, label))
             if args.out is not None:
                 sub = args.out / case.run.name / label if len(models) > 1 else args.out / case.run.name

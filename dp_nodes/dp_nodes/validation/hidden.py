@@ -1,0 +1,106 @@
+"""``./dp make-hidden --effect NAME [--thruster T] [--param KEY=VALUE …] --seed S --out DIR``:
+stand-like bags from a truth model that has an effect the baseline model lacks.
+
+Writes ``DIR/baseline.yaml`` (``base:`` the vessel file, nothing added), ``DIR/truth.yaml`` (the
+same plus the hidden effect in its ``effects:`` section) and ``DIR/runs/run_NN/``, each a stand bag
+(rosbag2 directory, wall-clock stamps with jitter, invalid frames, no simulator topics:
+:mod:`dp_nodes.bags.stand`) of an excitation run: every thruster's rpm switched between random
+levels (sim_plant.validation.synthetic.prbs_setpoints) with the azimuths fixed at a different pair
+of angles in each run, as the stand fixes them before a run. Deterministic in ``--seed``.
+``DIR/hidden.json`` says what is hidden (for scoring; a user diagnosing the bags does not read it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from sim_plant.config import load_plant_model
+from sim_plant.effects import REGISTRY, apply_effects
+from sim_plant.environment import EnvironmentSpec
+from sim_plant.validation.synthetic import SamplingSpec, prbs_setpoints, simulate_run
+from static_tool.errors import InputError
+from static_tool.fields import dump_yaml
+
+from ..bags.stand import write_stand_bag
+
+DEFAULT_VESSEL = Path(__file__).resolve().parents[3] / "static_tool" / "vessels" / "msv_1to36_cfd.yaml"
+#: Fixed azimuth pairs (deg) the runs cycle through: the thesis' stand settings and sweeps between.
+AZIMUTH_PAIRS = ((315.0, 45.0), (252.0, 315.0), (40.0, 320.0), (180.0, 0.0), (135.0, 225.0), (90.0, 270.0))
+
+
+def _params(items: list[str]) -> dict[str, float]:
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            out[key] = float(value)
+        except ValueError:
+            raise InputError("argument", "--param", item, "expected KEY=NUMBER") from None
+        if not sep:
+            raise InputError("argument", "--param", item, "expected KEY=NUMBER")
+    return out
+
+
+def make_hidden(effect: str, thruster: str | None, params: dict[str, float], seed: int, out: Path, *,
+                vessel: Path = DEFAULT_VESSEL, runs: int = 4, duration_s: float = 180.0) -> dict[str, object]:
+    """Write the dataset (see the module docstring); returns what ``hidden.json`` holds."""
+    if effect not in REGISTRY:
+        raise InputError("argument", "--effect", effect, f"must be one of {', '.join(REGISTRY)}")
+    try:
+        setting = REGISTRY[effect].setting(thruster, **params)
+    except ValueError as exc:
+        raise InputError("argument", "--param", " ".join(f"{k}={v:g}" for k, v in params.items()), str(exc)) from None
+    baseline = load_plant_model(vessel)
+    truth = apply_effects(baseline, [setting])  # checks the thruster too
+    out.mkdir(parents=True, exist_ok=False)
+    base = os.path.relpath(vessel.resolve(), out.resolve())  # the dataset moves with the repository
+    (out / "baseline.yaml").write_text(dump_yaml({"base": base}), encoding="utf-8")
+    entry: dict[str, object] = {"name": effect, **({"thruster": thruster} if thruster else {}),
+                                **{p.key: params.get(p.key, p.default) for p in REGISTRY[effect].parameters}}
+    (out / "truth.yaml").write_text(dump_yaml({"base": base, "effects": [entry]}), encoding="utf-8")
+    rng = np.random.default_rng(seed)
+    written = []
+    for k in range(runs):
+        a1, a2 = AZIMUTH_PAIRS[k % len(AZIMUTH_PAIRS)]
+        sp = prbs_setpoints(baseline, duration_s, seed=int(rng.integers(1 << 31)), azimuth_deg={"Thr1": a1, "Thr2": a2})
+        run = simulate_run(truth, EnvironmentSpec(), sp, name=f"run_{k:02d}", seed=int(rng.integers(1 << 31)),
+                           sampling=SamplingSpec())
+        bag = write_stand_bag(run, out / "runs" / f"run_{k:02d}", epoch_s=1.765e9 + 3600.0 * k, split_s=60.0)
+        written.append(str(bag.relative_to(out)))
+    info: dict[str, object] = {"effect": entry, "seed": seed, "vessel": base, "runs": written,
+                               "duration_s": duration_s, "azimuth_pairs_deg": [list(AZIMUTH_PAIRS[k % len(AZIMUTH_PAIRS)])
+                                                                               for k in range(runs)]}
+    (out / "hidden.json").write_text(json.dumps(info, indent=1), encoding="utf-8")
+    return info
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="./dp make-hidden", description=__doc__.split("\n\n")[0])
+    p.add_argument("--effect", required=True, help=f"one of {', '.join(REGISTRY)}")
+    p.add_argument("--thruster", default=None, help="for a per-thruster effect")
+    p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE", help="the effect's parameters")
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--vessel", type=Path, default=DEFAULT_VESSEL, help="the baseline model (default: the MSV 1:36, CFD)")
+    p.add_argument("--runs", type=int, default=4)
+    p.add_argument("--duration", type=float, default=180.0, help="seconds per run")
+    args = p.parse_args(argv)
+    try:
+        info = make_hidden(args.effect, args.thruster, _params(args.param), args.seed, args.out, vessel=args.vessel,
+                           runs=args.runs, duration_s=args.duration)
+    except (InputError, FileExistsError) as exc:
+        print(f"./dp make-hidden: {exc}", file=sys.stderr)
+        return 2
+    print(f"./dp make-hidden: {len(info['runs'])} runs in {args.out}/runs, baseline {args.out}/baseline.yaml "  # type: ignore[arg-type]
+          f"(what the truth hides: {args.out}/hidden.json)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
