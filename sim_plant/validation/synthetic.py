@@ -27,7 +27,8 @@ Array = NDArray[np.float64]
 @dataclass(frozen=True)
 class SamplingSpec:
     """How the stand samples a run: rates [Hz], 1σ noise [m, rad, rpm], stamp jitter [s] (uniform,
-    0..jitter), the probability that a camera frame is invalid."""
+    ±jitter/2 about the sample's time: a latency is the ``mocap_latency`` effect, not jitter), the
+    probability that a camera frame is invalid."""
 
     pose_rate_hz: float = 10.0
     position_noise_m: float = 5e-4
@@ -75,7 +76,7 @@ def simulate_run(model: PlantModel, env: EnvironmentSpec, setpoints: Setpoints, 
     """The run the stand would record of ``model`` in ``env`` under ``setpoints`` (see the module docstring).
 
     The pose is sampled every 1/pose_rate_hz through the model's measurement (latency, lever arm,
-    heading bias: sim_plant.measurement), stamped up to ``jitter_s`` later; feedback at the same
+    heading bias: sim_plant.measurement), stamped within ±``jitter_s``/2 of its time; feedback at the same
     ticks (the drives' actual rpm and angle); set-points as given.
     """
     rng = np.random.default_rng(seed)
@@ -100,7 +101,7 @@ def simulate_run(model: PlantModel, env: EnvironmentSpec, setpoints: Setpoints, 
             sp_idx += 1
         plant.advance(setpoints.rpm[sp_idx], setpoints.azimuth_rad[sp_idx])
     ts = np.array(t_samples)
-    stamps = ts + rng.uniform(0.0, sampling.jitter_s, len(ts))
+    stamps = ts + rng.uniform(-0.5 * sampling.jitter_s, 0.5 * sampling.jitter_s, len(ts))  # zero mean: no latency
     # what the camera shows at each frame: the state d earlier, seen from the tracked point
     meas = model.measurement
     t_grid = np.arange(n_steps + 1) * dt_s
@@ -120,3 +121,25 @@ def simulate_run(model: PlantModel, env: EnvironmentSpec, setpoints: Setpoints, 
     return MeasuredRun(name=name, source=f"<simulated {name}>", thruster_names=model.thrusters.names, pose=pose,
                        feedback=feedback, setpoints=sp)
 
+
+
+#: Fixed azimuth pairs (deg) excitation runs cycle through: the thesis' stand settings and others.
+AZIMUTH_PAIRS = ((315.0, 45.0), (252.0, 315.0), (40.0, 320.0), (180.0, 0.0), (135.0, 225.0), (90.0, 270.0))
+#: The truth's step: 5x finer than the models it is compared with, whose plant holds the thrust over
+#: a 0.05 s step, which would otherwise look like a 25 ms latency (no inverse crime).
+TRUTH_DT_S = 0.01
+
+
+def excitation_runs(truth: PlantModel, count: int, duration_s: float, seed: int, *,
+                    sampling: SamplingSpec = SamplingSpec(), env: EnvironmentSpec = EnvironmentSpec()) -> list[MeasuredRun]:
+    """``count`` runs of :func:`prbs_setpoints` excitation, run k with the azimuths (of the first two
+    azimuthing units) fixed at ``AZIMUTH_PAIRS[k]``, deterministic in ``seed``."""
+    rng = np.random.default_rng(seed)
+    steer = [n for n, a in zip(truth.thrusters.names, truth.thrusters.azimuthing) if a][:2]
+    out = []
+    for k in range(count):
+        pair = AZIMUTH_PAIRS[k % len(AZIMUTH_PAIRS)]
+        sp = prbs_setpoints(truth, duration_s, seed=int(rng.integers(1 << 31)), azimuth_deg=dict(zip(steer, pair)))
+        out.append(simulate_run(truth, env, sp, name=f"run_{k:02d}", seed=int(rng.integers(1 << 31)),
+                                sampling=sampling, dt_s=TRUTH_DT_S))
+    return out

@@ -18,20 +18,15 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from sim_plant.config import load_plant_model
 from sim_plant.effects import REGISTRY, apply_effects
-from sim_plant.environment import EnvironmentSpec
-from sim_plant.validation.synthetic import SamplingSpec, prbs_setpoints, simulate_run
+from sim_plant.validation.synthetic import AZIMUTH_PAIRS, excitation_runs
 from static_tool.errors import InputError
 from static_tool.fields import dump_yaml
 
 from ..bags.stand import write_stand_bag
 
 DEFAULT_VESSEL = Path(__file__).resolve().parents[3] / "static_tool" / "vessels" / "msv_1to36_cfd.yaml"
-#: Fixed azimuth pairs (deg) the runs cycle through: the thesis' stand settings and sweeps between.
-AZIMUTH_PAIRS = ((315.0, 45.0), (252.0, 315.0), (40.0, 320.0), (180.0, 0.0), (135.0, 225.0), (90.0, 270.0))
 
 
 def _params(items: list[str]) -> dict[str, float]:
@@ -64,14 +59,9 @@ def make_hidden(effect: str, thruster: str | None, params: dict[str, float], see
     entry: dict[str, object] = {"name": effect, **({"thruster": thruster} if thruster else {}),
                                 **{p.key: params.get(p.key, p.default) for p in REGISTRY[effect].parameters}}
     (out / "truth.yaml").write_text(dump_yaml({"base": base, "effects": [entry]}), encoding="utf-8")
-    rng = np.random.default_rng(seed)
     written = []
-    for k in range(runs):
-        a1, a2 = AZIMUTH_PAIRS[k % len(AZIMUTH_PAIRS)]
-        sp = prbs_setpoints(baseline, duration_s, seed=int(rng.integers(1 << 31)), azimuth_deg={"Thr1": a1, "Thr2": a2})
-        run = simulate_run(truth, EnvironmentSpec(), sp, name=f"run_{k:02d}", seed=int(rng.integers(1 << 31)),
-                           sampling=SamplingSpec())
-        bag = write_stand_bag(run, out / "runs" / f"run_{k:02d}", epoch_s=1.765e9 + 3600.0 * k, split_s=60.0)
+    for k, run in enumerate(excitation_runs(truth, runs, duration_s, seed)):
+        bag = write_stand_bag(run, out / "runs" / run.name, epoch_s=1.765e9 + 3600.0 * k, split_s=60.0)
         written.append(str(bag.relative_to(out)))
     info: dict[str, object] = {"effect": entry, "seed": seed, "vessel": base, "runs": written,
                                "duration_s": duration_s, "azimuth_pairs_deg": [list(AZIMUTH_PAIRS[k % len(AZIMUTH_PAIRS)])
