@@ -94,6 +94,22 @@ def run_record(bag: Path) -> dict[str, str]:
     raise BagError(f"{bag}: no dp_run metadata with the scenario (not a dp-stand run?)")
 
 
+def project_bag(path: Path) -> Path | None:
+    """The .mcap of a run this project recorded (it has the ``dp_run`` record), None for any other
+    bag (a stand bag); :class:`TruncatedBag` when the file cannot say (``./dp bag repair``)."""
+    try:
+        bag = bag_of(Path(path))
+    except BagError:
+        return None
+    try:
+        run_record(bag)
+    except TruncatedBag:
+        raise
+    except BagError:
+        return None
+    return bag
+
+
 def scenario_of_bag(bag: Path) -> dict:
     """The scenario a run was made with, from its MCAP metadata record ``dp_run``."""
     return json.loads(run_record(bag)["scenario_yaml"])

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from static_tool.errors import InputError
 
-from ..bags.read import BagError, TruncatedBag, bag_of, bag_topics, run_record
+from ..bags.read import BagError, bag_topics, project_bag, run_record
 from ..config.graph import GRAPH_FILE, PLANT_REPLAY_NODES, PLANT_REPLAY_TOPICS, REPLAY_NODES, REPLAYED, load_graph
 from ..config.scenario import Scenario, load_scenario, resolve_scenario, scenario_from_mapping, scenario_yaml
 from .cpu_latency import CpuLatencyRequest
@@ -186,21 +186,6 @@ def scenario_of_replay(bag: Path, overrides: list[str], duration_s: float | None
                                  overrides=overrides, duration_s=duration_s)
 
 
-def _project_bag(source: Path) -> Path | None:
-    """The .mcap of a run this project recorded (it has the ``dp_run`` record), else None."""
-    try:
-        bag = bag_of(source)
-    except BagError:
-        return None
-    try:
-        run_record(bag)
-    except TruncatedBag:
-        raise
-    except BagError:
-        return None
-    return bag
-
-
 def _clipped(duration: float | None, available: float, source: Path) -> float | None:
     if duration is not None and duration > available + 1e-9:
         print(f"dp run: --duration {duration:g} s is past the last sample of {source} at {available:g} s: "
@@ -216,7 +201,7 @@ def replay_source(args: argparse.Namespace, graph) -> tuple[Path, float | None, 
     from ..bags.read import topic_counts
 
     source = Path(args.replay)
-    bag = _project_bag(source)
+    bag = project_bag(source)
     if bag is not None:
         for flag in ("model", "env"):
             if getattr(args, flag) is not None:

@@ -18,8 +18,8 @@ from sim_plant.model import PlantModel
 from sim_plant.validation.measured import MeasuredRun
 from static_tool.fields import read_yaml
 
-from ..bags.measured import bag_location, read_measured_run
-from ..bags.read import BagError, scenario_of_bag
+from ..bags.measured import read_measured_run
+from ..bags.read import BagError, project_bag, scenario_of_bag
 from ..config.scenario import scenario_from_mapping
 
 
@@ -41,14 +41,8 @@ class RunCase:
 
 def recorded_scenario(path: str | Path) -> dict | None:
     """The scenario in a project bag's ``dp_run`` record; None for any other bag."""
-    where = bag_location(path)
-    files = [where] if where.is_file() else sorted(where.glob("*.mcap"))
-    if not files or files[0].suffix != ".mcap":
-        return None
-    try:
-        return scenario_of_bag(files[0])
-    except BagError:
-        return None
+    bag = project_bag(Path(path))
+    return scenario_of_bag(bag) if bag is not None else None
 
 
 def read_environment(path: str | Path) -> EnvironmentSpec:
