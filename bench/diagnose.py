@@ -1,0 +1,72 @@
+"""``diagnose`` figures (issue 13): its time for a 30-min run set (target <= 30 s on one core), and
+its detection and false-discovery rates on freshly generated excitation runs (three 60-s runs per
+trial at three azimuth pairs, truths on a 5x finer step, the stand's mocap noise), parameters drawn
+uniformly from the ranges below. Also ``compare``'s time per run-minute (bench/compare_speed.py
+has its parts).
+
+Run: ./dp python bench/diagnose.py [--trials 5] [--nulls 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from machine import machine
+
+from sim_plant.config import load_plant_model
+from sim_plant.effects import REGISTRY, apply_effects
+from sim_plant.environment import EnvironmentSpec
+from sim_plant.validation.compare import compare_run
+from sim_plant.validation.diagnose import diagnose
+from sim_plant.validation.synthetic import excitation_runs
+from static_tool.vessel import builtin_vessel_path
+
+#: (effect, thruster, main parameter, range drawn from) per trial
+CASES = (("thrust_coefficient", "Thr1", "kappa", (-0.4, -0.15)),
+         ("hull_interaction", "Thr1", "loss", (0.3, 0.6)),
+         ("mocap_latency", None, "delay_s", (0.1, 0.3)),
+         ("current", None, "x_m_s", (0.01, 0.03)),
+         ("lever_arm", None, "x_m", (0.1, 0.3)))
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--trials", type=int, default=5)
+    p.add_argument("--nulls", type=int, default=10)
+    args = p.parse_args()
+    print(machine("one process, one BLAS thread"))
+    model = load_plant_model(builtin_vessel_path("msv_1to36").with_name("msv_1to36_cfd.yaml"))
+    env = EnvironmentSpec()
+    runs = excitation_runs(model, 10, 180.0, seed=1)
+    t0 = time.perf_counter()
+    diagnose(model, [(r, env, 0.0) for r in runs])
+    t_diag = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    compare_run(model, env, runs[0])
+    t_cmp = time.perf_counter() - t0
+    print(f"diagnose of 10 runs x 3 min (30 min): {t_diag:.1f} s (target <= 30 s); "
+          f"compare: {t_cmp / 3.0:.2f} s per run-minute")
+    rng = np.random.default_rng(7)
+    for name, thruster, main_key, (lo, hi) in CASES:
+        top1 = within = 0
+        for k in range(args.trials):
+            value = float(rng.uniform(lo, hi))
+            extra = {"centre_deg": 315.0} if name == "hull_interaction" else {}
+            truth = apply_effects(model, [REGISTRY[name].setting(thruster, **{main_key: value}, **extra)])
+            res = diagnose(model, [(r, env, 0.0) for r in excitation_runs(truth, 3, 60.0, seed=100 + k)])
+            best = res["findings"][0] if res["findings"] else None
+            if best is not None and (best["effect"], best["thruster"]) == (name, thruster):
+                top1 += 1
+                within += abs(best["parameters"][main_key] - value) <= 0.2 * abs(value)
+        print(f"{name:<20} top-1 {top1}/{args.trials}, main parameter within 20 % {within}/{args.trials}")
+    false = 0
+    for k in range(args.nulls):
+        res = diagnose(model, [(r, env, 0.0) for r in excitation_runs(model, 3, 60.0, seed=500 + k)])
+        false += not res["nothing_missing"]
+    print(f"nothing hidden: {false}/{args.nulls} false discoveries")
+
+
+if __name__ == "__main__":
+    main()
