@@ -17,6 +17,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .environment import EnvironmentSpec
 from .hull import coriolis_added_mass_xyz, coriolis_rigid_body_xyz, current_acceleration_xyz, damping_xyz
@@ -27,6 +28,7 @@ from .wind import WindModel, sampled_wind_coefficients
 
 TWO_PI = 2.0 * math.pi
 Load = tuple[float, float, float]
+Array = NDArray[np.float64]
 
 
 class WaveTerm:
@@ -208,3 +210,39 @@ def plant_loads(t: float, x: Sequence[float], p: PlantParams) -> dict[str, Load]
     if "wind" in p.names:
         out["wind"] = p.wind.load(psi, ramp) if p.wind is not None else zero
     return out
+
+
+def load_sum_series(t_s: Array, x: Array, p: PlantParams) -> Array:
+    """Σ loads (T, 3) [N, N, N·m] over a time series of states x (T, 6): the sum
+    :func:`plant_derivative` adds to τ_thr, at every sample at once (hull, current; the same
+    hull.py formulas on arrays). Wave and wind terms (not vectorised) are taken one by one."""
+    t = np.asarray(t_s, dtype=float)
+    psi, u, v, r = x[:, 2], x[:, 3], x[:, 4], x[:, 5]
+    c, s = np.cos(psi), np.sin(psi)
+    tau = t - p.t0
+    arg = np.pi * np.clip(tau, 0.0, p.ramp_time) / p.ramp_time if p.ramp_time > 0.0 else np.zeros_like(t)
+    ramping = (tau < p.ramp_time) & (tau > 0.0)
+    ramp = np.where(tau >= p.ramp_time, 1.0, np.where(ramping, 0.5 * (1.0 - np.cos(arg)), 0.0))
+    ramp_rate = np.where(ramping, 0.5 * np.pi / p.ramp_time * np.sin(arg), 0.0) if p.ramp_time > 0.0 else 0.0 * t
+    total = np.zeros((len(t), 3))
+    if p.has_current:
+        uc0, vc0 = c * p.vcx + s * p.vcy, c * p.vcy - s * p.vcx
+        uc, vc = ramp * uc0, ramp * vc0
+        ur, vr = u - uc, v - vc
+        if p.current_accel:
+            total += np.stack(current_acceleration_xyz(ramp_rate * uc0 + r * vc, ramp_rate * vc0 - r * uc, p.added), axis=1)
+    else:
+        ur, vr = u, v
+    total += np.stack(damping_xyz(ur, vr, r, p.damping), axis=1)
+    if p.coriolis_rb:
+        total += np.stack(coriolis_rigid_body_xyz(u, v, r, p.rigid), axis=1)
+    if p.coriolis_a:
+        total += np.stack(coriolis_added_mass_xyz(ur, vr, r, p.added), axis=1)
+    if p.waves is not None or p.wind is not None:
+        for k in range(len(t)):
+            rmp = float(ramp[k])
+            if p.waves is not None:
+                total[k] += p.waves.load(int(round((t[k] - p.t0) * p.inv_half_step)), float(psi[k]), rmp)
+            if p.wind is not None:
+                total[k] += p.wind.load(float(psi[k]), rmp)
+    return total

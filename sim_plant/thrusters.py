@@ -164,6 +164,22 @@ def thruster_forces(rpm: ArrayLike, azimuth_rad: ArrayLike, params: ThrusterPara
     return thrust, tau
 
 
+def thruster_forces_series(rpm: ArrayLike, azimuth_rad: ArrayLike, params: ThrusterParams) -> Array:
+    """τ_thr (T, 3) [N, N, N·m] for rpm and reported azimuth of shape (T, n): :func:`thruster_forces`
+    over a time series at once (the same formulas; loss factor at the true direction)."""
+    n = np.asarray(rpm, dtype=float)
+    beta = np.asarray(azimuth_rad, dtype=float) + params.offset_rad
+    a = np.where(n >= 0.0, params.thrust_coefficient_n_per_rpm2, params.reverse_thrust_coefficient_n_per_rpm2)
+    thrust = a * n * np.abs(n)
+    grid = np.arange(LOSS_GRID + 1) * (TWO_PI / LOSS_GRID)
+    for i in range(params.count):
+        row = params.loss_factor[i]
+        if np.any(row != 1.0):
+            thrust[:, i] *= np.interp(np.mod(beta[:, i], TWO_PI), grid, np.append(row, row[0]))
+    fx, fy = thrust * np.cos(beta), thrust * np.sin(beta)
+    return np.stack([fx.sum(axis=1), fy.sum(axis=1), (params.x_m * fy - params.y_m * fx).sum(axis=1)], axis=1)
+
+
 class ActuatorBank:
     """Scalar (per-thruster float) twin of :func:`actuator_step` and :func:`thruster_forces` for a fixed dt.
 

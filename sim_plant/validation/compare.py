@@ -42,11 +42,11 @@ from scipy import signal, stats
 
 from static_tool.kinematics import wrap_neg_pi
 
-from ..dynamics import plant_derivative
+from ..dynamics import load_sum_series
 from ..environment import EnvironmentSpec
 from ..model import PlantModel
 from ..simulator import Plant, PlantState
-from ..thrusters import actuator_step, thrust_from_rpm
+from ..thrusters import actuator_step, thrust_from_rpm, thruster_forces_series
 from .measured import ActuatorSeries, MeasuredRun
 from .smoothing import SmoothedMotion, SmootherSettings, smooth_pose
 
@@ -319,12 +319,9 @@ def force_residual(model: PlantModel, env: EnvironmentSpec, run: MeasuredRun, mo
         vd = sb * nu_dot[:, 0] + cb * nu_dot[:, 1] - nu_dot[:, 2] * lx
         x, nu_dot = np.hstack([eta_o, nu_o]), np.stack([ud, vd, nu_dot[:, 2]], axis=1)
     rpm, az = actuators_at(run.feedback, grid - meas.latency_s, order)
-    m = model.mass_matrix
-    raw = np.zeros((len(grid), 3))
-    for k in range(len(grid)):
-        _, tau = plant.bank.forces(rpm[k].tolist(), az[k].tolist())
-        d = plant_derivative(float(grid[k]), x[k].tolist(), tau, plant.params)
-        raw[k] = m @ (nu_dot[k] - np.array(d[3:]))
+    # M ν̂̇ − (τ_thr + Σ loads): the terms plant_derivative sums, over the whole grid at once
+    tau = thruster_forces_series(rpm, az, plant.thruster_params)
+    raw = nu_dot @ model.mass_matrix.T - tau - load_sum_series(grid, x, plant.params)
     filtered = raw.copy()
     if len(grid) > 30:
         sos = signal.butter(4, settings.lowpass_hz, fs=10.0, output="sos")

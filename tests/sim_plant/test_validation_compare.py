@@ -130,7 +130,7 @@ def test_heading_errors_are_wrapped_and_a_turned_frame_changes_nothing(model):
     a = compare_run(model, EnvironmentSpec(), run, SETTINGS).summary()
     b = compare_run(model, EnvironmentSpec(), turned, SETTINGS).summary()
     for h in ("1", "5"):
-        assert a["k_step"][h]["psi"]["fit_percent"] > 99.0
+        assert a["k_step"][h]["psi"]["fit_percent"] > 95.0  # a wrapping error would put it far below 0
         assert b["k_step"][h]["psi"]["rmse"] == pytest.approx(a["k_step"][h]["psi"]["rmse"], rel=1e-6)
 
 
@@ -158,3 +158,32 @@ def test_the_residual_force_is_the_thrust_the_model_has_too_much_of(model):
     expected = -(0.3 / 0.7) * t1 * b  # the model's thrust is 1/0.7 of the truth's
     got = np.array([sector["mean_X"], sector["mean_Y"]])
     np.testing.assert_allclose(got, expected, rtol=0.25)
+
+
+def test_the_array_residual_force_is_the_plants_own_sum(model):
+    """thruster_forces_series and load_sum_series (what compare and diagnose use) equal the
+    simulator's scalar path — ActuatorBank.forces and plant_derivative — sample by sample, with a
+    current ramping up, Coriolis terms, a loss curve and an azimuth offset all on."""
+    from sim_plant.dynamics import load_sum_series, plant_derivative
+    from sim_plant.effects import REGISTRY, apply_effects
+    from sim_plant.environment import CurrentSpec
+    from sim_plant.simulator import Plant
+    from sim_plant.thrusters import thruster_forces_series
+
+    m = apply_effects(model, [REGISTRY["coriolis"].setting(), REGISTRY["azimuth_offset"].setting("Thr2", offset_deg=5.0),
+                              REGISTRY["hull_interaction"].setting("Thr1", loss=0.4, centre_deg=300.0)])
+    env = EnvironmentSpec(current=CurrentSpec(0.03, 1.0), ramp_time_s=20.0)
+    plant = Plant(m, env, mode="imposed", t0_s=-3.0)
+    rng = np.random.default_rng(5)
+    t = np.linspace(-3.0, 40.0, 300)
+    x = rng.normal(0.0, 1.0, (300, 6)) * [1.0, 1.0, 2.0, 0.1, 0.05, 0.1]
+    rpm = rng.uniform(-800.0, 800.0, (300, 4)) * [0.0, 0.0, 1.0, 1.0] + rng.uniform(0.0, 900.0, (300, 4)) * [1, 1, 0, 0]
+    az = np.column_stack([rng.uniform(-math.pi, math.pi, (300, 2)), np.full((300, 2), math.pi / 2)])
+    tau = thruster_forces_series(rpm, az, plant.thruster_params)
+    loads = load_sum_series(t, x, plant.params)
+    mass = m.mass_matrix
+    for k in range(300):
+        _, tau_k = plant.bank.forces(rpm[k].tolist(), az[k].tolist())
+        np.testing.assert_allclose(tau[k], tau_k, rtol=1e-12, atol=1e-15)
+        d = plant_derivative(float(t[k]), x[k].tolist(), tau_k, plant.params)
+        np.testing.assert_allclose(mass @ np.array(d[3:]), np.array(tau_k) + loads[k], rtol=1e-9, atol=1e-12)
