@@ -4,6 +4,10 @@ trial at three azimuth pairs, truths on a 5x finer step, the stand's mocap noise
 uniformly from the ranges below. Also ``compare``'s time per run-minute (bench/compare_speed.py
 has its parts).
 
+For the null runs it also prints how the per-dataset null calibration (phase surrogates of the
+residual) compares with the largest dBIC those runs actually reach: the surrogates alone are not
+the whole guard (docs/model_validation.md, "How sure").
+
 Run: ./dp python bench/diagnose.py [--trials 5] [--nulls 10]
 """
 
@@ -19,7 +23,7 @@ from sim_plant.config import load_plant_model
 from sim_plant.effects import REGISTRY, apply_effects
 from sim_plant.environment import EnvironmentSpec
 from sim_plant.validation.compare import compare_run
-from sim_plant.validation.diagnose import diagnose
+from sim_plant.validation.diagnose import DELTA_BIC_THRESHOLD, diagnose
 from sim_plant.validation.synthetic import excitation_runs
 from static_tool.vessel import builtin_vessel_path
 
@@ -51,6 +55,7 @@ def main() -> None:
     rng = np.random.default_rng(7)
     for name, thruster, main_key, (lo, hi) in CASES:
         top1 = within = 0
+        stability = []
         for k in range(args.trials):
             value = float(rng.uniform(lo, hi))
             extra = {"centre_deg": 315.0} if name == "hull_interaction" else {}
@@ -60,13 +65,22 @@ def main() -> None:
             if best is not None and (best["effect"], best["thruster"]) == (name, thruster):
                 top1 += 1
                 within += abs(best["parameters"][main_key] - value) <= 0.2 * abs(value)
-        print(f"{name:<20} top-1 {top1}/{args.trials}, main parameter within 20 % {within}/{args.trials}")
-    false = 0
+                stability.append(best["stability"])
+        print(f"{name:<20} top-1 {top1}/{args.trials}, main parameter within 20 % {within}/{args.trials}, "
+              f"bootstrap stability of the right finding: mean {np.mean(stability) if stability else float('nan'):.2f}")
+    false = exceeded = 0
+    tops, thresholds = [], []
     for k in range(args.nulls):
         res = diagnose(model, [(r, env, 0.0) for r in excitation_runs(model, 3, 60.0, seed=500 + k)])
         false += not res["nothing_missing"]
-    print(f"nothing hidden: {false}/{args.nulls} false discoveries")
-
+        top, null = res["ranking"][0]["score"], res["null"]["threshold_delta_bic"]
+        tops.append(top)
+        thresholds.append(null)
+        exceeded += top > null
+    print(f"nothing hidden: {false}/{args.nulls} false discoveries (threshold: the larger of the floor "
+          f"{DELTA_BIC_THRESHOLD:g} and the null surrogates' 95 % point)")
+    print(f"  largest dBIC on the null runs: median {np.median(tops):.1f}, max {max(tops):.1f}; the surrogates' "
+          f"95 % point: median {np.median(thresholds):.1f}; runs above it without the floor: {exceeded}/{args.nulls}")
 
 if __name__ == "__main__":
     main()

@@ -234,12 +234,15 @@ class Plant:
         self._output = None
 
     # -- stepping --------------------------------------------------------------------------------
-    def advance(self, rpm: Sequence[float] | Array, azimuth_rad: Sequence[float] | Array) -> None:
+    def advance(self, rpm: Sequence[float] | Array, azimuth_rad: Sequence[float] | Array,
+                extra_tau: Sequence[float] | None = None) -> None:
         """Advance one dt; ``rpm`` [rpm] and ``azimuth_rad`` [rad] per thruster, vessel-file order.
 
         Commanded mode: set-points (rpm clipped to the drive's range; the azimuth of fixed units
         is ignored). Imposed mode: the actual values over this step (failed units stay at 0).
-        :meth:`step` is the same and returns the output.
+        ``extra_tau``: a body-frame force (X [N], Y [N], N [N·m]) held over this step beside the
+        thrust (a disturbance no effect models: synthetic truths). :meth:`step` is the same and
+        returns the output.
         """
         rpm_l = _floats(rpm)
         az_l = _floats(azimuth_rad)
@@ -251,7 +254,11 @@ class Plant:
             self._az = [b if steer else fixed for b, steer, fixed in zip(az_l, self.bank.az, self.bank.az_fixed)]
             self._thrust, self._tau = self.bank.forces(self._rpm, self._az)
             self._k1 = plant_derivative(self._t, self._x, self._tau, params)
-        x = rk4_step(plant_derivative, self._t, self._x, self._tau, params, self.dt_s, self._k1)
+        if extra_tau is None:
+            x = rk4_step(plant_derivative, self._t, self._x, self._tau, params, self.dt_s, self._k1)
+        else:
+            tau = (self._tau[0] + extra_tau[0], self._tau[1] + extra_tau[1], self._tau[2] + extra_tau[2])
+            x = rk4_step(plant_derivative, self._t, self._x, tau, params, self.dt_s)
         if self.mode == "commanded":
             self._rpm, self._az = self.bank.step(self._rpm, self._az, rpm_l, az_l)
             self._thrust, self._tau = self.bank.forces(self._rpm, self._az)

@@ -53,6 +53,8 @@ from .smoothing import SmoothedMotion, SmootherSettings, smooth_pose
 Array = NDArray[np.float64]
 DOFS = ("x", "y", "psi")
 FORCE_DOFS = ("X", "Y", "N")
+#: The residual force's grid: the stand's 10 Hz.
+RESIDUAL_RATE_HZ = 10.0
 #: Frequency bands of the force residual [Hz] (below the slow-drift band … the wave band … noise).
 BANDS_HZ = ((0.0, 0.02), (0.02, 0.1), (0.1, 0.3), (0.3, 1.0), (1.0, 5.0))
 Z99 = 2.576
@@ -301,7 +303,7 @@ def force_residual(model: PlantModel, env: EnvironmentSpec, run: MeasuredRun, mo
     plant = _plant(model, env, settings.dt_s, env_offset_s)
     lo = max(motion.t_s[0], run.feedback.t_s[0])
     hi = min(motion.t_s[-1], run.feedback.t_s[-1])
-    grid = np.arange(math.ceil(lo * 10.0) / 10.0, hi + 1e-9, 0.1)
+    grid = np.arange(math.ceil(lo * RESIDUAL_RATE_HZ) / RESIDUAL_RATE_HZ, hi + 1e-9, 1.0 / RESIDUAL_RATE_HZ)
     cols = [np.interp(grid, motion.t_s, motion.eta[:, j]) for j in range(3)]
     cols += [np.interp(grid, motion.t_s, motion.nu[:, j]) for j in range(3)]
     x = np.stack(cols, axis=1)

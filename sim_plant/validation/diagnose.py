@@ -15,9 +15,12 @@ few independent samples). ``hull_interaction``'s centre and width are profiled o
 grid counts in p as ln(grid size)/ln N_eff). With two runs or more each candidate is also scored on
 every run held out (fitted on the others): the explained share of the held-out residual.
 
-Not yet (issue 13 stays open): the null calibration of the threshold by parametric bootstrap,
-block-bootstrap stability, the refit in simulation error; until then a finding needs ΔBIC above
-:data:`DELTA_BIC_THRESHOLD` (Kass & Raftery's "very strong") and a positive held-out share.
+A finding needs a ΔBIC above the null calibration's threshold (calibration.py: the 95th
+percentile of the largest ΔBIC over all candidates on phase-randomised surrogates of the residual,
+so ≤ 5 % false discoveries on data with nothing missing), and at least
+:data:`DELTA_BIC_THRESHOLD`, and a positive held-out share. Its uncertainty and stability come
+from a block bootstrap over time (calibration.py). Not yet (issue 13 stays open): the refit in
+simulation error.
 """
 
 from __future__ import annotations
@@ -32,12 +35,17 @@ from numpy.typing import NDArray
 from ..effects import REGISTRY, apply_effects
 from ..environment import EnvironmentSpec
 from ..model import PlantModel
-from .compare import CompareSettings, force_residual
+from .calibration import FALSE_DISCOVERY_RATE, block_bootstrap, block_length, build_design, null_calibration
+from .compare import RESIDUAL_RATE_HZ, CompareSettings, force_residual
 from .measured import MeasuredRun
 from .smoothing import SmoothedMotion, smooth_pose
 
 Array = NDArray[np.float64]
+#: The least evidence a finding needs whatever the null calibration says (Kass & Raftery's "very strong").
 DELTA_BIC_THRESHOLD = 10.0
+#: hull_interaction's profile grid [deg]
+HULL_CENTRES_DEG = tuple(float(c) for c in range(0, 360, 15))
+HULL_WIDTHS_DEG = (15.0, 30.0, 60.0)
 #: Effects the force residual cannot see: the drives' response is checked on the actuator channels
 #: (the prediction and the residual use the measured rpm and angles).
 NOT_IN_FORCE = ("thruster_lag",)
@@ -219,61 +227,95 @@ def score(c: Candidate, phis: list[Array], data: list[RunData], w: Array, n_eff:
     return Finding(c.effect, c.thruster, params, unc, dbic, 1.0 - rss / rss0, held, contribution)
 
 
-def _hull_interaction(model: PlantModel, data: list[RunData], settings: CompareSettings, w: Array,
-                      n_eff: float) -> list[Finding]:
-    """Per azimuthing thruster: the loss profiled over centre (every 15°) and width (15°, 30°, 60°)
-    from thrust_coefficient's regressor, which is the same force direction scaled by the bump."""
+def _hull_interaction(model: PlantModel, data: list[RunData], settings: CompareSettings
+                      ) -> list[tuple[Candidate, list[Array], float]]:
+    """Per azimuthing thruster, the loss on a grid of centres (every 15°) and widths (15°, 30°,
+    60°): each grid point's regressor is thrust_coefficient's (the same force direction) scaled
+    by the bump; the grid counts as ln(grid size)/ln N_eff parameters more (set in :func:`diagnose`)."""
     tp = model.thrusters
     out = []
-    centres = np.arange(0.0, 360.0, 15.0)
-    widths = (15.0, 30.0, 60.0)
     for i, name in enumerate(tp.names):
         if not tp.azimuthing[i]:
             continue
         base = regressors(model, Candidate("thrust_coefficient", name, ("kappa",)), data, settings)
-        best = None
-        for c in centres:
-            for wd in widths:
+        for c in HULL_CENTRES_DEG:
+            for wd in HULL_WIDTHS_DEG:
                 phis = []
                 for phi, d in zip(base, data):
                     bump = np.exp((np.cos(d.azimuth[:, i] - math.radians(c)) - 1.0) / math.radians(wd) ** 2)
                     phis.append(-phi * bump[:, None, None])  # a loss λ is a thrust error κ = −λ·bump
-                cand = Candidate("hull_interaction", name, ("loss",), (("centre_deg", c), ("width_deg", wd)))
-                f = score(cand, phis, data, w, n_eff, extra_p=math.log(len(centres) * len(widths)) / math.log(n_eff))
-                if best is None or f.delta_bic > best.delta_bic:
-                    best = f
-        assert best is not None
-        out.append(best)
+                out.append((Candidate("hull_interaction", name, ("loss",), (("centre_deg", c), ("width_deg", wd))),
+                            phis, math.log(len(HULL_CENTRES_DEG) * len(HULL_WIDTHS_DEG))))
     return out
 
 
+def _holds_out(f: Finding) -> bool:
+    """No held-out check with one run; else the held-out runs' residual must shrink."""
+    return f.held_out is None or f.held_out > 0.0
+
+
+def _label(c: Candidate) -> str:
+    return c.effect if c.thruster is None else f"{c.effect}:{c.thruster}"
+
+
 def diagnose(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, float]],
-             settings: CompareSettings = CompareSettings()) -> dict[str, Any]:
-    """Rank the library's effects by ΔBIC on the runs (see the module docstring); JSON-ready."""
+             settings: CompareSettings = CompareSettings(), *, seed: int = 0) -> dict[str, Any]:
+    """Rank the library's effects by ΔBIC on the runs, calibrate the threshold on phase
+    surrogates and the findings' stability by block bootstrap (module docstring); JSON-ready.
+    ``seed`` seeds the surrogates and the draws (the result is a function of the data and it)."""
     data = prepare(model, runs, settings)
     allr = np.concatenate([d.residual[d.supported] for d in data])
     sigma = np.sqrt(np.mean(allr * allr, axis=0))
     w = 1.0 / np.where(sigma > 0.0, sigma, 1.0)
     n_eff = _n_eff(allr * w)
-    findings = [score(c, regressors(model, c, data, settings), data, w, n_eff) for c in candidates(model)]
-    findings += _hull_interaction(model, data, settings, w, n_eff)
-    findings.sort(key=lambda f: -f.delta_bic)
-    passed = [f for f in findings if f.delta_bic > DELTA_BIC_THRESHOLD and (f.held_out is None or f.held_out > 0.0)]
+    # every candidate with its regressors; the hull grid's extra parameters in units of ln N_eff
+    tried = [(c, regressors(model, c, data, settings), 0.0) for c in candidates(model)]
+    tried += [(c, phis, grid / math.log(n_eff)) for c, phis, grid in _hull_interaction(model, data, settings)]
+    scored = [score(c, phis, data, w, n_eff, extra_p=x) for c, phis, x in tried]
+    labels = [_label(c) for c, _, _ in tried]
+    # per label (an effect on a thruster) its best candidate: a hull grid point, or the only one
+    best: dict[str, int] = {}
+    for g, (lab, f) in enumerate(zip(labels, scored)):
+        if lab not in best or f.delta_bic > scored[best[lab]].delta_bic:
+            best[lab] = g
+    design = build_design([d.residual[d.supported] for d in data],
+                          [[phi[d.supported] for phi, d in zip(phis, data)] for _, phis, _ in tried],
+                          w, n_eff, [x for _, _, x in tried])
+    null = null_calibration(design, seed=seed)
+    boot = block_bootstrap(design, seed=seed + 1)
+    threshold = max(DELTA_BIC_THRESHOLD, null.threshold)
+    findings = sorted(best.values(), key=lambda g: -scored[g].delta_bic)
+    passed = [g for g in findings if scored[g].delta_bic > threshold and _holds_out(scored[g])]
     out = []
-    for f in passed[:5]:
+    for g in passed[:5]:
+        f = scored[g]
         same = []
-        for g in findings[:10]:
-            if g is f or g.effect == f.effect and g.thruster == f.thruster:
+        for h in findings[:10]:
+            other = scored[h]
+            if h == g:
                 continue
             a = np.concatenate([x[d.supported].ravel() for x, d in zip(f.contribution, data)])
-            b = np.concatenate([x[d.supported].ravel() for x, d in zip(g.contribution, data)])
+            b = np.concatenate([x[d.supported].ravel() for x, d in zip(other.contribution, data)])
             if np.std(a) > 0 and np.std(b) > 0 and abs(float(np.corrcoef(a, b)[0, 1])) > 0.9:
-                same.append(g.effect if g.thruster is None else f"{g.effect}:{g.thruster}")
+                same.append(labels[h])
         pairs = [CONFOUNDED.get(frozenset({f.effect, s.split(":")[0]})) for s in same]
-        out.append({**f.summary(), "equivalent": sorted(set(same)),
-                    "separating_run": next((p for p in pairs if p), None)})
-    return {"nothing_missing": not passed, "findings": out, "threshold_delta_bic": DELTA_BIC_THRESHOLD,
-            "n_eff": n_eff, "runs": [d.run.name for d in data],
-            "ranking": [{"effect": f.effect, "thruster": f.thruster, "score": f.delta_bic,
-                         "held_out_explained": f.held_out} for f in findings[:15]],
-            "not_yet": "null calibration, bootstrap stability and the refit in simulation error (issue 13)"}
+        lab = labels[g]
+        mine = [k for k, other in enumerate(labels) if other == lab]
+        theta = boot.best_of(mine)
+        unc = {k: float(np.std(theta[:, i], ddof=1)) for i, k in enumerate(tried[g][0].keys)}
+        if f.effect == "hull_interaction":  # where the loss is: the spread of the best grid point
+            centres = np.array([dict(tried[k][0].fixed)["centre_deg"] for k in boot.best_group(mine)])
+            unc["centre_deg"] = float(np.degrees(np.std(np.angle(np.exp(1j * np.radians(centres - f.parameters["centre_deg"]))),
+                                                        ddof=1)))
+        out.append({**f.summary(), "uncertainty": unc, "ols_uncertainty": f.uncertainty,
+                    "p_value": null.p_value(f.delta_bic), "stability": float(boot.first[mine].sum()),
+                    "equivalent": sorted(set(same)), "separating_run": next((p for p in pairs if p), None)})
+    return {"nothing_missing": not passed, "findings": out, "threshold_delta_bic": threshold,
+            "null": {"surrogates": len(null.max_delta_bic), "quantile": 1.0 - FALSE_DISCOVERY_RATE,
+                     "threshold_delta_bic": null.threshold, "floor_delta_bic": DELTA_BIC_THRESHOLD},
+            "bootstrap": {"draws": len(boot.stats), "block_s": block_length(design) / RESIDUAL_RATE_HZ},
+            "n_eff": n_eff, "runs": [d.run.name for d in data], "seed": seed,
+            "ranking": [{"effect": scored[g].effect, "thruster": scored[g].thruster, "score": scored[g].delta_bic,
+                         "held_out_explained": scored[g].held_out} for g in findings[:15]],
+            "not_yet": "the refit in simulation error (issue 13)"}
+

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from static_tool.kinematics import wrap_neg_pi
+from static_tool.kinematics import R_tank_from_body, wrap_neg_pi
 
 from ..environment import EnvironmentSpec
 from ..model import PlantModel
@@ -36,6 +36,38 @@ class SamplingSpec:
     rpm_noise: float = 0.0
     jitter_s: float = 0.002
     invalid_probability: float = 0.005
+
+
+@dataclass(frozen=True)
+class SlowDisturbance:
+    """A slowly varying force on the hull that no effect of the library models (tank circulation,
+    seiching, a carriage's wake): first-order Gauss–Markov processes, stationary 1σ ``force_n`` in
+    tank X and Y [N] and ``moment_nm`` in yaw [N·m], time constant ``time_constant_s`` [s];
+    exact discretisation d_{k+1} = a d_k + σ √(1 − a²) ε_k, a = e^{−dt/T}, started stationary."""
+
+    force_n: float = 0.0
+    moment_nm: float = 0.0
+    time_constant_s: float = 60.0
+
+    @property
+    def active(self) -> bool:
+        return self.force_n > 0.0 or self.moment_nm > 0.0
+
+    def sample(self, steps: int, dt_s: float, rng: np.random.Generator) -> Array:
+        """(steps, 3) tank-frame X, Y [N] and N [N·m], one value per step."""
+        a = float(np.exp(-dt_s / self.time_constant_s))
+        sigma = np.array([self.force_n, self.force_n, self.moment_nm])
+        e = rng.standard_normal((steps, 3))
+        out = np.empty((steps, 3))
+        out[0] = sigma * e[0]
+        b = sigma * np.sqrt(1.0 - a * a)
+        for k in range(1, steps):
+            out[k] = a * out[k - 1] + b * e[k]
+        return out
+
+
+#: make-hidden's disturbance: a few per cent of the thrust a hidden effect takes, over a minute.
+STAND_DISTURBANCE = SlowDisturbance(force_n=0.004, moment_nm=0.002, time_constant_s=60.0)
 
 
 @dataclass(frozen=True)
@@ -72,14 +104,19 @@ def prbs_setpoints(model: PlantModel, duration_s: float, *, seed: int, rpm_fract
 
 def simulate_run(model: PlantModel, env: EnvironmentSpec, setpoints: Setpoints, *, name: str, seed: int,
                  sampling: SamplingSpec = SamplingSpec(), dt_s: float = 0.05,
-                 eta0: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> MeasuredRun:
+                 eta0: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 disturbance: SlowDisturbance = SlowDisturbance()) -> MeasuredRun:
     """The run the stand would record of ``model`` in ``env`` under ``setpoints`` (see the module docstring).
 
     The pose is sampled every 1/pose_rate_hz through the model's measurement (latency, lever arm,
     heading bias: sim_plant.measurement), stamped within ±``jitter_s``/2 of its time; feedback at the same
-    ticks (the drives' actual rpm and angle); set-points as given.
+    ticks (the drives' actual rpm and angle); set-points as given. ``disturbance`` acts on the
+    hull beside the thrust (drawn from its own generator: the same seed gives the same noise
+    with or without it).
     """
     rng = np.random.default_rng(seed)
+    push = (disturbance.sample(int(round(float(setpoints.t_s[-1]) / dt_s)), dt_s, np.random.default_rng([seed, 1]))
+            if disturbance.active else None)
     plant = Plant(model, env, dt_s=dt_s, eta0=eta0, azimuth0_rad=setpoints.azimuth_rad[0])
     per_sample = int(round(1.0 / (sampling.pose_rate_hz * dt_s)))
     duration = float(setpoints.t_s[-1])
@@ -99,7 +136,11 @@ def simulate_run(model: PlantModel, env: EnvironmentSpec, setpoints: Setpoints, 
             break
         while sp_idx + 1 < len(setpoints.t_s) and setpoints.t_s[sp_idx + 1] <= t + 1e-9:
             sp_idx += 1
-        plant.advance(setpoints.rpm[sp_idx], setpoints.azimuth_rad[sp_idx])
+        if push is None:
+            plant.advance(setpoints.rpm[sp_idx], setpoints.azimuth_rad[sp_idx])
+        else:
+            plant.advance(setpoints.rpm[sp_idx], setpoints.azimuth_rad[sp_idx],
+                          tuple(R_tank_from_body(float(trajectory[k, 2])).T @ push[k]))
     ts = np.array(t_samples)
     stamps = ts + rng.uniform(-0.5 * sampling.jitter_s, 0.5 * sampling.jitter_s, len(ts))  # zero mean: no latency
     # what the camera shows at each frame: the state d earlier, seen from the tracked point
@@ -131,7 +172,8 @@ TRUTH_DT_S = 0.01
 
 
 def excitation_runs(truth: PlantModel, count: int, duration_s: float, seed: int, *,
-                    sampling: SamplingSpec = SamplingSpec(), env: EnvironmentSpec = EnvironmentSpec()) -> list[MeasuredRun]:
+                    sampling: SamplingSpec = SamplingSpec(), env: EnvironmentSpec = EnvironmentSpec(),
+                    disturbance: SlowDisturbance = SlowDisturbance()) -> list[MeasuredRun]:
     """``count`` runs of :func:`prbs_setpoints` excitation, run k with the azimuths (of the first two
     azimuthing units) fixed at ``AZIMUTH_PAIRS[k]``, deterministic in ``seed``."""
     rng = np.random.default_rng(seed)
@@ -141,5 +183,5 @@ def excitation_runs(truth: PlantModel, count: int, duration_s: float, seed: int,
         pair = AZIMUTH_PAIRS[k % len(AZIMUTH_PAIRS)]
         sp = prbs_setpoints(truth, duration_s, seed=int(rng.integers(1 << 31)), azimuth_deg=dict(zip(steer, pair)))
         out.append(simulate_run(truth, env, sp, name=f"run_{k:02d}", seed=int(rng.integers(1 << 31)),
-                                sampling=sampling, dt_s=TRUTH_DT_S))
+                                sampling=sampling, dt_s=TRUTH_DT_S, disturbance=disturbance))
     return out

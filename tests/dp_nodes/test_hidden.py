@@ -7,6 +7,7 @@ import json
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from dp_nodes.bags.measured import read_measured_run
@@ -14,6 +15,7 @@ from dp_nodes.validation.hidden import make_hidden
 from sim_plant.config import load_plant_model
 from sim_plant.environment import EnvironmentSpec
 from sim_plant.validation.compare import CompareSettings, compare_run
+from sim_plant.validation.synthetic import SlowDisturbance
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -33,7 +35,8 @@ def test_a_hidden_thrust_error_is_in_the_truth_and_the_bags_only(tmp_path):
     for run in runs:
         before = compare_run(baseline, EnvironmentSpec(), run, settings).summary()["k_step"]["20"]
         after = compare_run(truth, EnvironmentSpec(), run, settings).summary()["k_step"]["20"]
-        assert all(after[d]["rmse"] < 0.7 * before[d]["rmse"] for d in ("x", "y", "psi")), (before, after)
+        # the slow disturbance (beside the hidden effect in every truth) blurs one DOF or another
+        assert sum(after[d]["nrmse"] / before[d]["nrmse"] for d in ("x", "y", "psi")) < 3 * 0.7, (before, after)
     # the same seed makes the same dataset, bit for bit
     again = tmp_path / "again"
     make_hidden("thrust_coefficient", "Thr1", {"kappa": -0.3}, seed=5, out=again, runs=2, duration_s=60.0)
@@ -41,10 +44,60 @@ def test_a_hidden_thrust_error_is_in_the_truth_and_the_bags_only(tmp_path):
         assert (out / rel).read_bytes() == (again / rel).read_bytes(), rel
 
 
+def test_the_clean_case_hides_nothing_but_the_disturbance(tmp_path):
+    out = tmp_path / "clean"
+    info = make_hidden("none", None, {}, seed=2, out=out, runs=1, duration_s=30.0)
+    assert info["effect"] is None and load_plant_model(out / "truth.yaml").effect_settings == ()
+    assert info["disturbance"]["force_n"] > 0.0  # type: ignore[index]
+    quiet = tmp_path / "quiet"
+    make_hidden("none", None, {}, seed=2, out=quiet, runs=1, duration_s=30.0, disturbance=SlowDisturbance())
+    moved = read_measured_run(out / "runs" / "run_00").pose.eta_tank - read_measured_run(quiet / "runs" / "run_00").pose.eta_tank
+    assert 1e-4 < float(np.nanmax(np.abs(moved[:, :2]))) < 0.05  # the disturbance moves the model, by mm to cm
+
+
 def test_make_hidden_refuses_in_one_line(tmp_path):
     for args, expected in ((["--effect", "no_such"], "--effect = 'no_such'"),
+                           (["--effect", "none", "--param", "kappa=0.1"], "hides nothing"),
+                           (["--effect", "none", "--disturbance", "-1"], "must be 0 or more"),
                            (["--effect", "thrust_coefficient", "--param", "kappa=2"], "outside its range"),
                            (["--effect", "mocap_latency", "--param", "delay"], "expected KEY=NUMBER")):
         proc = subprocess.run([str(REPO / "dp"), "make-hidden", *args, "--seed", "1", "--out", str(tmp_path / "x")],
                               capture_output=True, text=True, timeout=120)
         assert proc.returncode == 2 and expected in proc.stderr and proc.stderr.strip().count("\n") == 0, proc.stderr
+
+
+def test_diagnose_names_the_hidden_effect_and_apply_writes_a_model_with_it(tmp_path, capsys):
+    """``./dp diagnose`` on make-hidden's bags (the CLI in process): the JSON the issue specifies,
+    the hidden thrust error first and within 20 %, and ``--apply`` a model file that loads with it."""
+    from dp_nodes.validation.diagnose_cli import main
+
+    out = tmp_path / "hidden"
+    info = make_hidden("thrust_coefficient", "Thr2", {"kappa": -0.25}, seed=6, out=out, runs=3, duration_s=60.0)
+    runs = [str(out / r) for r in info["runs"]]  # type: ignore[union-attr]
+    report, fix = tmp_path / "diagnose.json", tmp_path / "fix"
+    before = {p: p.read_bytes() for p in (out / "runs").rglob("*") if p.is_file()}
+    assert main([*runs, "--model", str(out / "baseline.yaml"), "--json", str(report), "--apply", "--out", str(fix)]) == 0
+    result = json.loads(report.read_text())
+    assert result["nothing_missing"] is False
+    best = result["findings"][0]
+    assert {"effect", "thruster", "parameters", "uncertainty", "score", "equivalent", "separating_run",
+            "p_value", "stability"} <= set(best)
+    assert (best["effect"], best["thruster"]) == ("thrust_coefficient", "Thr2")
+    assert best["parameters"]["kappa"] == pytest.approx(-0.25, rel=0.2)
+    printed = capsys.readouterr().out
+    assert "finding: thrust_coefficient on Thr2" in printed and "null surrogates" in printed
+    fixed = load_plant_model(fix / "model.yaml")
+    assert [(s.name, s.thruster) for s in fixed.effect_settings] == [("thrust_coefficient", "Thr2")]
+    # the model holds the refit in simulation error, itself within 20 %, and it predicts better
+    fit = json.loads((fix / "refit.json").read_text())
+    assert fit["equation_error_parameters"]["kappa"] == pytest.approx(best["parameters"]["kappa"])
+    assert fit["parameters"]["kappa"] == pytest.approx(-0.25, rel=0.2)
+    assert fixed.thrusters.thrust_coefficient_n_per_rpm2[1] == pytest.approx(
+        (1.0 + fit["parameters"]["kappa"]) * load_plant_model(out / "baseline.yaml").thrusters.thrust_coefficient_n_per_rpm2[1])
+    for before_run, after_run in zip(fit["nrmse_before"], fit["nrmse_after"]):
+        assert after_run["x"] + after_run["y"] + after_run["psi"] < 0.7 * (before_run["x"] + before_run["y"] + before_run["psi"])
+    # the input is untouched, and a missing run is refused in one line
+    assert {p: p.read_bytes() for p in (out / "runs").rglob("*") if p.is_file()} == before
+    assert main([str(tmp_path / "no_such_bag"), "--model", str(out / "baseline.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no_such_bag" in err, err

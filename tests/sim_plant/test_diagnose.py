@@ -11,6 +11,7 @@ from sim_plant.config import load_plant_model
 from sim_plant.effects import REGISTRY, apply_effects
 from sim_plant.environment import EnvironmentSpec
 from sim_plant.validation.diagnose import diagnose
+from sim_plant.validation.refit import refit
 from sim_plant.validation.synthetic import excitation_runs
 from tests.msv_model import MSV_CFD_PATH
 
@@ -39,6 +40,11 @@ def test_the_hidden_effect_ranks_first_with_its_parameter(model, name, thruster,
     best = result["findings"][0]
     assert (best["effect"], best["thruster"]) == (name, thruster), result["ranking"][:3]
     assert best["parameters"][main] == pytest.approx(values[main], rel=0.2)
+    # beyond the null calibration, and first in (nearly) every bootstrap draw
+    assert best["score"] > result["null"]["threshold_delta_bic"]
+    assert best["p_value"] <= 0.05
+    assert best["stability"] >= 0.8
+    assert 0.0 < best["uncertainty"][main] < abs(values[main])
     if name == "hull_interaction":  # where the loss is, not only how much
         assert best["parameters"]["centre_deg"] == pytest.approx(315.0, abs=15.0)
 
@@ -48,3 +54,28 @@ def test_nothing_hidden_finds_nothing(model, seed):
     result = _diagnose(model, model, seed)
     assert result["nothing_missing"], result["ranking"][:3]
     assert result["findings"] == []
+
+
+def test_the_refit_in_simulation_error_finds_the_truth_from_a_poor_start(model):
+    """From an equation-error estimate far off (κ = −0.1 for a true −0.3), minimising the 5-s
+    prediction error lands near the truth (its optimum on these noisy runs is −0.284: the
+    smoothed start states' error), and the predictions improve over the start's."""
+    truth = apply_effects(model, [REGISTRY["thrust_coefficient"].setting("Thr1", kappa=-0.3)])
+    runs = [(r, EnvironmentSpec(), 0.0) for r in excitation_runs(truth, 2, 60.0, 8)]
+    fit = refit(model, runs, "thrust_coefficient", "Thr1", {"kappa": -0.1})
+    assert fit.start == {"kappa": -0.1}
+    assert fit.parameters["kappa"] == pytest.approx(-0.3, rel=0.1)
+    for start, after in zip(fit.nrmse_start, fit.nrmse_after):
+        assert sum(after.values()) < 0.8 * sum(start.values())
+
+
+def test_the_refit_keeps_parameters_in_their_physical_range(model):
+    """A start outside the range is clipped into it, and the optimum stays inside: a thrust loss
+    of more than the whole range is not fitted (κ ∈ [−0.6, 0.6])."""
+    truth = apply_effects(model, [REGISTRY["thrust_coefficient"].setting("Thr1", kappa=-0.6)])
+    truth = apply_effects(truth, [REGISTRY["thrust_coefficient"].setting("Thr1", kappa=-0.5)])  # 0.2 of nominal
+    runs = [(r, EnvironmentSpec(), 0.0) for r in excitation_runs(truth, 1, 40.0, 9)]
+    fit = refit(model, runs, "thrust_coefficient", "Thr1", {"kappa": -3.0})
+    assert fit.start == {"kappa": -0.6}
+    assert -0.6 <= fit.parameters["kappa"] <= 0.6
+    assert fit.parameters["kappa"] == pytest.approx(-0.6, abs=0.02)  # at the bound the truth lies beyond

@@ -14,7 +14,8 @@ from sim_plant.environment import EnvironmentSpec
 from sim_plant.validation.compare import CompareSettings, compare_run, thruster_order
 from sim_plant.validation.measured import MeasuredRun, PoseSeries
 from sim_plant.validation.smoothing import smooth_pose
-from sim_plant.validation.synthetic import SamplingSpec, prbs_setpoints, simulate_run
+from sim_plant.validation.synthetic import SamplingSpec, Setpoints, SlowDisturbance, prbs_setpoints, simulate_run
+from static_tool.kinematics import R_tank_from_body
 from tests.msv_model import MSV_CFD_PATH
 
 SETTINGS = CompareSettings(horizons_s=(1.0, 5.0), stride_s=1.0)
@@ -187,3 +188,29 @@ def test_the_array_residual_force_is_the_plants_own_sum(model):
         np.testing.assert_allclose(tau[k], tau_k, rtol=1e-12, atol=1e-15)
         d = plant_derivative(float(t[k]), x[k].tolist(), tau_k, plant.params)
         np.testing.assert_allclose(mass @ np.array(d[3:]), np.array(tau_k) + loads[k], rtol=1e-9, atol=1e-12)
+
+
+def test_the_slow_disturbance_is_the_gauss_markov_process_it_says():
+    """Stationary 1σ and autocorrelation e^{−τ/T} at lag τ = T, on a long sample."""
+    d = SlowDisturbance(force_n=0.004, moment_nm=0.002, time_constant_s=10.0)
+    x = d.sample(400_000, 0.1, np.random.default_rng(0))
+    np.testing.assert_allclose(x.std(axis=0), [0.004, 0.004, 0.002], rtol=0.05)
+    lag = 100  # T / dt
+    rho = [float(np.corrcoef(x[lag:, j], x[:-lag, j])[0, 1]) for j in range(3)]
+    np.testing.assert_allclose(rho, math.exp(-1.0), atol=0.03)
+
+
+def test_the_disturbance_pushes_the_hull_along_its_tank_frame_direction(model):
+    """At rest, thrusters stopped, heading 90°: a (nearly) constant tank-frame force F moves the
+    hull by ½ R(ψ) M⁻¹ R(ψ)ᵀ F t² over the first seconds (damping negligible at that speed)."""
+    d = SlowDisturbance(force_n=0.01, moment_nm=0.0, time_constant_s=1e9)
+    n = model.thrusters.count
+    sp = Setpoints(np.array([0.0, 2.0]), np.zeros((2, n)), np.zeros((2, n)))
+    run = simulate_run(model, EnvironmentSpec(), sp, name="push", seed=3, dt_s=0.01, eta0=(0.0, 0.0, math.pi / 2),
+                       sampling=SamplingSpec(position_noise_m=0.0, heading_noise_rad=0.0, jitter_s=0.0,
+                                             invalid_probability=0.0), disturbance=d)
+    force = d.sample(200, 0.01, np.random.default_rng([3, 1]))[0]
+    r = R_tank_from_body(math.pi / 2)
+    expected = 0.5 * r @ np.linalg.solve(model.mass_matrix, r.T @ force) * 2.0**2
+    moved = run.pose.eta_tank[-1] - run.pose.eta_tank[0]
+    np.testing.assert_allclose(moved[:2], expected[:2], rtol=0.03)

@@ -6,7 +6,10 @@ same plus the hidden effect in its ``effects:`` section) and ``DIR/runs/run_NN/`
 (rosbag2 directory, wall-clock stamps with jitter, invalid frames, no simulator topics:
 :mod:`dp_nodes.bags.stand`) of an excitation run: every thruster's rpm switched between random
 levels (sim_plant.validation.synthetic.prbs_setpoints) with the azimuths fixed at a different pair
-of angles in each run, as the stand fixes them before a run. Deterministic in ``--seed``.
+of angles in each run, as the stand fixes them before a run. Beside the hidden effect the truth
+has an unmodelled slowly varying disturbance (sim_plant.validation.synthetic.STAND_DISTURBANCE,
+``--disturbance 0`` switches it off): no model of the library explains it, as on the real stand.
+``--effect none`` hides nothing (the clean case). Deterministic in ``--seed``.
 ``DIR/hidden.json`` says what is hidden (for scoring; a user diagnosing the bags does not read it).
 """
 
@@ -20,12 +23,14 @@ from pathlib import Path
 
 from sim_plant.config import load_plant_model
 from sim_plant.effects import REGISTRY, apply_effects
-from sim_plant.validation.synthetic import AZIMUTH_PAIRS, excitation_runs
+from sim_plant.validation.synthetic import AZIMUTH_PAIRS, STAND_DISTURBANCE, SlowDisturbance, excitation_runs
 from static_tool.errors import InputError
 from static_tool.fields import dump_yaml
 
 from ..bags.stand import write_stand_bag
 
+#: ``--effect none``: the clean case, nothing hidden
+NONE = "none"
 DEFAULT_VESSEL = Path(__file__).resolve().parents[3] / "static_tool" / "vessels" / "msv_1to36_cfd.yaml"
 
 
@@ -43,36 +48,45 @@ def _params(items: list[str]) -> dict[str, float]:
 
 
 def make_hidden(effect: str, thruster: str | None, params: dict[str, float], seed: int, out: Path, *,
-                vessel: Path = DEFAULT_VESSEL, runs: int = 4, duration_s: float = 180.0) -> dict[str, object]:
+                vessel: Path = DEFAULT_VESSEL, runs: int = 4, duration_s: float = 180.0,
+                disturbance: SlowDisturbance = STAND_DISTURBANCE) -> dict[str, object]:
     """Write the dataset (see the module docstring); returns what ``hidden.json`` holds."""
-    if effect not in REGISTRY:
-        raise InputError("argument", "--effect", effect, f"must be one of {', '.join(REGISTRY)}")
-    try:
-        setting = REGISTRY[effect].setting(thruster, **params)
-    except ValueError as exc:
-        raise InputError("argument", "--param", " ".join(f"{k}={v:g}" for k, v in params.items()), str(exc)) from None
+    if effect != NONE and effect not in REGISTRY:
+        raise InputError("argument", "--effect", effect, f"must be one of {', '.join(REGISTRY)} or {NONE}")
+    if effect == NONE and (thruster or params):
+        raise InputError("argument", "--effect", effect, "hides nothing: it takes no --thruster or --param")
     baseline = load_plant_model(vessel)
-    truth = apply_effects(baseline, [setting])  # checks the thruster too
+    entries: list[dict[str, object]] = []
+    truth = baseline
+    if effect != NONE:
+        try:
+            setting = REGISTRY[effect].setting(thruster, **params)
+        except ValueError as exc:
+            raise InputError("argument", "--param", " ".join(f"{k}={v:g}" for k, v in params.items()), str(exc)) from None
+        truth = apply_effects(baseline, [setting])  # checks the thruster too
+        entries.append({"name": effect, **({"thruster": thruster} if thruster else {}),
+                        **{p.key: params.get(p.key, p.default) for p in REGISTRY[effect].parameters}})
     out.mkdir(parents=True, exist_ok=False)
     base = os.path.relpath(vessel.resolve(), out.resolve())  # the dataset moves with the repository
     (out / "baseline.yaml").write_text(dump_yaml({"base": base}), encoding="utf-8")
-    entry: dict[str, object] = {"name": effect, **({"thruster": thruster} if thruster else {}),
-                                **{p.key: params.get(p.key, p.default) for p in REGISTRY[effect].parameters}}
-    (out / "truth.yaml").write_text(dump_yaml({"base": base, "effects": [entry]}), encoding="utf-8")
+    (out / "truth.yaml").write_text(dump_yaml({"base": base, **({"effects": entries} if entries else {})}),
+                                    encoding="utf-8")
     written = []
-    for k, run in enumerate(excitation_runs(truth, runs, duration_s, seed)):
+    for k, run in enumerate(excitation_runs(truth, runs, duration_s, seed, disturbance=disturbance)):
         bag = write_stand_bag(run, out / "runs" / run.name, epoch_s=1.765e9 + 3600.0 * k, split_s=60.0)
         written.append(str(bag.relative_to(out)))
-    info: dict[str, object] = {"effect": entry, "seed": seed, "vessel": base, "runs": written,
-                               "duration_s": duration_s, "azimuth_pairs_deg": [list(AZIMUTH_PAIRS[k % len(AZIMUTH_PAIRS)])
-                                                                               for k in range(runs)]}
+    info: dict[str, object] = {"effect": entries[0] if entries else None, "seed": seed, "vessel": base,
+                               "runs": written, "duration_s": duration_s,
+                               "disturbance": {"force_n": disturbance.force_n, "moment_nm": disturbance.moment_nm,
+                                               "time_constant_s": disturbance.time_constant_s},
+                               "azimuth_pairs_deg": [list(AZIMUTH_PAIRS[k % len(AZIMUTH_PAIRS)]) for k in range(runs)]}
     (out / "hidden.json").write_text(json.dumps(info, indent=1), encoding="utf-8")
     return info
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="./dp make-hidden", description=__doc__.split("\n\n")[0])
-    p.add_argument("--effect", required=True, help=f"one of {', '.join(REGISTRY)}")
+    p.add_argument("--effect", required=True, help=f"one of {', '.join(REGISTRY)}, or {NONE}")
     p.add_argument("--thruster", default=None, help="for a per-thruster effect")
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE", help="the effect's parameters")
     p.add_argument("--seed", type=int, required=True)
@@ -80,10 +94,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--vessel", type=Path, default=DEFAULT_VESSEL, help="the baseline model (default: the MSV 1:36, CFD)")
     p.add_argument("--runs", type=int, default=4)
     p.add_argument("--duration", type=float, default=180.0, help="seconds per run")
+    p.add_argument("--disturbance", type=float, default=1.0, metavar="SCALE",
+                   help=f"the unmodelled slow disturbance, times {STAND_DISTURBANCE.force_n:g} N / "
+                        f"{STAND_DISTURBANCE.moment_nm:g} N·m over {STAND_DISTURBANCE.time_constant_s:g} s (0: none)")
     args = p.parse_args(argv)
     try:
+        if not args.disturbance >= 0.0:
+            raise InputError("argument", "--disturbance", f"{args.disturbance:g}", "must be 0 or more")
+        dist = SlowDisturbance(STAND_DISTURBANCE.force_n * args.disturbance, STAND_DISTURBANCE.moment_nm * args.disturbance,
+                               STAND_DISTURBANCE.time_constant_s)
         info = make_hidden(args.effect, args.thruster, _params(args.param), args.seed, args.out, vessel=args.vessel,
-                           runs=args.runs, duration_s=args.duration)
+                           runs=args.runs, duration_s=args.duration, disturbance=dist)
     except (InputError, FileExistsError) as exc:
         print(f"./dp make-hidden: {exc}", file=sys.stderr)
         return 2
