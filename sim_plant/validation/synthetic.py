@@ -173,14 +173,16 @@ TRUTH_DT_S = 0.01
 
 def excitation_runs(truth: PlantModel, count: int, duration_s: float, seed: int, *,
                     sampling: SamplingSpec = SamplingSpec(), env: EnvironmentSpec = EnvironmentSpec(),
-                    disturbance: SlowDisturbance = SlowDisturbance()) -> list[MeasuredRun]:
+                    disturbance: SlowDisturbance = SlowDisturbance(),
+                    pairs: tuple[tuple[float, float], ...] = AZIMUTH_PAIRS) -> list[MeasuredRun]:
     """``count`` runs of :func:`prbs_setpoints` excitation, run k with the azimuths (of the first two
-    azimuthing units) fixed at ``AZIMUTH_PAIRS[k]``, deterministic in ``seed``."""
+    azimuthing units) fixed at ``pairs[k]`` (cycling; default :data:`AZIMUTH_PAIRS`) [deg],
+    deterministic in ``seed``."""
     rng = np.random.default_rng(seed)
     steer = [n for n, a in zip(truth.thrusters.names, truth.thrusters.azimuthing) if a][:2]
     out = []
     for k in range(count):
-        pair = AZIMUTH_PAIRS[k % len(AZIMUTH_PAIRS)]
+        pair = pairs[k % len(pairs)]
         sp = prbs_setpoints(truth, duration_s, seed=int(rng.integers(1 << 31)), azimuth_deg=dict(zip(steer, pair)))
         out.append(simulate_run(truth, env, sp, name=f"run_{k:02d}", seed=int(rng.integers(1 << 31)),
                                 sampling=sampling, dt_s=TRUTH_DT_S, disturbance=disturbance))

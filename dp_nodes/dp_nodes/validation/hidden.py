@@ -19,13 +19,14 @@ import argparse
 import json
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 from sim_plant.config import load_plant_model
 from sim_plant.effects import REGISTRY, apply_effects
 from sim_plant.validation.synthetic import AZIMUTH_PAIRS, STAND_DISTURBANCE, SlowDisturbance, excitation_runs
 from static_tool.errors import InputError
-from static_tool.fields import dump_yaml
+from static_tool.fields import FieldReader, dump_yaml, read_yaml
 
 from ..bags.stand import write_stand_bag
 
@@ -47,9 +48,81 @@ def _params(items: list[str]) -> dict[str, float]:
     return out
 
 
+#: The shipped cases (bags/hidden/cases.yaml) and where they are written.
+CASES_FILE = Path(__file__).resolve().parents[3] / "bags" / "hidden" / "cases.yaml"
+
+
+@dataclass(frozen=True)
+class HiddenCase:
+    """One shipped case: make-hidden's arguments, and what diagnose should name first (the effect,
+    ``effect:thruster``, or for a confounded case any of its class)."""
+
+    name: str
+    effect: str
+    thruster: str | None
+    params: dict[str, float]
+    seed: int
+    runs: int
+    duration_s: float
+    pairs: tuple[tuple[float, float], ...]
+    answer: tuple[str, ...]
+
+    @property
+    def directory(self) -> Path:
+        return CASES_FILE.parent / self.name
+
+
+def load_cases(path: Path = CASES_FILE) -> tuple[HiddenCase, ...]:
+    """The cases of ``path`` (bags/hidden/cases.yaml); errors name the file, field and value."""
+    raw, source = read_yaml(path)
+    r = FieldReader(source)
+    top = r.mapping(raw, "")
+    r.check_keys(top, "", {"cases", "defaults"})
+    defaults = r.section(top.get("defaults"), "defaults", {"runs", "duration_s"})
+    runs = int(r.number(defaults, "runs", "defaults", default=4.0, positive=True))
+    duration = r.number(defaults, "duration_s", "defaults", default=90.0, positive=True)
+    out = []
+    for name, entry in r.mapping(top.get("cases"), "cases").items():
+        where = f"cases.{name}"
+        c = r.section(entry, where, {"effect", "thruster", "params", "pairs", "seed", "answer", "runs", "duration_s"})
+        effect = r.text(c, "effect", where)
+        thruster = r.text(c, "thruster", where) if "thruster" in c else None
+        params = {k: r.check_number(v, f"{where}.params.{k}") for k, v in r.section(
+            c.get("params"), f"{where}.params", set(c.get("params") or {})).items()}
+        pairs = tuple((r.check_number(p[0], f"{where}.pairs"), r.check_number(p[1], f"{where}.pairs"))
+                      if isinstance(p, list) and len(p) == 2 else _bad_pair(r, f"{where}.pairs", p)
+                      for p in r.items(c, "pairs", where, required=False)) or AZIMUTH_PAIRS
+        label = effect if thruster is None else f"{effect}:{thruster}"
+        answer = tuple(str(a) for a in r.items(c, "answer", where, required=False)) or ((label,) if effect != NONE else ())
+        out.append(HiddenCase(str(name), effect, thruster, params, int(r.number(c, "seed", where)),
+                              int(r.number(c, "runs", where, default=float(runs), positive=True)),
+                              r.number(c, "duration_s", where, default=duration, positive=True), pairs, answer))
+    return tuple(out)
+
+
+def _bad_pair(r: FieldReader, where: str, value: object) -> tuple[float, float]:
+    raise r.fail(where, value, "expected [DEG, DEG]")
+
+
+def write_case(case: HiddenCase, out: Path | None = None) -> dict[str, object]:
+    """make-hidden of one case, into ``out`` (default: its directory beside cases.yaml)."""
+    return make_hidden(case.effect, case.thruster, case.params, case.seed, out or case.directory, runs=case.runs,
+                       duration_s=case.duration_s, pairs=case.pairs)
+
+
+def _pair(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    try:
+        a, b = (float(x) for x in parts)
+    except ValueError:
+        raise InputError("argument", "--pairs", text, "expected two angles in degrees, DEG,DEG") from None
+    return a, b
+
+
 def make_hidden(effect: str, thruster: str | None, params: dict[str, float], seed: int, out: Path, *,
                 vessel: Path = DEFAULT_VESSEL, runs: int = 4, duration_s: float = 180.0,
-                disturbance: SlowDisturbance = STAND_DISTURBANCE) -> dict[str, object]:
+                disturbance: SlowDisturbance = STAND_DISTURBANCE,
+                pairs: tuple[tuple[float, float], ...] = AZIMUTH_PAIRS) -> dict[str, object]:
     """Write the dataset (see the module docstring); returns what ``hidden.json`` holds."""
     if effect != NONE and effect not in REGISTRY:
         raise InputError("argument", "--effect", effect, f"must be one of {', '.join(REGISTRY)} or {NONE}")
@@ -72,14 +145,14 @@ def make_hidden(effect: str, thruster: str | None, params: dict[str, float], see
     (out / "truth.yaml").write_text(dump_yaml({"base": base, **({"effects": entries} if entries else {})}),
                                     encoding="utf-8")
     written = []
-    for k, run in enumerate(excitation_runs(truth, runs, duration_s, seed, disturbance=disturbance)):
+    for k, run in enumerate(excitation_runs(truth, runs, duration_s, seed, disturbance=disturbance, pairs=pairs)):
         bag = write_stand_bag(run, out / "runs" / run.name, epoch_s=1.765e9 + 3600.0 * k, split_s=60.0)
         written.append(str(bag.relative_to(out)))
     info: dict[str, object] = {"effect": entries[0] if entries else None, "seed": seed, "vessel": base,
                                "runs": written, "duration_s": duration_s,
                                "disturbance": {"force_n": disturbance.force_n, "moment_nm": disturbance.moment_nm,
                                                "time_constant_s": disturbance.time_constant_s},
-                               "azimuth_pairs_deg": [list(AZIMUTH_PAIRS[k % len(AZIMUTH_PAIRS)]) for k in range(runs)]}
+                               "azimuth_pairs_deg": [list(pairs[k % len(pairs)]) for k in range(runs)]}
     (out / "hidden.json").write_text(json.dumps(info, indent=1), encoding="utf-8")
     return info
 
@@ -97,14 +170,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--disturbance", type=float, default=1.0, metavar="SCALE",
                    help=f"the unmodelled slow disturbance, times {STAND_DISTURBANCE.force_n:g} N / "
                         f"{STAND_DISTURBANCE.moment_nm:g} N·m over {STAND_DISTURBANCE.time_constant_s:g} s (0: none)")
+    p.add_argument("--pairs", action="append", default=[], metavar="DEG,DEG",
+                   help="the first two azimuths' fixed angles, one pair per run (repeat; cycled); default: "
+                        + " ".join(f"{a:g},{b:g}" for a, b in AZIMUTH_PAIRS))
     args = p.parse_args(argv)
     try:
+        pairs = tuple(_pair(text) for text in args.pairs) or AZIMUTH_PAIRS
         if not args.disturbance >= 0.0:
             raise InputError("argument", "--disturbance", f"{args.disturbance:g}", "must be 0 or more")
         dist = SlowDisturbance(STAND_DISTURBANCE.force_n * args.disturbance, STAND_DISTURBANCE.moment_nm * args.disturbance,
                                STAND_DISTURBANCE.time_constant_s)
         info = make_hidden(args.effect, args.thruster, _params(args.param), args.seed, args.out, vessel=args.vessel,
-                           runs=args.runs, duration_s=args.duration, disturbance=dist)
+                           runs=args.runs, duration_s=args.duration, disturbance=dist, pairs=pairs)
     except (InputError, FileExistsError) as exc:
         print(f"./dp make-hidden: {exc}", file=sys.stderr)
         return 2

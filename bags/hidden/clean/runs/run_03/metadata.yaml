@@ -1,0 +1,95 @@
+rosbag2_bagfile_information:
+  version: 9
+  storage_identifier: mcap
+  duration:
+    nanoseconds: 90000450515
+  starting_time:
+    nanoseconds_since_epoch: 1765010799999599485
+  message_count: 2703
+  topics_with_message_count:
+  - topic_metadata:
+      name: /qualisys/pose
+      type: dp_msgs/msg/MocapPose
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 200
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: ''
+    message_count: 901
+  - topic_metadata:
+      name: /acs/feedback
+      type: dp_msgs/msg/ActuatorFeedback
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 200
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: ''
+    message_count: 901
+  - topic_metadata:
+      name: /acs/setpoints
+      type: dp_msgs/msg/ActuatorSetpoints
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 200
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: ''
+    message_count: 901
+  compression_format: ''
+  compression_mode: ''
+  relative_file_paths:
+  - run_03_0.mcap
+  - run_03_1.mcap
+  files:
+  - path: run_03_0.mcap
+    starting_time:
+      nanoseconds_since_epoch: 1765010799999599485
+    duration:
+      nanoseconds: 59901092212
+    message_count: 1800
+  - path: run_03_1.mcap
+    starting_time:
+      nanoseconds_since_epoch: 1765010859999789324
+    duration:
+      nanoseconds: 30000260676
+    message_count: 903
+  custom_data: {}
+  ros_distro: jazzy

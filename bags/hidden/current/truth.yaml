@@ -1,0 +1,5 @@
+base: ../../../static_tool/vessels/msv_1to36_cfd.yaml
+effects:
+- name: current
+  x_m_s: 0.02
+  y_m_s: 0.0

@@ -1,0 +1,4 @@
+base: ../../../static_tool/vessels/msv_1to36_cfd.yaml
+effects:
+- name: heading_bias
+  bias_deg: 4.0

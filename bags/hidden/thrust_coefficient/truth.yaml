@@ -1,0 +1,5 @@
+base: ../../../static_tool/vessels/msv_1to36_cfd.yaml
+effects:
+- name: thrust_coefficient
+  thruster: Thr1
+  kappa: -0.25

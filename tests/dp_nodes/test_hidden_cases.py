@@ -1,0 +1,82 @@
+"""The hidden-effect cases shipped in bags/hidden/ (cases.yaml): each is what make-hidden writes
+from its line (bit for bit), and diagnose, given every run but the held-out last one and the
+baseline model, names the hidden effect (or its confounded class) first with the main parameter
+within 20 % of the truth; the clean case reports nothing missing. (The 5-s NRMSE after --apply is
+bench/hidden_cases.py's figure.)"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from dp_nodes.validation.hidden import DEFAULT_VESSEL, NONE, load_cases, write_case
+from dp_nodes.validation.runs import load_case
+from sim_plant.config import load_plant_model
+from sim_plant.effects import REGISTRY
+from sim_plant.validation.diagnose import diagnose
+from static_tool.errors import InputError
+
+CASES = load_cases()
+
+
+def test_there_are_the_cases_the_issue_asks_for():
+    effects = {c.effect for c in CASES}
+    assert len(effects - {NONE}) >= 5 and NONE in effects
+    assert any(len(c.answer) > 1 for c in CASES)  # a confounded pair
+    app_b = [c for c in CASES if c.effect == "hull_interaction" and c.thruster == "Thr2"]
+    assert app_b and app_b[0].params["centre_deg"] == 225.0  # the starboard azimuth's skeg sector
+    for c in CASES:
+        info = json.loads((c.directory / "hidden.json").read_text())
+        assert info["seed"] == c.seed and len(info["runs"]) == c.runs, c.name
+        assert (info["effect"] is None) == (c.effect == NONE), c.name
+
+
+def test_a_shipped_case_is_what_make_hidden_writes_from_its_line(tmp_path):
+    case = next(c for c in CASES if c.effect == NONE)
+    write_case(case, tmp_path / case.name)
+    shipped = sorted(p.relative_to(case.directory) for p in case.directory.rglob("*") if p.is_file())
+    assert shipped == sorted(p.relative_to(tmp_path / case.name) for p in (tmp_path / case.name).rglob("*") if p.is_file())
+    for rel in shipped:
+        a, b = case.directory / rel, tmp_path / case.name / rel
+        if rel.parts[0] == "runs":
+            assert a.read_bytes() == b.read_bytes(), rel
+        else:  # the model files and hidden.json name the vessel relative to where they are
+            assert a.read_text().replace(_vessel(a), "VESSEL") == b.read_text().replace(_vessel(b), "VESSEL"), rel
+
+
+def _vessel(path: Path) -> str:
+    """The vessel path as written in ``path``'s directory (relative to it)."""
+    return os.path.relpath(DEFAULT_VESSEL.resolve(), path.parent.resolve())
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def test_diagnose_names_the_hidden_effect_of_each_shipped_case(case):
+    baseline = case.directory / "baseline.yaml"
+    bags = sorted((case.directory / "runs").iterdir())[:-1]
+    runs = [load_case(b, model=baseline, env=None) for b in bags]
+    result = diagnose(load_plant_model(baseline), [(r.run, r.environment, r.env_offset_s) for r in runs])
+    if case.effect == NONE:
+        assert result["nothing_missing"] and result["findings"] == [], result["ranking"][:3]
+        return
+    best = result["findings"][0]
+    label = best["effect"] + (f":{best['thruster']}" if best["thruster"] else "")
+    assert label in case.answer, result["ranking"][:3]
+    main = REGISTRY[case.effect].main
+    truth = case.params[main]
+    if best["effect"] == case.effect:
+        assert best["parameters"][main] == pytest.approx(truth, rel=0.2)
+    else:  # the confounded class: a thrust error κ = −λ where every run holds the azimuth at the loss's centre
+        assert (best["effect"], case.effect) == ("thrust_coefficient", "hull_interaction")
+        assert -best["parameters"]["kappa"] == pytest.approx(truth, rel=0.2)
+        assert case.effect + ":" + str(case.thruster) in best["equivalent"] and best["separating_run"]
+
+
+def test_a_bad_cases_file_is_refused_naming_file_field_and_value(tmp_path):
+    bad = tmp_path / "cases.yaml"
+    bad.write_text("cases:\n  x: {effect: current, seed: 1, pairs: [[1, 2, 3]]}\n")
+    with pytest.raises(InputError) as err:
+        load_cases(bad)
+    assert str(bad) in str(err.value) and "cases.x.pairs" in str(err.value) and "[1, 2, 3]" in str(err.value)
