@@ -1,14 +1,15 @@
 """``diagnose`` figures (issue 13): its time for a 30-min run set (target <= 30 s on one core), and
-its detection and false-discovery rates on freshly generated excitation runs (three 60-s runs per
-trial at three azimuth pairs, truths on a 5x finer step, the stand's mocap noise), parameters drawn
-uniformly from the ranges below. Also ``compare``'s time per run-minute (bench/compare_speed.py
-has its parts).
+its detection and false-discovery rates on freshly generated excitation runs (three 45-s runs per
+trial at three azimuth pairs, truths on a 5x finer step, the stand's mocap noise and the slow
+disturbance), parameters drawn uniformly from synthetic.DETECTION_CASES' ranges (the seeded test
+tests/sim_plant/test_diagnose_rates.py asserts the same on other seeds). Also ``compare``'s time
+per run-minute (bench/compare_speed.py has its parts).
 
 For the null runs it also prints how the per-dataset null calibration (phase surrogates of the
 residual) compares with the largest dBIC those runs actually reach: the surrogates alone are not
 the whole guard (docs/model_validation.md, "How sure").
 
-Run: ./dp python bench/diagnose.py [--trials 5] [--nulls 10]
+Run: ./dp python bench/diagnose.py [--trials 10] [--nulls 20]
 """
 
 from __future__ import annotations
@@ -24,21 +25,14 @@ from sim_plant.effects import REGISTRY, apply_effects
 from sim_plant.environment import EnvironmentSpec
 from sim_plant.validation.compare import compare_run
 from sim_plant.validation.diagnose import DELTA_BIC_THRESHOLD, diagnose
-from sim_plant.validation.synthetic import excitation_runs
+from sim_plant.validation.synthetic import DETECTION_CASES, DETECTION_RUN_S, DETECTION_RUNS, STAND_DISTURBANCE, excitation_runs
 from static_tool.vessel import builtin_vessel_path
-
-#: (effect, thruster, main parameter, range drawn from) per trial
-CASES = (("thrust_coefficient", "Thr1", "kappa", (-0.4, -0.15)),
-         ("hull_interaction", "Thr1", "loss", (0.3, 0.6)),
-         ("mocap_latency", None, "delay_s", (0.1, 0.3)),
-         ("current", None, "x_m_s", (0.01, 0.03)),
-         ("lever_arm", None, "x_m", (0.1, 0.3)))
 
 
 def main() -> None:
     p = argparse.ArgumentParser()
-    p.add_argument("--trials", type=int, default=5)
-    p.add_argument("--nulls", type=int, default=10)
+    p.add_argument("--trials", type=int, default=10)
+    p.add_argument("--nulls", type=int, default=20)
     args = p.parse_args()
     print(machine("one process, one BLAS thread"))
     model = load_plant_model(builtin_vessel_path("msv_1to36").with_name("msv_1to36_cfd.yaml"))
@@ -53,14 +47,14 @@ def main() -> None:
     print(f"diagnose of 10 runs x 3 min (30 min): {t_diag:.1f} s (target <= 30 s); "
           f"compare: {t_cmp / 3.0:.2f} s per run-minute")
     rng = np.random.default_rng(7)
-    for name, thruster, main_key, (lo, hi) in CASES:
+    for name, thruster, main_key, (lo, hi), extra in DETECTION_CASES:
         top1 = within = 0
         stability = []
         for k in range(args.trials):
             value = float(rng.uniform(lo, hi))
-            extra = {"centre_deg": 315.0} if name == "hull_interaction" else {}
             truth = apply_effects(model, [REGISTRY[name].setting(thruster, **{main_key: value}, **extra)])
-            res = diagnose(model, [(r, env, 0.0) for r in excitation_runs(truth, 3, 60.0, seed=100 + k)])
+            res = diagnose(model, [(r, env, 0.0) for r in excitation_runs(truth, DETECTION_RUNS, DETECTION_RUN_S, seed=100 + k,
+                                                                       disturbance=STAND_DISTURBANCE)])
             best = res["findings"][0] if res["findings"] else None
             if best is not None and (best["effect"], best["thruster"]) == (name, thruster):
                 top1 += 1
@@ -71,7 +65,8 @@ def main() -> None:
     false = exceeded = 0
     tops, thresholds = [], []
     for k in range(args.nulls):
-        res = diagnose(model, [(r, env, 0.0) for r in excitation_runs(model, 3, 60.0, seed=500 + k)])
+        res = diagnose(model, [(r, env, 0.0) for r in excitation_runs(model, DETECTION_RUNS, DETECTION_RUN_S, seed=500 + k,
+                                                                       disturbance=STAND_DISTURBANCE)])
         false += not res["nothing_missing"]
         top, null = res["ranking"][0]["score"], res["null"]["threshold_delta_bic"]
         tops.append(top)

@@ -187,3 +187,17 @@ def excitation_runs(truth: PlantModel, count: int, duration_s: float, seed: int,
         out.append(simulate_run(truth, env, sp, name=f"run_{k:02d}", seed=int(rng.integers(1 << 31)),
                                 sampling=sampling, dt_s=TRUTH_DT_S, disturbance=disturbance))
     return out
+
+
+#: The effects and parameter ranges diagnose's detection rates are measured over (the seeded test
+#: tests/sim_plant/test_diagnose_rates.py and bench/diagnose.py): (effect, thruster, main
+#: parameter, its range [file unit], the other parameters). Ranges: what the stand plausibly
+#: hides, from a loss that matters to one that dominates.
+DETECTION_CASES: tuple[tuple[str, str | None, str, tuple[float, float], dict[str, float]], ...] = (
+    ("thrust_coefficient", "Thr1", "kappa", (-0.4, -0.15), {}),
+    ("hull_interaction", "Thr1", "loss", (0.3, 0.6), {"centre_deg": 315.0}),
+    ("mocap_latency", None, "delay_s", (0.1, 0.3), {}),
+    ("current", None, "x_m_s", (0.01, 0.03), {}),
+    ("lever_arm", None, "x_m", (0.1, 0.3), {}))
+#: One dataset of a detection trial: runs of this length [s], at the first azimuth pairs.
+DETECTION_RUNS, DETECTION_RUN_S = 3, 45.0

@@ -1,6 +1,6 @@
 """diagnose's detection and false-discovery rates on freshly generated data (issue 13): for each
 effect that is not confounded with another on these runs, ten datasets with the parameter drawn
-uniformly from a documented range (bench/diagnose.py: CASES, the same ranges) rank it first at
+uniformly from a documented range (synthetic.DETECTION_CASES, bench/diagnose.py's too) rank it first at
 least nine times, its main parameter within 20 %; twenty datasets with nothing hidden give at
 most one discovery. Each dataset: three 45-s excitation runs at three azimuth pairs, a truth on a
 5x finer step, the stand's mocap noise and the unmodelled slow disturbance. Seeded: the same
@@ -15,17 +15,12 @@ from sim_plant.config import load_plant_model
 from sim_plant.effects import REGISTRY, apply_effects
 from sim_plant.environment import EnvironmentSpec
 from sim_plant.validation.diagnose import diagnose
-from sim_plant.validation.synthetic import STAND_DISTURBANCE, excitation_runs
+from sim_plant.validation.synthetic import DETECTION_CASES, DETECTION_RUN_S, DETECTION_RUNS, STAND_DISTURBANCE, excitation_runs
 from tests.msv_model import MSV_CFD_PATH
 
 TRIALS = 10
 NULLS = 20
-#: (effect, thruster, main parameter, its range, the other parameters): bench/diagnose.py's CASES
-CASES = (("thrust_coefficient", "Thr1", "kappa", (-0.4, -0.15), {}),
-         ("hull_interaction", "Thr1", "loss", (0.3, 0.6), {"centre_deg": 315.0}),
-         ("mocap_latency", None, "delay_s", (0.1, 0.3), {}),
-         ("current", None, "x_m_s", (0.01, 0.03), {}),
-         ("lever_arm", None, "x_m", (0.1, 0.3), {}))
+CASES = DETECTION_CASES
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +29,8 @@ def model():
 
 
 def _runs(truth, seed):
-    return [(r, EnvironmentSpec(), 0.0) for r in excitation_runs(truth, 3, 45.0, seed, disturbance=STAND_DISTURBANCE)]
+    return [(r, EnvironmentSpec(), 0.0) for r in excitation_runs(truth, DETECTION_RUNS, DETECTION_RUN_S, seed,
+                                                                 disturbance=STAND_DISTURBANCE)]
 
 
 @pytest.mark.slow
