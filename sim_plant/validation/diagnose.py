@@ -303,10 +303,12 @@ def diagnose(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, f
         mine = [k for k, other in enumerate(labels) if other == lab]
         theta = boot.best_of(mine)
         unc = {k: float(np.std(theta[:, i], ddof=1)) for i, k in enumerate(tried[g][0].keys)}
-        if f.effect == "hull_interaction":  # where the loss is: the spread of the best grid point
+        if f.effect == "hull_interaction":  # where the loss is: the best grid point's spread, and the grid's own
             centres = np.array([dict(tried[k][0].fixed)["centre_deg"] for k in boot.best_group(mine)])
-            unc["centre_deg"] = float(np.degrees(np.std(np.angle(np.exp(1j * np.radians(centres - f.parameters["centre_deg"]))),
-                                                        ddof=1)))
+            spread = float(np.degrees(np.std(np.angle(np.exp(1j * np.radians(centres - f.parameters["centre_deg"]))),
+                                             ddof=1)))
+            step = HULL_CENTRES_DEG[1] - HULL_CENTRES_DEG[0]
+            unc["centre_deg"] = math.hypot(spread, step / math.sqrt(12.0))  # a uniform error within one step
         out.append({**f.summary(), "uncertainty": unc, "ols_uncertainty": f.uncertainty,
                     "p_value": null.p_value(f.delta_bic), "stability": float(boot.first[mine].sum()),
                     "equivalent": sorted(set(same)), "separating_run": next((p for p in pairs if p), None)})

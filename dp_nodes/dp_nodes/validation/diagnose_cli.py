@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
                           if k in f["parameters"]))
         for c, b, a in zip(cases, fit.nrmse_before, fit.nrmse_after):
             print(f"  {c.run.name}: {REFIT_HORIZON_S:g}-s NRMSE x/y/psi "
-                  + " / ".join(f"{b[d]:.3f}->{a[d]:.3f}" for d in ("x", "y", "psi")))
+                  + " / ".join(f"{b[d]:.3g}->{a[d]:.3g}" for d in ("x", "y", "psi")))
         target = apply_finding(args.model, {**f, "parameters": fit.parameters}, args.out)
         (args.out / "refit.json").write_text(json.dumps(_finite(fit.summary()), indent=1, allow_nan=False), encoding="utf-8")
         print(f"diagnose: {target} (compare: ./dp compare RUN --model {args.model} --model {target})")
