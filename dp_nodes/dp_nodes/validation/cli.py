@@ -4,7 +4,8 @@ Each RUN is a bag (a rosbag2 directory, a .mcap or .db3 file, or a run directory
 project: :mod:`dp_nodes.bags.measured`). Several ``--model`` files are compared side by side
 (before/after). Prints per run and model the k-step FIT per DOF and horizon, the actuator model's
 fit and the residual force; ``--json`` writes everything (:mod:`sim_plant.validation.compare`),
-``--out`` that and the figures (PNG) per run. Pure Python: no ROS process is started.
+``--out`` that and the figures (PNG) per run, ``--rrd`` a Rerun recording overlaying measured and
+predicted motion (:mod:`dp_nodes.view.compare_rerun`). Pure Python: no ROS process is started.
 """
 
 from __future__ import annotations
@@ -37,6 +38,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--stride", type=float, default=1.0, metavar="S", help="seconds between prediction starts")
     p.add_argument("--json", type=Path, metavar="OUT", help="write the results as JSON")
     p.add_argument("--out", type=Path, metavar="DIR", help="write compare.json and PNG figures per run here")
+    p.add_argument("--rrd", type=Path, metavar="FILE", help="write a Rerun recording: measured and predicted motion "
+                                                            "overlaid, residual force, per run and model")
     return p
 
 
@@ -145,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     models: list[str | None] = list(args.model) or [None]
     results: list[dict[str, Any]] = []
+    recorded: list[tuple[str, CompareResult]] = []
     for bag in args.runs:
         for model in models:
             try:
@@ -163,6 +167,13 @@ def main(argv: list[str] | None = None) -> int:
                 (sub / "compare.json").write_text(json.dumps(summary, indent=1, allow_nan=False))
                 print(f"  figures: {', '.join(str(f) for f in files)}")
             results.append(summary)
+            if args.rrd is not None:
+                recorded.append((label, result))
+    if args.rrd is not None:
+        from ..view.compare_rerun import compare_recording  # rerun-sdk only when asked for
+
+        compare_recording(recorded, args.rrd)
+        print(f"  recording: {args.rrd} (./dp python -m rerun {args.rrd})")
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"runs": results}, indent=1, allow_nan=False))
