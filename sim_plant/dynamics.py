@@ -77,21 +77,29 @@ class WaveTerm:
 
 
 class WindTerm:
-    """Steady wind load at the relative wind direction α = ψ − (direction the wind comes from)."""
+    """Steady wind load at the relative wind direction α = ψ − (direction the wind comes from);
+    ``fan`` = (q [Pa], direction from [rad]): a second, fan-made wind of the ``wind`` effect."""
 
-    def __init__(self, model: WindModel, speed_m_s: float, from_rad: float) -> None:
+    def __init__(self, model: WindModel, speed_m_s: float, from_rad: float, fan: tuple[float, float] = (0.0, 0.0)) -> None:
         self.q = 0.5 * model.air_density_kg_m3 * speed_m_s**2
         self.from_rad = from_rad
+        self.fan_q, self.fan_from_rad = fan
         self.grid = sampled_wind_coefficients(model)
         self.per_rad = WIND_GRID / TWO_PI
 
-    def load(self, psi: float, ramp: float) -> Load:
-        a = ((psi - self.from_rad) * self.per_rad) % WIND_GRID
+    def _at(self, psi: float, from_rad: float, f: float) -> Load:
+        a = ((psi - from_rad) * self.per_rad) % WIND_GRID
         k = min(int(a), WIND_GRID - 1)
         w = a - k
         r0, r1 = self.grid[k], self.grid[k + 1]
-        f = self.q * ramp
         return (f * (r0[0] + w * (r1[0] - r0[0])), f * (r0[1] + w * (r1[1] - r0[1])), f * (r0[2] + w * (r1[2] - r0[2])))
+
+    def load(self, psi: float, ramp: float) -> Load:
+        own = self._at(psi, self.from_rad, self.q * ramp)
+        if not self.fan_q:
+            return own
+        fan = self._at(psi, self.fan_from_rad, self.fan_q * ramp)
+        return own[0] + fan[0], own[1] + fan[1], own[2] + fan[2]
 
 
 class PlantParams:

@@ -77,6 +77,9 @@ class PlantModel:
     #: environment's: (v_x, v_y) in the tank frame [m/s].
     current_tank_m_s: tuple[float, float] = (0.0, 0.0)
     measurement: MeasurementModel = field(default_factory=MeasurementModel)
+    #: A wind the model itself holds (the ``wind`` effect: fans), on top of the environment's:
+    #: (dynamic pressure q [Pa], direction it comes from, CCW from tank +x [rad]).
+    fan_wind: tuple[float, float] = (0.0, 0.0)
     #: The vessel file's ``effects:`` entries that made this model from its sections (sim_plant.effects).
     effect_settings: tuple[EffectSetting, ...] = ()
 

@@ -175,8 +175,8 @@ class Plant:
             if model.waves is not None:
                 wave_term = WaveTerm(self.excitation, env.waves.from_rad, names)
         wind_term = None
-        if model.wind is not None and env.wind.speed_m_s > 0.0:
-            wind_term = WindTerm(model.wind, env.wind.speed_m_s, env.wind.from_rad)
+        if model.wind is not None and (env.wind.speed_m_s > 0.0 or model.fan_wind[0] > 0.0):
+            wind_term = WindTerm(model.wind, env.wind.speed_m_s, env.wind.from_rad, model.fan_wind)
         self.params = PlantParams(model, env, t0_s=self.t0_s, dt_s=self.dt_s, waves=wave_term, wind=wind_term)
         vx, vy = self.params.vcx, self.params.vcy  # the environment's, and the model's own (an effect)
         self._current_speed = math.hypot(vx, vy)

@@ -48,6 +48,10 @@ class ThrusterParams:
     azimuth_offset_rad
         The thrust's true direction minus the reported one [rad] (a zero error of the angle
         sensor, the ``azimuth_offset`` effect); the loss factor is read at the true direction.
+    ventilation_rpm, ventilation_loss
+        Above |n| = ``ventilation_rpm`` [rpm] the thrust is (1 − ``ventilation_loss``) of itself
+        (the ``ventilation`` effect, design note A8: air drawn to the propeller at high loading);
+        None: no ventilation.
     """
 
     names: tuple[str, ...]
@@ -65,6 +69,8 @@ class ThrusterParams:
     azimuth_time_constant_s: Array
     loss_factor: Array
     azimuth_offset_rad: Array | None = None
+    ventilation_rpm: Array | None = None
+    ventilation_loss: Array | None = None
 
     @property
     def offset_rad(self) -> Array:
@@ -159,6 +165,9 @@ def thruster_forces(rpm: ArrayLike, azimuth_rad: ArrayLike, params: ThrusterPara
     if params.azimuth_offset_rad is not None:
         beta = beta + params.azimuth_offset_rad
     thrust = thrust_from_rpm(rpm, params) * loss_factor(beta, params)
+    if params.ventilation_rpm is not None and params.ventilation_loss is not None:
+        thrust = thrust * np.where(np.abs(np.asarray(rpm, dtype=float)) > params.ventilation_rpm,
+                                   1.0 - params.ventilation_loss, 1.0)
     fx, fy = thrust * np.cos(beta), thrust * np.sin(beta)
     tau = np.array([fx.sum(), fy.sum(), float(np.sum(params.x_m * fy - params.y_m * fx))])
     return thrust, tau
@@ -176,6 +185,8 @@ def thruster_forces_series(rpm: ArrayLike, azimuth_rad: ArrayLike, params: Thrus
         row = params.loss_factor[i]
         if np.any(row != 1.0):
             thrust[:, i] *= np.interp(np.mod(beta[:, i], TWO_PI), grid, np.append(row, row[0]))
+    if params.ventilation_rpm is not None and params.ventilation_loss is not None:
+        thrust = thrust * np.where(np.abs(n) > params.ventilation_rpm, 1.0 - params.ventilation_loss, 1.0)
     fx, fy = thrust * np.cos(beta), thrust * np.sin(beta)
     return np.stack([fx.sum(axis=1), fy.sum(axis=1), (params.x_m * fy - params.y_m * fx).sum(axis=1)], axis=1)
 
@@ -212,6 +223,8 @@ class ActuatorBank:
         self.has_loss = [bool(np.any(row != 1.0)) for row in p.loss_factor]
         self.offset = p.offset_rad.tolist()
         self.has_offset = any(o != 0.0 for o in self.offset)
+        self.vent = (None if p.ventilation_rpm is None or p.ventilation_loss is None
+                     else list(zip(p.ventilation_rpm.tolist(), (1.0 - p.ventilation_loss).tolist())))
 
     def step(self, rpm: list[float], beta: list[float], rpm_cmd: list[float],
              beta_cmd: list[float]) -> tuple[list[float], list[float]]:
@@ -259,6 +272,8 @@ class ActuatorBank:
                 w = pos - k
                 row = self.loss[i]
                 t *= row[k] * (1.0 - w) + row[k + 1] * w
+            if self.vent is not None and abs(n) > self.vent[i][0]:
+                t *= self.vent[i][1]
             thrust.append(t)
             fx = t * math.cos(b)
             fy = t * math.sin(b)

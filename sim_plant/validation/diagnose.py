@@ -49,6 +49,9 @@ HULL_WIDTHS_DEG = (15.0, 30.0, 60.0)
 #: Effects the force residual cannot see: the drives' response is checked on the actuator channels
 #: (the prediction and the residual use the measured rpm and angles).
 NOT_IN_FORCE = ("thruster_lag",)
+#: Effects of the library diagnose does not screen yet, and why (issue 13 stays open for them).
+NOT_SCREENED = {"wind": "its direction enters nonlinearly and its load vanishes with q: to be profiled over direction",
+                "ventilation": "its onset is a threshold in rpm: to be profiled over the onset"}
 #: Finite-difference steps per parameter, in the file unit (small against the range, large against rounding).
 STEP_FRACTION = 1e-3
 #: What the data cannot tell apart and the run that would (design note §2.5), by effect name.
@@ -105,7 +108,7 @@ def candidates(model: PlantModel) -> list[Candidate]:
     tp = model.thrusters
     out: list[Candidate] = []
     for name, e in REGISTRY.items():
-        if name in NOT_IN_FORCE:
+        if name in NOT_IN_FORCE or name in NOT_SCREENED:
             continue
         if name == "hull_interaction":
             continue  # profiled separately (nonlinear in centre and width)
@@ -319,5 +322,5 @@ def diagnose(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, f
             "n_eff": n_eff, "runs": [d.run.name for d in data], "seed": seed,
             "ranking": [{"effect": scored[g].effect, "thruster": scored[g].thruster, "score": scored[g].delta_bic,
                          "held_out_explained": scored[g].held_out} for g in findings[:15]],
-            "not_yet": "the refit in simulation error (issue 13)"}
+            "not_screened": NOT_SCREENED}
 

@@ -15,17 +15,19 @@ from sim_plant.config import load_plant_model
 from sim_plant.effects import REGISTRY, apply_effects
 from sim_plant.effects.base import ACTS_ON
 from sim_plant.effects.hull_interaction import loss
-from sim_plant.environment import CurrentSpec, EnvironmentSpec
+from sim_plant.environment import CurrentSpec, EnvironmentSpec, WindSpec
 from sim_plant.measurement import MeasurementModel
 from sim_plant.simulator import Plant
-from sim_plant.thrusters import thruster_forces
+from sim_plant.thrusters import ActuatorBank, thruster_forces, thruster_forces_series
 from sim_plant.validation.compare import CompareSettings, compare_run
 from sim_plant.validation.synthetic import SamplingSpec, prbs_setpoints, simulate_run
+from sim_plant.wind import wind_load
 from static_tool.errors import InputError
 from tests.msv_model import MSV_CFD_PATH
 
 NAMES = {"current", "coriolis", "coupled_damping", "added_mass", "damping", "thrust_coefficient", "reverse_thrust",
-         "hull_interaction", "thruster_lag", "azimuth_offset", "mocap_latency", "lever_arm", "heading_bias"}
+         "hull_interaction", "thruster_lag", "azimuth_offset", "mocap_latency", "lever_arm", "heading_bias", "wind",
+         "ventilation"}
 
 
 @pytest.fixture(scope="module")
@@ -128,6 +130,48 @@ def test_the_models_own_current_acts_as_the_environments_would(model):
         b.advance([300.0, 300.0, 100.0, -100.0], [0.2, -0.2, 0.0, 0.0])
     np.testing.assert_allclose(a.state.eta, b.state.eta, rtol=0, atol=1e-12)
     assert a.state.eta[0] > 0.01  # it moved
+
+
+def test_the_models_own_wind_acts_as_the_environments_would(model):
+    """A fan wind of q = ½ρV² from 120° moves the model exactly as the plain model in a wind of V
+    from 120°; with both, the loads add (the wind table's load at each relative direction)."""
+    rho = model.wind.air_density_kg_m3
+    speed = 3.0
+    m = _with(model, "wind", pressure_pa=0.5 * rho * speed**2, from_deg=120.0)
+    env = EnvironmentSpec(wind=WindSpec(speed, math.radians(120.0)))
+    a, b = Plant(m, EnvironmentSpec(), eta0=(0.0, 0.0, 0.4)), Plant(model, env, eta0=(0.0, 0.0, 0.4))
+    for _ in range(200):
+        a.advance([100.0, 100.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0])
+        b.advance([100.0, 100.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(a.state.eta, b.state.eta, rtol=1e-12, atol=1e-15)
+    assert math.hypot(*a.state.eta[:2]) > 1e-3  # it moved
+    both = Plant(m, EnvironmentSpec(wind=WindSpec(2.0, math.radians(10.0)), ramp_time_s=0.0))
+    psi = 0.4
+    expected = (wind_load(model.wind, speed, psi - math.radians(120.0))
+                + wind_load(model.wind, 2.0, psi - math.radians(10.0)))
+    np.testing.assert_allclose(both.params.wind.load(psi, 1.0), expected, rtol=1e-3)
+    with pytest.raises(ValueError, match="one fan wind"):
+        _with(m, "wind", pressure_pa=1.0)
+
+
+def test_ventilation_takes_its_share_above_the_onset_only(model):
+    """Thr1 ventilating above 0.8 n_max loses 40 %: the same in the vector, series and scalar paths."""
+    m = _with(model, "ventilation", "Thr1", loss=0.4, onset_fraction=0.8)
+    n_max = float(model.thrusters.rpm_max[0])
+    az = np.array([0.3, -1.0, math.pi / 2, math.pi / 2])
+    for n1, factor in ((0.79 * n_max, 1.0), (0.81 * n_max, 0.6), (-0.9 * n_max, 0.6)):
+        if n1 < model.thrusters.rpm_min[0]:
+            continue
+        rpm = np.array([n1, 0.9 * n_max, 300.0, -300.0])
+        t0, _ = thruster_forces(rpm, az, model.thrusters)
+        t1, tau = thruster_forces(rpm, az, m.thrusters)
+        assert t1[0] == pytest.approx(factor * t0[0], rel=1e-15)
+        np.testing.assert_array_equal(t1[1:], t0[1:])  # Thr2 at 0.9 n_max does not ventilate: not its effect
+        np.testing.assert_allclose(thruster_forces_series(rpm[None, :], az[None, :], m.thrusters)[0], tau, rtol=1e-13)
+        bank = ActuatorBank(m.thrusters, (False,) * 4, 0.05)
+        thrust, tau_s = bank.forces(rpm.tolist(), az.tolist())
+        np.testing.assert_allclose(thrust, t1, rtol=1e-13)
+        np.testing.assert_allclose(tau_s, tau, rtol=1e-12)
 
 
 def test_measurement_model_round_trip_and_a_lever_arm_circle():
