@@ -5,6 +5,8 @@
 #   bench/mutation.sh TARGET run NAME ...          re-run some mutants (globs allowed), results kept
 #   bench/mutation.sh TARGET results|show NAME|browse|export-cicd-stats   mutmut's other commands
 #   bench/mutation.sh TARGET report                counts per module, survivors by kind (bench/mutation_report.py)
+#   bench/mutation.sh TARGET sample N [SEED]       N mutants drawn at random (seeded) instead of all: an estimate
+#                                                 when a full run does not fit (bench/mutation_sample.py)
 #
 # mutmut 3 reads [tool.mutmut] from the pyproject.toml of the directory it runs in, copies the
 # source into ./mutants, prepends ./mutants to sys.path and names each mutant by its path below
@@ -50,6 +52,14 @@ fi
 cd "$work"
 if [[ "${1:-}" == report ]]; then
   exec "$ROOT/dp" python "$ROOT/bench/mutation_report.py"
+fi
+if [[ "${1:-}" == sample ]]; then
+  # from a fresh copy: mutmut makes every mutant (and its test map) on a run whose names match none,
+  # then runs the sample
+  rm -rf "$work/mutants"
+  nice -n 19 "$ROOT/dp" python -m mutmut run 'no_such_mutant*' > /dev/null
+  mapfile -t names < <("$ROOT/dp" python "$ROOT/bench/mutation_sample.py" "${2:?sample N [SEED]}" "${3:-0}")
+  exec nice -n 19 "$ROOT/dp" python -m mutmut run "${names[@]}"
 fi
 # ./dp python sets the ROS environment and one BLAS thread, as the tests expect
 exec nice -n 19 "$ROOT/dp" python -m mutmut "$@"
