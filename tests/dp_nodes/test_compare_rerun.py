@@ -16,6 +16,7 @@ from dp_nodes.validation.hidden import make_hidden
 from sim_plant.config import load_plant_model
 from sim_plant.environment import EnvironmentSpec
 from sim_plant.validation.compare import CompareSettings, compare_run
+from tests.rrd_blueprint import blueprint_origins
 
 
 def _series(rrd: Path) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], set[str]]:
@@ -33,17 +34,6 @@ def _series(rrd: Path) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], set[st
         ts.extend(t.tolist())
         vs.extend(v)
     return {e: (np.array(t), np.array(v, dtype=float)) for e, (t, v) in out.items()}, static
-
-
-def _origins(rrd: Path) -> set[str]:
-    reader = RrdReader(str(rrd))
-    (bp,) = reader.blueprints()
-    found = set()
-    for ch in reader.stream(store=bp).to_chunks():
-        rb = ch.to_record_batch()
-        if "ViewBlueprint:space_origin" in rb.schema.names:
-            found.update(v[0] for v in rb.column("ViewBlueprint:space_origin").to_pylist() if v)
-    return found
 
 
 def test_the_recording_overlays_what_compare_computed(tmp_path):
@@ -76,4 +66,5 @@ def test_the_recording_overlays_what_compare_computed(tmp_path):
         np.testing.assert_array_equal(np.isnan(fx), np.isnan(expected))
         np.testing.assert_allclose(fx[~np.isnan(fx)], expected[~np.isnan(expected)], rtol=1e-6)
     assert "/run_00/track/measured" in static
-    assert {"/run_00/x", "/run_00/y", "/run_00/psi", "/run_00/force/X", "/run_00/force/N", "/run_00/track"} <= _origins(rrd)
+    views = {"/run_00/x", "/run_00/y", "/run_00/psi", "/run_00/force/X", "/run_00/force/N", "/run_00/track"}
+    assert views <= blueprint_origins(rrd)

@@ -26,6 +26,7 @@ from rerun.chunk import RrdReader
 
 from dp_nodes.config.graph import load_graph
 from dp_nodes.view.rerun_log import TOPIC_KEYS, TRUTH_EVERY
+from tests.rrd_blueprint import blueprint_origins
 
 REPO = Path(__file__).resolve().parents[2]
 RERUN = Path(sys.executable).with_name("rerun")
@@ -69,17 +70,6 @@ def _samples(rrd: Path) -> dict[str, list[tuple[int, tuple[float, ...]]]]:
         rows = out.setdefault(str(ch.entity_path), [])
         rows.extend((int(ti), tuple(np.asarray(v, dtype=float).ravel())) for ti, v in zip(t, rb.column(col).to_pylist()))
     return {e: sorted(r, key=lambda x: x[0]) for e, r in out.items()}
-
-
-def _blueprint_origins(rrd: Path) -> set[str]:
-    reader = RrdReader(str(rrd))
-    (bp,) = reader.blueprints()
-    origins = set()
-    for ch in reader.stream(store=bp).to_chunks():
-        rb = ch.to_record_batch()
-        if "ViewBlueprint:space_origin" in rb.schema.names:
-            origins.update(v[0] for v in rb.column("ViewBlueprint:space_origin").to_pylist() if v)
-    return origins
 
 
 def _circle_radius(rrd: Path) -> float:
@@ -155,7 +145,7 @@ def test_dp_run_rerun_streams_the_view_recording_live_and_saves_it(tmp_path, gra
         "/dnv/radius_m": k["dp_status"], "/dnv/heading_deg": k["dp_status"],
     }
     got = _samples(live)
-    origins = _blueprint_origins(live)
+    origins = blueprint_origins(live)
     # every view of the blueprint shows entities of the recording, and every entity is in a view
     assert all(any(e == o or e.startswith(o + "/") for e in got) for o in origins), origins - set(got)
     assert all(any(e == o or e.startswith(o + "/") for o in origins) for e in got)
@@ -172,7 +162,7 @@ def test_dp_run_rerun_streams_the_view_recording_live_and_saves_it(tmp_path, gra
     v = subprocess.run([sys.executable, "-m", "dp_nodes.view.cli", str(out), "--save", str(view)], capture_output=True,
                        text=True, env=env, cwd=REPO, timeout=120)
     assert v.returncode == 0, v.stderr
-    assert _blueprint_origins(view) == origins
+    assert blueprint_origins(view) == origins
     from_bag = _samples(view)
     assert from_bag.keys() == got.keys()
     for e in got:
