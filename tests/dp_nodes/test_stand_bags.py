@@ -68,6 +68,32 @@ def test_a_split_stand_bag_reads_back_to_the_run_it_was_written_from(tmp_path, r
     assert 14.0 < part.duration_s <= 15.0
 
 
+def test_a_sqlite3_stand_bag_reads_as_its_mcap_twin(tmp_path, run):
+    """rosbag2's other storage: the same messages rewritten by rosbags into a .db3 directory (as
+    `ros2 bag record -s sqlite3` would store them) read back to the same run, and so does the
+    .db3 file alone."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    mcap_bag = write_stand_bag(run, tmp_path / "mcap_run", epoch_s=EPOCH)
+    db3_bag = tmp_path / "db3_run"
+    with AnyReader([mcap_bag]) as reader, Writer(db3_bag, version=8, storage_plugin=StoragePlugin.SQLITE3) as writer:
+        out = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=reader.typestore)
+               for c in reader.connections}
+        for c, t, data in reader.messages():
+            writer.write(out[c.id], t, data)
+    assert [p.suffix for p in db3_bag.iterdir() if p.name != "metadata.yaml"] == [".db3"]
+    a = read_measured_run(mcap_bag)
+    for b in (read_measured_run(db3_bag), read_measured_run(next(db3_bag.glob("*.db3")))):
+        np.testing.assert_array_equal(b.pose.t_s, a.pose.t_s)
+        np.testing.assert_array_equal(b.pose.eta_tank, a.pose.eta_tank)
+        np.testing.assert_array_equal(b.feedback.rpm, a.feedback.rpm)
+        np.testing.assert_array_equal(b.feedback.azimuth_rad, a.feedback.azimuth_rad)
+        assert b.setpoints is not None and a.setpoints is not None
+        np.testing.assert_array_equal(b.setpoints.rpm, a.setpoints.rpm)
+        assert b.t0_epoch_s == a.t0_epoch_s and b.thruster_names == a.thruster_names
+
+
 def test_a_project_bag_and_its_stand_copy_compare_the_same(tmp_path):
     """test21 recorded by this project and the same messages in the stand's layout at a wall-clock
     epoch: the same measured run (times from the first stamp), and with the scenario's model and
