@@ -60,17 +60,29 @@ class Design:
     n_eff: float
 
 
+def weighted_rows(parts: list[Array], w: Array) -> Array:
+    """(N, p) rows of the (n_k, 3, p) ``parts`` stacked over runs, a row per sample and DOF,
+    each DOF's rows times ``w`` (3,)."""
+    return np.concatenate([(a * w[None, :, None]).reshape(-1, a.shape[2]) for a in parts])
+
+
+def stacked(ys: list[Array], xs: list[Array], w: Array) -> tuple[Array, Array]:
+    """The weighted least-squares problem over runs: y (N,) and X (N, p) from the residuals
+    ``ys[k]`` (n_k, 3) and regressors ``xs[k]`` (n_k, 3, p)."""
+    return weighted_rows([y[:, :, None] for y in ys], w)[:, 0], weighted_rows(xs, w)
+
+
 def build_design(ys: list[Array], phis_per_candidate: list[list[Array]], w: Array, n_eff: float,
                  extra_p: list[float]) -> Design:
     """``ys[k]`` (n_k, 3) the residual on run k's supported samples, ``phis_per_candidate[g][k]``
     (n_k, 3, p_g) candidate g's regressors there, ``w`` (3,) the weights."""
-    y = np.concatenate([(yy * w).reshape(-1) for yy in ys])
+    y = weighted_rows([yy[:, :, None] for yy in ys], w)[:, 0]
     cols, groups, start = [], [], 0
     for phis in phis_per_candidate:
-        p = phis[0].shape[2]
-        cols.append(np.concatenate([(ph * w[None, :, None]).reshape(-1, p) for ph in phis]))
-        groups.append(tuple(range(start, start + p)))
-        start += p
+        x = weighted_rows(phis, w)
+        cols.append(x)
+        groups.append(tuple(range(start, start + x.shape[1])))
+        start += x.shape[1]
     runs, row = [], 0
     for yy in ys:
         runs.append(slice(row, row + 3 * len(yy)))

@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from ..effects import REGISTRY, apply_effects
 from ..environment import EnvironmentSpec
 from ..model import PlantModel
-from .calibration import FALSE_DISCOVERY_RATE, block_bootstrap, block_length, build_design, null_calibration
+from .calibration import FALSE_DISCOVERY_RATE, block_bootstrap, block_length, build_design, null_calibration, stacked
 from .compare import RESIDUAL_RATE_HZ, CompareSettings, force_residual
 from .measured import MeasuredRun
 from .smoothing import SmoothedMotion, smooth_pose
@@ -194,8 +194,7 @@ def _n_eff(r: Array) -> float:
 
 def _fit(ys: list[Array], xs: list[Array], w: Array) -> tuple[Array, Array, float, float]:
     """Weighted LS over runs: (θ̂, covariance, RSS₀, RSS) of ‖W(y − Xθ)‖²."""
-    y = np.concatenate([(yy * w).reshape(-1) for yy in ys])
-    x = np.concatenate([(xx * w[None, :, None]).reshape(-1, xx.shape[2]) for xx in xs])
+    y, x = stacked(ys, xs, w)
     theta, *_ = np.linalg.lstsq(x, y, rcond=None)
     res = y - x @ theta
     rss0, rss = float(y @ y), float(res @ res)
@@ -218,8 +217,8 @@ def score(c: Candidate, phis: list[Array], data: list[RunData], w: Array, n_eff:
         for k in range(len(data)):
             rest = [i for i in range(len(data)) if i != k]
             th, *_ = _fit([ys[i] for i in rest], [xs[i] for i in rest], w)
-            y_k = (ys[k] * w).reshape(-1)
-            e_k = y_k - (xs[k] * w[None, :, None]).reshape(-1, len(th)) @ th
+            y_k, x_k = stacked([ys[k]], [xs[k]], w)
+            e_k = y_k - x_k @ th
             shares.append(1.0 - float(e_k @ e_k) / float(y_k @ y_k))
         held = float(np.mean(shares))
     base = _null(c)
