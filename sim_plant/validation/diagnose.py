@@ -200,7 +200,7 @@ def _fit(ys: list[Array], xs: list[Array], w: Array) -> tuple[Array, Array, floa
     rss0, rss = float(y @ y), float(res @ res)
     dof = max(len(y) - len(theta), 1)
     cov = np.linalg.pinv(x.T @ x) * rss / dof
-    return theta, cov, rss0, rss
+    return np.asarray(theta, dtype=float), cov, rss0, rss
 
 
 def score(c: Candidate, phis: list[Array], data: list[RunData], w: Array, n_eff: float,
