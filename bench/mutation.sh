@@ -57,8 +57,10 @@ if [[ "${1:-}" == sample ]]; then
   # from a fresh copy: mutmut makes every mutant (and its test map) on a run whose names match none,
   # then runs the sample
   rm -rf "$work/mutants"
-  nice -n 19 "$ROOT/dp" python -m mutmut run 'no_such_mutant*' > /dev/null
+  nice -n 19 "$ROOT/dp" python -m mutmut run 'no_such_mutant*' > /dev/null 2>&1 || true  # it ends saying nothing matched
   mapfile -t names < <("$ROOT/dp" python "$ROOT/bench/mutation_sample.py" "${2:?sample N [SEED]}" "${3:-0}")
+  # no names would make `mutmut run` run every mutant
+  [[ ${#names[@]} -gt 0 ]] || { echo "bench/mutation.sh: no mutants were made (see mutmut run in $work)" >&2; exit 1; }
   exec nice -n 19 "$ROOT/dp" python -m mutmut run "${names[@]}"
 fi
 # ./dp python sets the ROS environment and one BLAS thread, as the tests expect

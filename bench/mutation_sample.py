@@ -20,6 +20,9 @@ def main() -> int:
         m = SourceFileMutationData(path=path)
         m.load()
         names += list(m.exit_code_by_key)
+    if not names:
+        print("mutation sample: no mutants (no .meta files here: was mutmut run?)", file=sys.stderr)
+        return 1
     pick = sorted(random.Random(seed).sample(sorted(names), min(n, len(names))))
     half = 1.96 * math.sqrt(0.85 * 0.15 / max(len(pick), 1))
     print(f"mutation sample: {len(pick)} of {len(names)} mutants (seed {seed}); a score near 85 % is then "
