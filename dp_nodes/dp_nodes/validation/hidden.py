@@ -87,11 +87,11 @@ def load_cases(path: Path = CASES_FILE) -> tuple[HiddenCase, ...]:
         c = r.section(entry, where, {"effect", "thruster", "params", "pairs", "seed", "answer", "runs", "duration_s"})
         effect = r.text(c, "effect", where)
         thruster = r.text(c, "thruster", where) if "thruster" in c else None
-        params = {k: r.check_number(v, f"{where}.params.{k}") for k, v in r.section(
-            c.get("params"), f"{where}.params", set(c.get("params") or {})).items()}
-        pairs = tuple((r.check_number(p[0], f"{where}.pairs"), r.check_number(p[1], f"{where}.pairs"))
-                      if isinstance(p, list) and len(p) == 2 else _bad_pair(r, f"{where}.pairs", p)
-                      for p in r.items(c, "pairs", where, required=False)) or AZIMUTH_PAIRS
+        # the parameters' names and ranges are the effect's to check (make_hidden does)
+        params = {k: r.check_number(v, f"{where}.params.{k}")
+                  for k, v in r.mapping(c.get("params", {}), f"{where}.params").items()}
+        pairs = tuple(_read_pair(r, f"{where}.pairs", p) for p in r.items(c, "pairs", where, required=False))
+        pairs = pairs or AZIMUTH_PAIRS
         label = effect if thruster is None else f"{effect}:{thruster}"
         answer = tuple(str(a) for a in r.items(c, "answer", where, required=False)) or ((label,) if effect != NONE else ())
         out.append(HiddenCase(str(name), effect, thruster, params, int(r.number(c, "seed", where)),
@@ -100,8 +100,10 @@ def load_cases(path: Path = CASES_FILE) -> tuple[HiddenCase, ...]:
     return tuple(out)
 
 
-def _bad_pair(r: FieldReader, where: str, value: object) -> tuple[float, float]:
-    raise r.fail(where, value, "expected [DEG, DEG]")
+def _read_pair(r: FieldReader, where: str, value: object) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise r.fail(where, value, "expected [DEG, DEG]")
+    return r.check_number(value[0], where), r.check_number(value[1], where)
 
 
 def write_case(case: HiddenCase, out: Path | None = None) -> dict[str, object]:
