@@ -52,6 +52,9 @@ class ThrusterParams:
         Above |n| = ``ventilation_rpm`` [rpm] the thrust is (1 − ``ventilation_loss``) of itself
         (the ``ventilation`` effect, design note A8: air drawn to the propeller at high loading);
         None: no ventilation.
+    interaction
+        Thruster–thruster losses (the ``thruster_interaction`` effect, A5): (j, λ_j, width w_j [rad])
+        per downstream unit j, see :func:`interaction_factor`; empty: none.
     """
 
     names: tuple[str, ...]
@@ -71,6 +74,7 @@ class ThrusterParams:
     azimuth_offset_rad: Array | None = None
     ventilation_rpm: Array | None = None
     ventilation_loss: Array | None = None
+    interaction: tuple[tuple[int, float, float], ...] = ()
 
     @property
     def offset_rad(self) -> Array:
@@ -158,6 +162,31 @@ def loss_factor(azimuth_rad: ArrayLike, params: ThrusterParams) -> Array:
     return np.array([np.interp(b, grid, row) for b, row in zip(np.broadcast_to(beta, (params.count,)), table)])
 
 
+def interaction_factor(thrust_n: Array, beta_rad: Array, params: ThrusterParams) -> Array:
+    """Each unit's factor (..., n) for the other units' slipstreams (design note A5):
+
+        f_j = 1 − λ_j Σ_{i≠j} g_i · exp((cos(γ_i − ϑ_ij) − 1) / w_j²),   g_i = min(|T_i| / T_max,i, 1),
+
+    γ_i the direction unit i's jet goes (β_i + π for forward thrust, β_i astern), ϑ_ij the bearing
+    of unit j from unit i (body frame), T_max,i = a_i·n_max,i²; clipped at 0. ``thrust_n`` and
+    ``beta_rad`` (..., n): thrust before the interaction [N] and the true direction [rad]."""
+    t = np.asarray(thrust_n, dtype=float)
+    b = np.asarray(beta_rad, dtype=float)
+    out = np.ones_like(t)
+    t_max = params.thrust_coefficient_n_per_rpm2 * params.rpm_max**2
+    g = np.minimum(np.abs(t) / t_max, 1.0)
+    jet = b + np.where(t >= 0.0, math.pi, 0.0)
+    for j, lam, width in params.interaction:
+        total = np.zeros(t.shape[:-1])
+        for i in range(params.count):
+            if i == j:
+                continue
+            bearing = math.atan2(params.y_m[j] - params.y_m[i], params.x_m[j] - params.x_m[i])
+            total = total + g[..., i] * np.exp((np.cos(jet[..., i] - bearing) - 1.0) / width**2)
+        out[..., j] = np.maximum(1.0 - lam * total, 0.0)
+    return out
+
+
 def thruster_forces(rpm: ArrayLike, azimuth_rad: ArrayLike, params: ThrusterParams) -> tuple[Array, Array]:
     """(effective thrust of each unit [N], total τ_thr = Σ T_i [cos β, sin β, x sin β − y cos β] [N, N, N·m]),
     β the reported direction plus the thruster's :attr:`~ThrusterParams.azimuth_offset_rad`."""
@@ -168,6 +197,8 @@ def thruster_forces(rpm: ArrayLike, azimuth_rad: ArrayLike, params: ThrusterPara
     if params.ventilation_rpm is not None and params.ventilation_loss is not None:
         thrust = thrust * np.where(np.abs(np.asarray(rpm, dtype=float)) > params.ventilation_rpm,
                                    1.0 - params.ventilation_loss, 1.0)
+    if params.interaction:
+        thrust = thrust * interaction_factor(thrust, np.broadcast_to(beta, thrust.shape), params)
     fx, fy = thrust * np.cos(beta), thrust * np.sin(beta)
     tau = np.array([fx.sum(), fy.sum(), float(np.sum(params.x_m * fy - params.y_m * fx))])
     return thrust, tau
@@ -187,6 +218,8 @@ def thruster_forces_series(rpm: ArrayLike, azimuth_rad: ArrayLike, params: Thrus
             thrust[:, i] *= np.interp(np.mod(beta[:, i], TWO_PI), grid, np.append(row, row[0]))
     if params.ventilation_rpm is not None and params.ventilation_loss is not None:
         thrust = thrust * np.where(np.abs(n) > params.ventilation_rpm, 1.0 - params.ventilation_loss, 1.0)
+    if params.interaction:
+        thrust = thrust * interaction_factor(thrust, beta, params)
     fx, fy = thrust * np.cos(beta), thrust * np.sin(beta)
     return np.stack([fx.sum(axis=1), fy.sum(axis=1), (params.x_m * fy - params.y_m * fx).sum(axis=1)], axis=1)
 
@@ -225,6 +258,7 @@ class ActuatorBank:
         self.has_offset = any(o != 0.0 for o in self.offset)
         self.vent = (None if p.ventilation_rpm is None or p.ventilation_loss is None
                      else list(zip(p.ventilation_rpm.tolist(), (1.0 - p.ventilation_loss).tolist())))
+        self.params = p  # the interaction (rare, an effect's) is taken on arrays: interaction_factor
 
     def step(self, rpm: list[float], beta: list[float], rpm_cmd: list[float],
              beta_cmd: list[float]) -> tuple[list[float], list[float]]:
@@ -260,6 +294,9 @@ class ActuatorBank:
 
     def forces(self, rpm: list[float], beta: list[float]) -> tuple[list[float], tuple[float, float, float]]:
         """(effective thrust of each unit [N], τ_thr [N, N, N·m]) (see :func:`thruster_forces`)."""
+        if self.params.interaction:  # each unit's thrust depends on all the others': the array path
+            t, tau = thruster_forces(np.asarray(rpm, dtype=float), np.asarray(beta, dtype=float), self.params)
+            return t.tolist(), (float(tau[0]), float(tau[1]), float(tau[2]))
         thrust = []
         fx_sum = fy_sum = mz_sum = 0.0
         for i in range(self.n):

@@ -62,6 +62,8 @@ CONFOUNDED: dict[frozenset[str], str] = {
     frozenset({"coriolis", "coupled_damping"}): "runs at several surge speeds and at u = 0",
     frozenset({"heading_bias", "azimuth_offset"}): "a tunnel-only run (a heading bias turns their force too)",
     frozenset({"damping", "current"}): "runs at several current speeds with the same rpm",
+    frozenset({"thruster_interaction", "hull_interaction"}): "runs with the upstream thruster stopped or turned away",
+    frozenset({"thruster_interaction", "thrust_coefficient"}): "runs with the upstream thruster stopped or turned away",
 }
 
 
@@ -113,6 +115,8 @@ def candidates(model: PlantModel) -> list[Candidate]:
         if name == "hull_interaction":
             continue  # profiled separately (nonlinear in centre and width)
         keys = tuple(p.key for p in e.parameters)
+        if name == "thruster_interaction":
+            keys = ("loss",)  # at the default width (λ enters linearly, the width does not)
         if name == "coriolis":
             out += [Candidate(name, None, ("rigid_body",), (("added_mass", 0.0),)),
                     Candidate(name, None, ("added_mass",), (("rigid_body", 0.0),))]

@@ -79,3 +79,15 @@ def test_the_refit_keeps_parameters_in_their_physical_range(model):
     assert fit.start == {"kappa": -0.6}
     assert -0.6 <= fit.parameters["kappa"] <= 0.6
     assert fit.parameters["kappa"] == pytest.approx(-0.6, abs=0.02)  # at the bound the truth lies beyond
+
+
+def test_a_slipstream_loss_is_told_from_a_thrust_error_by_when_it_acts(model):
+    """Thr2 loses thrust only while Thr1 pushes to port (its jet on Thr2): with runs at that angle
+    and at others, diagnose names the interaction on Thr2, not a thrust error of Thr2."""
+    truth = apply_effects(model, [REGISTRY["thruster_interaction"].setting("Thr2", loss=0.5)])
+    pairs = ((90.0, 0.0), (315.0, 45.0), (90.0, 315.0), (252.0, 0.0))
+    runs = excitation_runs(truth, 4, 60.0, 12, pairs=pairs)
+    result = diagnose(model, [(r, EnvironmentSpec(), 0.0) for r in runs])
+    best = result["findings"][0]
+    assert (best["effect"], best["thruster"]) == ("thruster_interaction", "Thr2"), result["ranking"][:3]
+    assert best["parameters"]["loss"] == pytest.approx(0.5, rel=0.2)

@@ -27,7 +27,7 @@ from tests.msv_model import MSV_CFD_PATH
 
 NAMES = {"current", "coriolis", "coupled_damping", "added_mass", "damping", "thrust_coefficient", "reverse_thrust",
          "hull_interaction", "thruster_lag", "azimuth_offset", "mocap_latency", "lever_arm", "heading_bias", "wind",
-         "ventilation"}
+         "ventilation", "thruster_interaction"}
 
 
 @pytest.fixture(scope="module")
@@ -172,6 +172,29 @@ def test_ventilation_takes_its_share_above_the_onset_only(model):
         thrust, tau_s = bank.forces(rpm.tolist(), az.tolist())
         np.testing.assert_allclose(thrust, t1, rtol=1e-13)
         np.testing.assert_allclose(tau_s, tau, rtol=1e-12)
+
+
+def test_a_slipstream_on_a_thruster_takes_its_share_of_that_thrust(model):
+    """Thr1 (port azimuth) pushing to port sends its jet straight at Thr2 (starboard, same x):
+    Thr2 keeps (1 − λ g₁) of its thrust, g₁ = T₁/T_max; turned the other way, all of it. The
+    vector, series and scalar paths agree."""
+    m = _with(model, "thruster_interaction", "Thr2", loss=0.5, width_deg=20.0)
+    tp = model.thrusters
+    n1 = 0.6 * float(tp.rpm_max[0])
+    g1 = (tp.thrust_coefficient_n_per_rpm2[0] * n1**2) / (tp.thrust_coefficient_n_per_rpm2[0] * tp.rpm_max[0] ** 2)
+    rpm = np.array([n1, 0.5 * float(tp.rpm_max[1]), 0.0, 0.0])
+    for beta1, factor in ((math.pi / 2, 1.0 - 0.5 * g1), (-math.pi / 2, 1.0)):
+        az = np.array([beta1, 0.0, math.pi / 2, math.pi / 2])
+        t0, _ = thruster_forces(rpm, az, tp)
+        t1, tau = thruster_forces(rpm, az, m.thrusters)
+        assert t1[1] == pytest.approx(factor * t0[1], rel=1e-6)
+        assert t1[0] == t0[0]  # only the unit named loses thrust
+        np.testing.assert_allclose(thruster_forces_series(rpm[None, :], az[None, :], m.thrusters)[0], tau, rtol=1e-13)
+        thrust, tau_s = ActuatorBank(m.thrusters, (False,) * 4, 0.05).forces(rpm.tolist(), az.tolist())
+        np.testing.assert_allclose(thrust, t1, rtol=1e-13)
+        np.testing.assert_allclose(tau_s, tau, rtol=1e-12)
+    with pytest.raises(ValueError, match="has one already"):
+        _with(m, "thruster_interaction", "Thr2")
 
 
 def test_measurement_model_round_trip_and_a_lever_arm_circle():
