@@ -5,8 +5,7 @@ wave crests) and loses a share of its thrust (model_validation_design.md §2.3):
 
 λ the loss and f the onset as a share of the drive's rpm_max. At the stand's submergence (about
 three propeller radii) and H_s = 4 cm it is unlikely: kept for wave runs and heavily loaded
-units. Not screened by diagnose (its onset is a threshold, to be profiled like
-``hull_interaction``'s centre)."""
+units. diagnose screens λ on a grid of onsets (validation.diagnose.PROFILES)."""
 
 from __future__ import annotations
 

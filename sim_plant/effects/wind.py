@@ -6,8 +6,8 @@ in this tank, thesis Asm. 10), on the superstructure through the vessel's wind c
 
 given by its dynamic pressure q = ½ρ_a V² [Pa] (the load is linear in q) and the direction it
 comes from γ_from (tank frame, CCW from +x), beside any wind of the environment. Fingerprint
-(design note): a ψ-dependent force with the sin 2α yaw moment and no change of damping. Not
-screened by diagnose yet (its direction is to be profiled like ``hull_interaction``'s centre)."""
+(design note): a ψ-dependent force with the sin 2α yaw moment and no change of damping. diagnose
+screens q on a grid of directions (validation.diagnose.PROFILES)."""
 
 from __future__ import annotations
 

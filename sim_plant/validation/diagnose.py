@@ -46,12 +46,15 @@ DELTA_BIC_THRESHOLD = 10.0
 #: hull_interaction's profile grid [deg]
 HULL_CENTRES_DEG = tuple(float(c) for c in range(0, 360, 15))
 HULL_WIDTHS_DEG = (15.0, 30.0, 60.0)
-#: Effects the force residual cannot see: the drives' response is checked on the actuator channels
-#: (the prediction and the residual use the measured rpm and angles).
-NOT_IN_FORCE = ("thruster_lag",)
-#: Effects of the library diagnose does not screen yet, and why (issue 13 stays open for them).
-NOT_SCREENED = {"wind": "its direction enters nonlinearly and its load vanishes with q: to be profiled over direction",
-                "ventilation": "its onset is a threshold in rpm: to be profiled over the onset"}
+#: Effects diagnose does not screen, and why.
+NOT_SCREENED = {"thruster_lag": "the drives' response: the residual uses the measured rpm and angles; "
+                                "compare's actuator check (set-points -> feedback) is where it shows"}
+#: Effects with a parameter that enters nonlinearly: screened on a grid of it (each grid point a
+#: candidate, linear in the other parameter), the grid counting as ln(size)/ln N_eff parameters.
+PROFILES: dict[str, tuple[str, str, tuple[float, ...]]] = {
+    "wind": ("pressure_pa", "from_deg", tuple(float(a) for a in range(0, 360, 30))),
+    "ventilation": ("loss", "onset_fraction", (0.4, 0.5, 0.6, 0.7, 0.8)),
+}
 #: Finite-difference steps per parameter, in the file unit (small against the range, large against rounding).
 STEP_FRACTION = 1e-3
 #: What the data cannot tell apart and the run that would (design note §2.5), by effect name.
@@ -75,6 +78,8 @@ class Candidate:
     thruster: str | None
     keys: tuple[str, ...]
     fixed: tuple[tuple[str, float], ...] = ()
+    #: the size of the grid the fixed values are a point of (1: not profiled)
+    grid_points: int = 1
 
 
 @dataclass(frozen=True)
@@ -110,11 +115,18 @@ def candidates(model: PlantModel) -> list[Candidate]:
     tp = model.thrusters
     out: list[Candidate] = []
     for name, e in REGISTRY.items():
-        if name in NOT_IN_FORCE or name in NOT_SCREENED:
+        if name in NOT_SCREENED:
             continue
         if name == "hull_interaction":
             continue  # profiled separately (nonlinear in centre and width)
         keys = tuple(p.key for p in e.parameters)
+        if name == "wind" and model.wind is None:
+            continue  # no wind coefficients to carry it
+        if name in PROFILES:
+            linear, profiled, grid = PROFILES[name]
+            for t in (tp.names if e.per_thruster else (None,)):
+                out += [Candidate(name, t, (linear,), ((profiled, v),), len(grid)) for v in grid]
+            continue
         if name == "thruster_interaction":
             keys = ("loss",)  # at the default width (λ enters linearly, the width does not)
         if name == "coriolis":
@@ -234,10 +246,10 @@ def score(c: Candidate, phis: list[Array], data: list[RunData], w: Array, n_eff:
 
 
 def _hull_interaction(model: PlantModel, data: list[RunData], settings: CompareSettings
-                      ) -> list[tuple[Candidate, list[Array], float]]:
+                      ) -> list[tuple[Candidate, list[Array]]]:
     """Per azimuthing thruster, the loss on a grid of centres (every 15°) and widths (15°, 30°,
     60°): each grid point's regressor is thrust_coefficient's (the same force direction) scaled
-    by the bump; the grid counts as ln(grid size)/ln N_eff parameters more (set in :func:`diagnose`)."""
+    by the bump (the grid's size in ``grid_points``)."""
     tp = model.thrusters
     out = []
     for i, name in enumerate(tp.names):
@@ -250,8 +262,8 @@ def _hull_interaction(model: PlantModel, data: list[RunData], settings: CompareS
                 for phi, d in zip(base, data):
                     bump = np.exp((np.cos(d.azimuth[:, i] - math.radians(c)) - 1.0) / math.radians(wd) ** 2)
                     phis.append(-phi * bump[:, None, None])  # a loss λ is a thrust error κ = −λ·bump
-                out.append((Candidate("hull_interaction", name, ("loss",), (("centre_deg", c), ("width_deg", wd))),
-                            phis, math.log(len(HULL_CENTRES_DEG) * len(HULL_WIDTHS_DEG))))
+                out.append((Candidate("hull_interaction", name, ("loss",), (("centre_deg", c), ("width_deg", wd)),
+                                      len(HULL_CENTRES_DEG) * len(HULL_WIDTHS_DEG)), phis))
     return out
 
 
@@ -274,9 +286,10 @@ def diagnose(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, f
     sigma = np.sqrt(np.mean(allr * allr, axis=0))
     w = 1.0 / np.where(sigma > 0.0, sigma, 1.0)
     n_eff = _n_eff(allr * w)
-    # every candidate with its regressors; the hull grid's extra parameters in units of ln N_eff
-    tried = [(c, regressors(model, c, data, settings), 0.0) for c in candidates(model)]
-    tried += [(c, phis, grid / math.log(n_eff)) for c, phis, grid in _hull_interaction(model, data, settings)]
+    # every candidate with its regressors; a profile's grid counts ln(size)/ln N_eff parameters more
+    with_phis = [(c, regressors(model, c, data, settings)) for c in candidates(model)]
+    with_phis += _hull_interaction(model, data, settings)
+    tried = [(c, phis, math.log(c.grid_points) / math.log(n_eff)) for c, phis in with_phis]
     scored = [score(c, phis, data, w, n_eff, extra_p=x) for c, phis, x in tried]
     labels = [_label(c) for c, _, _ in tried]
     # per label (an effect on a thruster) its best candidate: a hull grid point, or the only one
@@ -309,12 +322,7 @@ def diagnose(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, f
         mine = [k for k, other in enumerate(labels) if other == lab]
         theta = boot.best_of(mine)
         unc = {k: float(np.std(theta[:, i], ddof=1)) for i, k in enumerate(tried[g][0].keys)}
-        if f.effect == "hull_interaction":  # where the loss is: the best grid point's spread, and the grid's own
-            centres = np.array([dict(tried[k][0].fixed)["centre_deg"] for k in boot.best_group(mine)])
-            spread = float(np.degrees(np.std(np.angle(np.exp(1j * np.radians(centres - f.parameters["centre_deg"]))),
-                                             ddof=1)))
-            step = HULL_CENTRES_DEG[1] - HULL_CENTRES_DEG[0]
-            unc["centre_deg"] = math.hypot(spread, step / math.sqrt(12.0))  # a uniform error within one step
+        unc.update(_profile_spread(f, [tried[k][0] for k in boot.best_group(mine)]))
         out.append({**f.summary(), "uncertainty": unc, "ols_uncertainty": f.uncertainty,
                     "p_value": null.p_value(f.delta_bic), "stability": float(boot.first[mine].sum()),
                     "equivalent": sorted(set(same)), "separating_run": next((p for p in pairs if p), None)})
@@ -326,4 +334,28 @@ def diagnose(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, f
             "ranking": [{"effect": scored[g].effect, "thruster": scored[g].thruster, "score": scored[g].delta_bic,
                          "held_out_explained": scored[g].held_out} for g in findings[:15]],
             "not_screened": NOT_SCREENED}
+
+
+def _profile_spread(f: Finding, best_per_draw: list[Candidate]) -> dict[str, float]:
+    """The uncertainty of a profiled parameter (a hull centre, a wind direction, an onset): the
+    spread over the bootstrap draws of the best grid point, with a uniform error within one grid
+    step; angles over the whole circle (a ``_deg`` key whose range is 360°) wrap."""
+    out: dict[str, float] = {}
+    if not best_per_draw or not best_per_draw[0].fixed or best_per_draw[0].grid_points == 1:
+        return out
+    e = REGISTRY[f.effect]
+    if f.effect == "hull_interaction":
+        grids = {"centre_deg": HULL_CENTRES_DEG}
+    else:
+        _, key, grid = PROFILES[f.effect]
+        grids = {key: grid}
+    for key, grid in grids.items():
+        values = np.array([dict(c.fixed)[key] for c in best_per_draw])
+        p = e.parameter(key)
+        if key.endswith("_deg") and p.high - p.low >= 360.0:
+            spread = float(np.degrees(np.std(np.angle(np.exp(1j * np.radians(values - f.parameters[key]))), ddof=1)))
+        else:
+            spread = float(np.std(values, ddof=1))
+        out[key] = math.hypot(spread, (grid[1] - grid[0]) / math.sqrt(12.0))
+    return out
 

@@ -34,8 +34,10 @@ Array = NDArray[np.float64]
 REFIT_HORIZON_S = 5.0
 #: Prediction starts every this many seconds (the refit's cost is one k-step run per evaluation).
 REFIT_STRIDE_S = 2.0
-#: Parameters whose refit does not pay: a profiled grid's width (weakly identified by k-step errors).
-FIXED_IN_REFIT = frozenset({("hull_interaction", "width_deg")})
+#: Parameters held in the refit: widths (weakly identified by k-step errors) and a threshold (its
+#: finite-difference gradient is zero or a jump).
+FIXED_IN_REFIT = frozenset({("hull_interaction", "width_deg"), ("thruster_interaction", "width_deg"),
+                            ("ventilation", "onset_fraction")})
 
 
 @dataclass(frozen=True)

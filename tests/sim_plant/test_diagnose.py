@@ -91,3 +91,20 @@ def test_a_slipstream_loss_is_told_from_a_thrust_error_by_when_it_acts(model):
     best = result["findings"][0]
     assert (best["effect"], best["thruster"]) == ("thruster_interaction", "Thr2"), result["ranking"][:3]
     assert best["parameters"]["loss"] == pytest.approx(0.5, rel=0.2)
+
+
+@pytest.mark.parametrize("name, thruster, values, main, profiled, within", [
+    ("wind", None, {"pressure_pa": 8.0, "from_deg": 120.0}, "pressure_pa", "from_deg", 30.0),
+    ("ventilation", "Thr1", {"loss": 0.4, "onset_fraction": 0.45}, "loss", "onset_fraction", 0.1),
+])
+def test_a_profiled_effect_is_found_with_where_it_acts(model, name, thruster, values, main, profiled, within):
+    """A fan wind (its direction on a 30° grid) and a ventilating azimuth (its onset on a grid of
+    rpm shares; the runs' rpm reaches 0.6 of the maximum) rank first, the linear parameter within
+    20 % and the profiled one within a grid step, with an uncertainty for it."""
+    truth = apply_effects(model, [REGISTRY[name].setting(thruster, **values)])
+    result = _diagnose(model, truth, seed=5)
+    best = result["findings"][0]
+    assert (best["effect"], best["thruster"]) == (name, thruster), result["ranking"][:3]
+    assert best["parameters"][main] == pytest.approx(values[main], rel=0.2)
+    assert abs(best["parameters"][profiled] - values[profiled]) <= within
+    assert 0.0 < best["uncertainty"][profiled] < 2 * within
