@@ -39,6 +39,29 @@ def test_thrust_rpm_round_trip(cfd_model):
                                [0.0, 1200.0, -1200.0, math.sqrt(0.5 / 2.121e-6)])
 
 
+def test_forward_and_astern_coefficients_each_where_they_belong(cfd_model):
+    """A unit whose astern coefficient is its own (κ⁻ = −0.3 on tunnel Thr3): model-scale thrusts
+    of either sign (well under 1 N) invert with the coefficient of their sign, in the array and
+    scalar paths, and the series thrust equals the per-sample one at negative rpm."""
+    from sim_plant.effects import REGISTRY, apply_effects
+    from sim_plant.thrusters import thruster_forces_series
+
+    tp = apply_effects(cfd_model, [REGISTRY["reverse_thrust"].setting("Thr3", kappa=-0.3)]).thrusters
+    a_fwd, a_rev = tp.thrust_coefficient_n_per_rpm2[2], tp.reverse_thrust_coefficient_n_per_rpm2[2]
+    assert a_rev == pytest.approx(0.7 * a_fwd)
+    bank = ActuatorBank(tp, (False,) * 4, 0.05)
+    for t3 in (0.05, 0.4, -0.05, -0.4):
+        thrust = np.array([0.1, 0.1, t3, 0.0])
+        expected = math.copysign(math.sqrt(abs(t3) / (a_fwd if t3 > 0 else a_rev)), t3)
+        assert rpm_for_thrust(thrust, tp)[2] == pytest.approx(expected, rel=1e-12)
+        assert bank.rpm_for_thrust(thrust.tolist())[2] == pytest.approx(expected, rel=1e-12)
+        rpm = rpm_for_thrust(thrust, tp)
+        assert thrust_from_rpm(rpm, tp)[2] == pytest.approx(t3, rel=1e-12)
+        az = np.array([0.2, -0.2, math.pi / 2, math.pi / 2])
+        np.testing.assert_allclose(thruster_forces_series(rpm[None, :], az[None, :], tp)[0],
+                                   thruster_forces(rpm, az, tp)[1], rtol=1e-13)
+
+
 def test_rate_limited_lag_regimes():
     """Small steps follow the first-order lag exactly; large ones slew at the rate limit, never faster."""
     dt, tc = 0.05, 0.2

@@ -164,16 +164,18 @@ def test_the_residual_force_is_the_thrust_the_model_has_too_much_of(model):
 def test_the_array_residual_force_is_the_plants_own_sum(model):
     """thruster_forces_series and load_sum_series (what compare and diagnose use) equal the
     simulator's scalar path — ActuatorBank.forces and plant_derivative — sample by sample, with a
-    current ramping up, Coriolis terms, a loss curve and an azimuth offset all on."""
+    current ramping up, a wind, Coriolis terms, a loss curve, an azimuth offset and an astern thrust
+    coefficient of its own (a tunnel's) all on."""
     from sim_plant.dynamics import load_sum_series, plant_derivative
     from sim_plant.effects import REGISTRY, apply_effects
-    from sim_plant.environment import CurrentSpec
+    from sim_plant.environment import CurrentSpec, WindSpec
     from sim_plant.simulator import Plant
     from sim_plant.thrusters import thruster_forces_series
 
     m = apply_effects(model, [REGISTRY["coriolis"].setting(), REGISTRY["azimuth_offset"].setting("Thr2", offset_deg=5.0),
-                              REGISTRY["hull_interaction"].setting("Thr1", loss=0.4, centre_deg=300.0)])
-    env = EnvironmentSpec(current=CurrentSpec(0.03, 1.0), ramp_time_s=20.0)
+                              REGISTRY["hull_interaction"].setting("Thr1", loss=0.4, centre_deg=300.0),
+                              REGISTRY["reverse_thrust"].setting("Thr3", kappa=-0.3)])
+    env = EnvironmentSpec(current=CurrentSpec(0.03, 1.0), wind=WindSpec(3.0, 0.7), ramp_time_s=20.0)
     plant = Plant(m, env, mode="imposed", t0_s=-3.0)
     rng = np.random.default_rng(5)
     t = np.linspace(-3.0, 40.0, 300)
