@@ -9,7 +9,7 @@ For the null runs it also prints how the per-dataset null calibration (phase sur
 residual) compares with the largest dBIC those runs actually reach: the surrogates alone are not
 the whole guard (docs/model_validation.md, "How sure").
 
-Run: ./dp python bench/diagnose.py [--trials 10] [--nulls 20]
+Run: ./dp python bench/diagnose.py [--trials 10] [--nulls 20]   (--trials 0 --nulls 0: the times only)
 """
 
 from __future__ import annotations
@@ -72,10 +72,13 @@ def main() -> None:
         tops.append(top)
         thresholds.append(null)
         exceeded += top > null
+    if not args.nulls:
+        return
     print(f"nothing hidden: {false}/{args.nulls} false discoveries (threshold: the larger of the floor "
           f"{DELTA_BIC_THRESHOLD:g} and the null surrogates' 95 % point)")
     print(f"  largest dBIC on the null runs: median {np.median(tops):.1f}, max {max(tops):.1f}; the surrogates' "
           f"95 % point: median {np.median(thresholds):.1f}; runs above it without the floor: {exceeded}/{args.nulls}")
+
 
 if __name__ == "__main__":
     main()
