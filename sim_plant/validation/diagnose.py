@@ -1,4 +1,4 @@
-"""Which effect is missing: screening the effect library against the residual force (first version).
+"""Which effect is missing: screening the effect library against the residual force.
 
 model_validation_design.md §3.4, in the force domain: the residual generalised force of the
 baseline model, r(t) = M ν̂̇ − F_model (compare.py, view 3, low-passed), is regressed on each
@@ -11,16 +11,18 @@ hand). Per candidate (an effect, on one thruster for the per-thruster ones):
     ΔBIC = N_eff ln(RSS₀ / RSS_E) − p ln N_eff,   N_eff = Σ_DOF N / (1 + 2 Σ_k ρ_k)
 
 (ρ_k the residual's autocorrelation up to its first drop below 0.05: a low-passed residual has
-few independent samples). ``hull_interaction``'s centre and width are profiled on a grid (their
-grid counts in p as ln(grid size)/ln N_eff). With two runs or more each candidate is also scored on
-every run held out (fitted on the others): the explained share of the held-out residual.
+few independent samples). Parameters that enter nonlinearly are profiled on a grid, each grid
+point a candidate linear in the other parameter (``hull_interaction``'s centre and width,
+:data:`PROFILES`: a wind's direction, a ventilation's onset); a grid counts in p as
+ln(grid size)/ln N_eff. With two runs or more each candidate is also scored on every run held out
+(fitted on the others): the explained share of the held-out residual.
 
 A finding needs a ΔBIC above the null calibration's threshold (calibration.py: the 95th
-percentile of the largest ΔBIC over all candidates on phase-randomised surrogates of the residual,
-so ≤ 5 % false discoveries on data with nothing missing), and at least
-:data:`DELTA_BIC_THRESHOLD`, and a positive held-out share. Its uncertainty and stability come
-from a block bootstrap over time (calibration.py). Not yet (issue 13 stays open): the refit in
-simulation error.
+percentile of the largest ΔBIC over all candidates on phase-randomised surrogates of the
+residual), at least :data:`DELTA_BIC_THRESHOLD` (the surrogates alone let about one clean dataset
+in seven through: bench/diagnose.py), and a positive held-out share. Its uncertainty and stability
+come from a block bootstrap over time (calibration.py). ``--apply``'s refit in simulation error
+is refit.py.
 """
 
 from __future__ import annotations
