@@ -10,8 +10,10 @@ no alignment to any effect's regressor. Phase-randomised surrogates of the resid
 power spectrum per DOF and the cross-spectra between DOFs (one random phase per frequency, shared
 by the three DOFs of a run; Theiler et al. 1992, the Fourier-transform surrogate) and destroy that
 alignment; the statistic is the largest ΔBIC over *all* candidates (every hull-interaction grid
-point included), so its 95th percentile over the surrogates is a threshold at which data with
-nothing missing gives a discovery in ≤ 5 % of runs, whatever the number of candidates screened.
+point included), so its 95th percentile over the surrogates is a threshold at which a residual
+independent of every regressor gives a discovery in ≤ 5 % of runs, whatever the number of
+candidates screened. A real residual with nothing missing is not quite independent of them (the
+same smoothed motion enters both): diagnose.py keeps a floor beside this threshold.
 A finding's p-value is the share of surrogates whose largest ΔBIC reaches its ΔBIC.
 
 **Bootstrap stability**. A moving-block bootstrap (Künsch 1989) over time, blocks of three
