@@ -187,6 +187,13 @@ def interaction_factor(thrust_n: Array, beta_rad: Array, params: ThrusterParams)
     return out
 
 
+def ventilation_factor(rpm: ArrayLike, params: ThrusterParams) -> Array | float:
+    """1 − λ where |n| is above the ventilation onset, else 1 (``ventilation``; 1.0 without it)."""
+    if params.ventilation_rpm is None or params.ventilation_loss is None:
+        return 1.0
+    return np.where(np.abs(np.asarray(rpm, dtype=float)) > params.ventilation_rpm, 1.0 - params.ventilation_loss, 1.0)
+
+
 def thruster_forces(rpm: ArrayLike, azimuth_rad: ArrayLike, params: ThrusterParams) -> tuple[Array, Array]:
     """(effective thrust of each unit [N], total τ_thr = Σ T_i [cos β, sin β, x sin β − y cos β] [N, N, N·m]),
     β the reported direction plus the thruster's :attr:`~ThrusterParams.azimuth_offset_rad`."""
@@ -194,9 +201,7 @@ def thruster_forces(rpm: ArrayLike, azimuth_rad: ArrayLike, params: ThrusterPara
     if params.azimuth_offset_rad is not None:
         beta = beta + params.azimuth_offset_rad
     thrust = thrust_from_rpm(rpm, params) * loss_factor(beta, params)
-    if params.ventilation_rpm is not None and params.ventilation_loss is not None:
-        thrust = thrust * np.where(np.abs(np.asarray(rpm, dtype=float)) > params.ventilation_rpm,
-                                   1.0 - params.ventilation_loss, 1.0)
+    thrust = thrust * ventilation_factor(rpm, params)
     if params.interaction:
         thrust = thrust * interaction_factor(thrust, np.broadcast_to(beta, thrust.shape), params)
     fx, fy = thrust * np.cos(beta), thrust * np.sin(beta)
@@ -216,8 +221,7 @@ def thruster_forces_series(rpm: ArrayLike, azimuth_rad: ArrayLike, params: Thrus
         row = params.loss_factor[i]
         if np.any(row != 1.0):
             thrust[:, i] *= np.interp(np.mod(beta[:, i], TWO_PI), grid, np.append(row, row[0]))
-    if params.ventilation_rpm is not None and params.ventilation_loss is not None:
-        thrust = thrust * np.where(np.abs(n) > params.ventilation_rpm, 1.0 - params.ventilation_loss, 1.0)
+    thrust = thrust * ventilation_factor(rpm, params)
     if params.interaction:
         thrust = thrust * interaction_factor(thrust, beta, params)
     fx, fy = thrust * np.cos(beta), thrust * np.sin(beta)
