@@ -37,15 +37,23 @@ class WaveTerm:
     α = ψ − (direction the waves come from, tank) is the DNV relative direction; the loads are
     interpolated linearly between the two neighbouring tabulated directions of the
     precomputed excitation (which holds the total of the enabled parts) and multiplied by the
-    load ramp.
+    load ramp. ``drift_gain`` is the multiplier the excitation's weights give the mean and slow
+    drift (WaveModel.drift_gain): :meth:`parts` applies it too.
+
+    With the mean drift the only part (what ``compare`` predicts: it depends on the sea state
+    alone, not on the unmeasured realisation) the load is the tabulated mean at α, without the
+    excitation's per-sample blocks.
     """
 
-    def __init__(self, excitation: WaveExcitation, from_rad: float, names: tuple[str, ...]) -> None:
+    def __init__(self, excitation: WaveExcitation, from_rad: float, names: tuple[str, ...], *,
+                 drift_gain: float = 1.0) -> None:
         self.exc = excitation
         self.from_rad = from_rad
         self.n_d = excitation.n_directions
         self.per_rad = self.n_d / TWO_PI
         self.names = names
+        self.drift_gain = drift_gain
+        self.mean_only = names == ("wave_drift_mean",)
 
     def load(self, j: int, psi: float, ramp: float) -> Load:
         a = ((psi - self.from_rad) * self.per_rad) % self.n_d
@@ -53,6 +61,11 @@ class WaveTerm:
         w = a - d
         if d >= self.n_d:  # a rounds up to n_d for tiny negative arguments
             d, w = self.n_d - 1, 1.0
+        if self.mean_only:
+            m0, m1 = self.exc.mean_pair(d)
+            g1 = w * ramp * self.drift_gain
+            g0 = ramp * self.drift_gain - g1
+            return g0 * m0[0] + g1 * m1[0], g0 * m0[1] + g1 * m1[1], g0 * m0[2] + g1 * m1[2]
         v = self.exc.pair(j, d)
         w1 = w * ramp
         w0 = ramp - w1
@@ -68,10 +81,12 @@ class WaveTerm:
         m0, m1 = self.exc.mean_pair(d)
         w1 = w * ramp
         w0 = ramp - w1
+        g1 = w1 * self.drift_gain
+        g0 = w0 * self.drift_gain
         out: dict[str, Load] = {
             "wave_first_order": (w0 * v[3] + w1 * v[12], w0 * v[4] + w1 * v[13], w0 * v[5] + w1 * v[14]),
-            "wave_drift_mean": (w0 * m0[0] + w1 * m1[0], w0 * m0[1] + w1 * m1[1], w0 * m0[2] + w1 * m1[2]),
-            "wave_drift_slow": (w0 * v[6] + w1 * v[15], w0 * v[7] + w1 * v[16], w0 * v[8] + w1 * v[17]),
+            "wave_drift_mean": (g0 * m0[0] + g1 * m1[0], g0 * m0[1] + g1 * m1[1], g0 * m0[2] + g1 * m1[2]),
+            "wave_drift_slow": (g0 * v[6] + g1 * v[15], g0 * v[7] + g1 * v[16], g0 * v[8] + g1 * v[17]),
         }
         return {k: out[k] for k in self.names}
 

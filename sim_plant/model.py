@@ -33,6 +33,9 @@ class WaveModel:
     first_order: bool = True
     mean_drift: bool = True
     slow_drift: bool = True
+    #: Multiplier of the tabulated drift coefficients in the mean and slowly varying drift [-]
+    #: (1: the table as given; the ``wave_drift`` effect changes it).
+    drift_gain: float = 1.0
 
 
 @dataclass(frozen=True)

@@ -168,12 +168,14 @@ class Plant:
         if env.waves is not None:
             table = model.waves.table if model.waves is not None else _zero_table()
             names = tuple(e.name for e in model.effects if e.name.startswith("wave_"))
-            weights = tuple(1.0 if n in names else 0.0 for n in ("wave_first_order", "wave_drift_mean", "wave_drift_slow"))
+            gain = model.waves.drift_gain if model.waves is not None else 1.0
+            weights = tuple((1.0 if n == "wave_first_order" else gain) if n in names else 0.0
+                            for n in ("wave_first_order", "wave_drift_mean", "wave_drift_slow"))
             self.excitation = WaveExcitation(wave_components(env.waves), table, reference_m=(eta[0], eta[1]),
                                              probe_m=env.probe_m, t0_s=self.t0_s, half_step_s=0.5 * self.dt_s,
                                              weights=weights)  # type: ignore[arg-type]
             if model.waves is not None:
-                wave_term = WaveTerm(self.excitation, env.waves.from_rad, names)
+                wave_term = WaveTerm(self.excitation, env.waves.from_rad, names, drift_gain=gain)
         wind_term = None
         if model.wind is not None and (env.wind.speed_m_s > 0.0 or model.fan_wind[0] > 0.0):
             wind_term = WindTerm(model.wind, env.wind.speed_m_s, env.wind.from_rad, model.fan_wind)

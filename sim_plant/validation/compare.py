@@ -25,8 +25,10 @@ Residual tests (MATLAB ``resid``): the autocorrelation of the 1-s prediction err
 cross-correlation with each thruster's thrust at lags ≥ 0 (closed loop: negative lags are
 feedback, not a defect) with the band for coloured signals, 2.58·√(Σ ρ_e ρ_u / N).
 
-Wave loads are not predicted: their realisation is not measured (a wave run's first-order motion
-shows as error in the wave band). Current and wind come from the environment given.
+Of the wave loads only the mean drift is predicted (it depends on the sea state given, not on
+the realisation, which is not measured): a wave run's first-order motion shows as error in the
+wave band, its slowly varying drift as low-frequency residual. Current and wind come from the
+environment given.
 """
 
 from __future__ import annotations
@@ -149,10 +151,21 @@ def actuators_at(series: ActuatorSeries, t_s: Array, order: NDArray[np.int64]) -
     return rpm, wrap_neg_pi(az)
 
 
+def predictable(model: PlantModel, env: EnvironmentSpec) -> tuple[PlantModel, EnvironmentSpec]:
+    """The model and environment with the wave loads a measured run lets us predict: the mean
+    drift of the sea state (it depends on H_s, T_p and the heading alone), not the first-order
+    force or the slowly varying drift (they need the realisation, which the stand does not record)."""
+    w = model.waves
+    if env.waves is None or w is None or not w.mean_drift:
+        return model, dataclasses.replace(env, waves=None)
+    return dataclasses.replace(model, waves=dataclasses.replace(w, first_order=False, slow_drift=False)), env
+
+
 def _plant(model: PlantModel, env: EnvironmentSpec, dt_s: float, env_offset_s: float) -> Plant:
-    """An imposed-mode plant without wave loads whose clock reads run time t at step
-    round((t + env_offset_s) / dt), so that the environment's ramp sees its own time."""
-    return Plant(model, dataclasses.replace(env, waves=None), dt_s=dt_s, mode="imposed", t0_s=-env_offset_s)
+    """An imposed-mode plant with the predictable loads (:func:`predictable`) whose clock reads
+    run time t at step round((t + env_offset_s) / dt), so that the environment's ramp sees its own time."""
+    m, e = predictable(model, env)
+    return Plant(m, e, dt_s=dt_s, mode="imposed", t0_s=-env_offset_s)
 
 
 def _measured_at(run: MeasuredRun, t_s: Array, tol_s: float) -> Array:

@@ -67,6 +67,7 @@ CONFOUNDED: dict[frozenset[str], str] = {
     frozenset({"coriolis", "coupled_damping"}): "runs at several surge speeds and at u = 0",
     frozenset({"heading_bias", "azimuth_offset"}): "a tunnel-only run (a heading bias turns their force too)",
     frozenset({"damping", "current"}): "runs at several current speeds with the same rpm",
+    frozenset({"wave_drift", "current"}): "runs at two wave heights (the drift goes with Hs squared, a current's load does not)",
     frozenset({"thruster_interaction", "hull_interaction"}): "runs with the upstream thruster stopped or turned away",
     frozenset({"thruster_interaction", "thrust_coefficient"}): "runs with the upstream thruster stopped or turned away",
 }
@@ -112,8 +113,9 @@ class Finding:
                 "held_out_explained": self.held_out}
 
 
-def candidates(model: PlantModel) -> list[Candidate]:
-    """Every effect of the library on every thruster it can act on, with the parameters screened."""
+def candidates(model: PlantModel, *, waves: bool = True) -> list[Candidate]:
+    """Every effect of the library on every thruster it can act on, with the parameters screened
+    (``waves``: some run has a sea state, without which ``wave_drift`` does nothing)."""
     tp = model.thrusters
     out: list[Candidate] = []
     for name, e in REGISTRY.items():
@@ -124,6 +126,8 @@ def candidates(model: PlantModel) -> list[Candidate]:
         keys = tuple(p.key for p in e.parameters)
         if name == "wind" and model.wind is None:
             continue  # no wind coefficients to carry it
+        if name == "wave_drift" and (model.waves is None or not waves):
+            continue  # no drift table to carry it, or no sea state to drive it
         if name in PROFILES:
             linear, profiled, grid = PROFILES[name]
             for t in (tp.names if e.per_thruster else (None,)):
@@ -289,7 +293,8 @@ def diagnose(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, f
     w = 1.0 / np.where(sigma > 0.0, sigma, 1.0)
     n_eff = _n_eff(allr * w)
     # every candidate with its regressors; a profile's grid counts ln(size)/ln N_eff parameters more
-    with_phis = [(c, regressors(model, c, data, settings)) for c in candidates(model)]
+    waves = any(env.waves is not None for _, env, _ in runs)
+    with_phis = [(c, regressors(model, c, data, settings)) for c in candidates(model, waves=waves)]
     with_phis += _hull_interaction(model, data, settings)
     tried = [(c, phis, math.log(c.grid_points) / math.log(n_eff)) for c, phis in with_phis]
     scored = [score(c, phis, data, w, n_eff, extra_p=x) for c, phis, x in tried]

@@ -108,3 +108,26 @@ def test_a_profiled_effect_is_found_with_where_it_acts(model, name, thruster, va
     assert best["parameters"][main] == pytest.approx(values[main], rel=0.2)
     assert abs(best["parameters"][profiled] - values[profiled]) <= within
     assert 0.0 < best["uncertainty"][profiled] < 2 * within
+
+
+def test_a_missing_wave_drift_is_found_in_a_sea_state_and_nothing_in_the_same_sea_with_it(model):
+    """Runs in the stand's irregular sea (Hs 0.04 m, Tp 0.92 s, beam on at first) by a truth with
+    the table's drift, against the model without it: ``wave_drift`` ranks first with its scale
+    within 20 %, though the first-order and the slowly varying drift stay in the residual; the
+    model with the drift on the same kind of runs finds nothing."""
+    import dataclasses
+
+    from sim_plant.environment import WaveSpec
+
+    env = EnvironmentSpec(waves=WaveSpec(0.04, 0.92, seed=7))
+    no_drift = dataclasses.replace(model, waves=dataclasses.replace(model.waves, mean_drift=False, slow_drift=False))
+    truth = apply_effects(no_drift, [REGISTRY["wave_drift"].setting(None, scale=1.0)])
+    result = diagnose(no_drift, [(r, env, 0.0) for r in excitation_runs(truth, 3, 60.0, 3, env=env)])
+    best = result["findings"][0]
+    assert best["effect"] == "wave_drift", result["ranking"][:3]
+    assert best["parameters"]["scale"] == pytest.approx(1.0, rel=0.2)
+    clean = diagnose(truth, [(r, env, 0.0) for r in excitation_runs(truth, 3, 60.0, 4, env=env)])
+    assert clean["nothing_missing"], clean["ranking"][:3]
+    # without a sea state the effect is not screened (it would do nothing)
+    calm = diagnose(model, [(r, EnvironmentSpec(), 0.0) for r in excitation_runs(model, 2, 30.0, 5)])
+    assert all(r["effect"] != "wave_drift" for r in calm["ranking"])

@@ -12,22 +12,24 @@ import numpy as np
 import pytest
 
 from sim_plant.config import load_plant_model
+from sim_plant.dynamics import WaveTerm, plant_loads
 from sim_plant.effects import REGISTRY, apply_effects
 from sim_plant.effects.base import ACTS_ON
 from sim_plant.effects.hull_interaction import loss
-from sim_plant.environment import CurrentSpec, EnvironmentSpec, WindSpec
+from sim_plant.environment import CurrentSpec, EnvironmentSpec, WaveSpec, WindSpec
 from sim_plant.measurement import MeasurementModel
 from sim_plant.simulator import Plant
 from sim_plant.thrusters import ActuatorBank, thruster_forces, thruster_forces_series
-from sim_plant.validation.compare import CompareSettings, compare_run
+from sim_plant.validation.compare import CompareSettings, compare_run, predictable
 from sim_plant.validation.synthetic import SamplingSpec, prbs_setpoints, simulate_run
+from sim_plant.waves import WaveExcitation, wave_components
 from sim_plant.wind import wind_load
 from static_tool.errors import InputError
 from tests.msv_model import MSV_CFD_PATH
 
 NAMES = {"current", "coriolis", "coupled_damping", "added_mass", "damping", "thrust_coefficient", "reverse_thrust",
          "hull_interaction", "thruster_lag", "azimuth_offset", "mocap_latency", "lever_arm", "heading_bias", "wind",
-         "ventilation", "thruster_interaction"}
+         "ventilation", "thruster_interaction", "wave_drift"}
 
 
 @pytest.fixture(scope="module")
@@ -152,6 +154,60 @@ def test_the_models_own_wind_acts_as_the_environments_would(model):
     np.testing.assert_allclose(both.params.wind.load(psi, 1.0), expected, rtol=1e-3)
     with pytest.raises(ValueError, match="one fan wind"):
         _with(m, "wind", pressure_pa=1.0)
+
+
+def _no_drift(model):
+    return dataclasses.replace(model, waves=dataclasses.replace(model.waves, mean_drift=False, slow_drift=False))
+
+
+def test_wave_drift_adds_scale_times_the_tabulated_drift(model):
+    """On a model without drift, ``wave_drift`` at scale s gives the mean drift s·Σ a_k² D(ω_k, α)
+    (the table's QTF diagonal at the components, worked out here on its own) and s times the
+    model-with-drift's slow drift; on a model with drift it adds s to what the table gives."""
+    spec = WaveSpec(0.04, 0.92, seed=3, n_components=60)
+    env = EnvironmentSpec(waves=spec)
+    psi = math.radians(90.0)   # α = 90°: a tabulated direction, no interpolation
+    x = (0.0, 0.0, psi, 0.0, 0.0, 0.0)
+    c = wave_components(spec)
+    _, drift = model.waves.table.at_frequencies(c.omega_rad_s)
+    n_d = len(model.waves.table.directions_rad)
+    assert n_d % 4 == 0
+    k = n_d // 4
+    by_hand = np.einsum("k,km->m", c.amplitude_m**2, drift[k])
+    for t in (0.0, 7.3):
+        full = plant_loads(t, x, Plant(model, env, eta0=(0.0, 0.0, psi)).params)
+        for s in (0.6, 1.4):
+            m = _with(_no_drift(model), "wave_drift", scale=s)
+            got = plant_loads(t, x, Plant(m, env, eta0=(0.0, 0.0, psi)).params)
+            np.testing.assert_allclose(got["wave_drift_mean"], s * by_hand, rtol=1e-9)
+            np.testing.assert_allclose(got["wave_drift_slow"], s * np.array(full["wave_drift_slow"]), rtol=1e-9, atol=1e-15)
+            np.testing.assert_allclose(got["wave_first_order"], full["wave_first_order"], rtol=0, atol=0)
+            assert abs(full["wave_drift_slow"][1]) > 0.0
+    more = _with(model, "wave_drift", scale=0.5)
+    assert more.waves.drift_gain == 1.5 and more.waves.mean_drift and more.waves.slow_drift
+    with pytest.raises(ValueError, match="wave_drift: the model has no wave-load table"):
+        _with(dataclasses.replace(model, waves=None), "wave_drift", scale=1.0)
+
+
+def test_compare_predicts_the_mean_drift_only_and_the_fast_path_agrees(model):
+    """What compare's plant keeps of a sea state: the mean drift (from H_s, T_p and α alone), the
+    same through the mean-only path as through the excitation's blocks with only the mean weighted."""
+    env = EnvironmentSpec(waves=WaveSpec(0.04, 0.92, seed=3, n_components=60))
+    m = _with(_no_drift(model), "wave_drift", scale=1.3)
+    pm, pe = predictable(m, env)
+    assert pe.waves is not None and not pm.waves.first_order and not pm.waves.slow_drift and pm.waves.drift_gain == 1.3
+    term = Plant(pm, pe).params.waves
+    assert term.mean_only
+    # the blocks' weighted total with only the mean in it
+    exc = WaveExcitation(wave_components(pe.waves), pm.waves.table, reference_m=(0.0, 0.0), probe_m=(0.0, 0.0),
+                         t0_s=0.0, half_step_s=0.025, weights=(0.0, 1.3, 0.0))
+    slow_path = WaveTerm(exc, pe.waves.from_rad, ("wave_first_order", "wave_drift_mean"))
+    assert not slow_path.mean_only
+    for j, psi, ramp in ((0, 0.3, 1.0), (511, 1.234, 0.7), (4000, -2.0, 1.0)):
+        np.testing.assert_allclose(term.load(j, psi, ramp), slow_path.load(j, psi, ramp), rtol=1e-12, atol=1e-15)
+    # no mean drift in the model or no waves in the environment: no wave loads at all
+    assert predictable(_no_drift(model), env)[1].waves is None
+    assert predictable(model, EnvironmentSpec())[1].waves is None
 
 
 def test_ventilation_takes_its_share_above_the_onset_only(model):

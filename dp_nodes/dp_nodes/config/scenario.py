@@ -24,15 +24,17 @@ from static_tool.errors import InputError
 from static_tool.fields import FieldReader, dump_yaml, parse_yaml, read_yaml
 from static_tool.vessel import Vessel, builtin_vessel_path, load_vessel
 
+from ..core.excitation import Excitation
 from ..core.indicators import IndicatorParams
 from ..core.observer import ObserverParams
 from ..core.pid import PidParams
 from . import sections
+from .excitation import read_excitation
 
 Array = NDArray[np.float64]
 SCENARIO_DIR = Path(__file__).with_name("scenarios")
 _TOP = {"name", "description", "vessel", "duration_s", "seed", "initial", "reference", "environment", "qualisys",
-        "observer", "controller", "allocation", "failed_thrusters", "evaluation"}
+        "observer", "controller", "allocation", "failed_thrusters", "evaluation", "excitation"}
 
 
 @dataclass(frozen=True)
@@ -65,6 +67,7 @@ class Scenario:
     failed_thrusters: tuple[str, ...]
     evaluation: IndicatorParams  # reference, limits, window
     raw: dict[str, Any]   # the scenario as run (scenario_from_mapping): overrides applied, vessel path absolute
+    excitation: Excitation = Excitation()  # reference steps, azimuth schedule, manual thrust (config.excitation)
 
     @property
     def thruster_names(self) -> tuple[str, ...]:
@@ -171,6 +174,7 @@ def scenario_from_mapping(raw0: object, source: str, base_dir: Path, *, override
     """
     r = FieldReader(source)
     top = apply_overrides(r.mapping(raw0, "<top>"), overrides, source)
+    written = top.get("duration_s")  # the schedule is checked against the run as written, not a --duration cut
     if duration_s is not None:
         top["duration_s"] = duration_s
     r.check_keys(top, "", _TOP)
@@ -189,12 +193,18 @@ def scenario_from_mapping(raw0: object, source: str, base_dir: Path, *, override
         raise r.fail("seed", seed, "must be a whole number")
     initial = _pose(r, top.get("initial"), "initial")
     reference = _pose(r, top.get("reference"), "reference", default=initial)
+    duration = r.number(top, "duration_s", "", positive=True)
+    planned = r.number({"duration_s": written}, "duration_s", "", positive=True) if written is not None else duration
+    alloc = sections.allocation(top.get("allocation", {}), source, vessel_path)
+    excitation = read_excitation(top.get("excitation"), source, vessel=alloc.vessel, reference=reference,
+                                 duration_s=planned, seed=int(seed), method=alloc.method,
+                                 fixed_azimuth_rad=sections.plant_model(vessel_path).thrusters.fixed_azimuth_rad)
     return Scenario(
         name=r.text(top, "name", ""),
         source=source,
         vessel_path=vessel_path,
         vessel=vessel,
-        duration_s=r.number(top, "duration_s", "", positive=True),
+        duration_s=duration,
         seed=int(seed),
         initial_eta=initial,
         reference_eta=reference,
@@ -202,10 +212,11 @@ def scenario_from_mapping(raw0: object, source: str, base_dir: Path, *, override
         qualisys=_qualisys(r, top.get("qualisys")),
         observer=sections.observer(top.get("observer", {}), source, vessel_path),
         controller=sections.controller(top.get("controller", {}), source),
-        allocation=sections.allocation(top.get("allocation", {}), source, vessel_path),
+        allocation=alloc,
         failed_thrusters=tuple(failed),
         evaluation=sections.evaluation(top.get("evaluation"), source, vessel, reference),
         raw=top,
+        excitation=excitation,
     )
 
 

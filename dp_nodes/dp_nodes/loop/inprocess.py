@@ -63,10 +63,14 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
         history.add(k_plant * dt_ns / NS, plant.pose())
         frame = sample_frame(history, t, scenario.qualisys, rng)
         eta_hat_tank, nu_hat_body, _, _ = obs.step(frame.eta, frame.valid, tau_prev)
-        tau = ctrl.step(eta_hat_tank, nu_hat_body)
+        if ctrl.at(t):   # a manual-thrust segment of the excitation: DP off, as the controller node
+            tau = np.zeros(3)
+            ctrl.hold()
+        else:
+            tau = ctrl.step(eta_hat_tank, nu_hat_body)
         ctrl.indicators(t, eta_hat_tank)
-        a = alloc.step(tau)
-        rpm, az = bridge.setpoints(a.tx_n, a.ty_n)
+        a = alloc.step(tau, t)
+        rpm, az = bridge.setpoints(a.tx_n, a.ty_n, t)
         tau_prev = a.tau_allocated
         if record:
             rec.t.append(t)

@@ -6,7 +6,7 @@ tests use the same runners. Their parameters come from the scenario (:mod:`dp_no
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -23,6 +23,7 @@ from ..core import indicators as ind
 from ..core import observer as obs
 from ..core import pid
 from ..core.dynamic_allocation import AllocatorState, DynamicAllocator, capacities_n
+from ..core.excitation import Excitation, ManualSegment
 from ..core.fixed_angle import FixedAngleAllocator
 
 Array = NDArray[np.float64]
@@ -99,6 +100,18 @@ class ControllerRunner:
         self.eval_params: ind.IndicatorParams = scenario.evaluation
         self.ind_state = ind.IndicatorState.initial()
         self.last: ind.Indicators | None = None
+        self.excitation: Excitation = scenario.excitation
+        self._step_index = -1
+
+    def at(self, t_s: float) -> bool:
+        """The excitation schedule at run time ``t_s`` [s]: the reference step in force becomes
+        the reference (once, when it starts); True while a manual-thrust segment holds DP off."""
+        k = self.excitation.reference_index(t_s)
+        if k != self._step_index:
+            self._step_index = k
+            if k >= 0:
+                self.set_reference(np.array(self.excitation.reference_steps[k].eta, dtype=float))
+        return self.excitation.manual_at(t_s) is not None
 
     def step(self, eta_hat: Array, nu_hat: Array) -> Array:
         out, self.state = pid.step(self.state, pid.PidInput(eta_hat, nu_hat, self.reference), self.dt, self.params)
@@ -168,10 +181,39 @@ class AllocatorRunner:
             self.qp.warm_up(self.failed)
             self.state = AllocatorState.zero(len(names))
         else:
-            assert self.settings.fixed_angle is not None
-            self.fixed = FixedAngleAllocator(self.vessel, self.settings.fixed_angle)
+            fa = self.settings.fixed_angle
+            assert fa is not None
+            self.fixed = self._fixed_first = FixedAngleAllocator(self.vessel, fa)
+            rot = np.array([t.rotates for t in self.vessel.thrusters])
+            self._fixed_steps = []
+            for a in scenario.excitation.angle_steps:  # the schedule's angles, prepared once
+                angles = fa.angles_rad.copy()
+                angles[rot] = a.angles_rad
+                self._fixed_steps.append(FixedAngleAllocator(self.vessel, replace(fa, angles_rad=angles)))
+        self.excitation: Excitation = scenario.excitation
+        self._xy = np.array([[t.x_m, t.y_m] for t in self.vessel.thrusters], dtype=float)
 
-    def step(self, tau: Array) -> TickAllocation:
+    def _manual(self, m: ManualSegment, tau: Array) -> TickAllocation:
+        """The segment's thrust vectors (failed units give none), with what they sum to."""
+        tx, ty = m.vectors()
+        off = np.asarray(self.failed, dtype=bool)
+        tx, ty = np.where(off, 0.0, tx), np.where(off, 0.0, ty)
+        thrust = np.hypot(tx, ty)
+        util = thrust / self.capacity
+        allocated = np.array([tx.sum(), ty.sum(), float(np.sum(self._xy[:, 0] * ty - self._xy[:, 1] * tx))])
+        return TickAllocation("manual thrust (excitation schedule)", tx, ty, 1000.0 * power_kw(self.brake_kw, util),
+                              util, np.asarray(tau, dtype=float), allocated, True, 0.0, 0.0)
+
+    def step(self, tau: Array, t_s: float | None = None) -> TickAllocation:
+        """One tick's allocation of ``tau`` (body frame); ``t_s`` [s], the run time, for the
+        excitation schedule (manual thrust, the fixed angles in force)."""
+        if t_s is not None and not self.excitation.empty:
+            m = self.excitation.manual_at(t_s)
+            if m is not None:
+                return self._manual(m, tau)
+            if self.settings.method != "qp":
+                k = self.excitation.angle_index(t_s)
+                self.fixed = self._fixed_steps[k] if k >= 0 else self._fixed_first
         if self.settings.method == "qp":
             a, self.state = self.qp.step(self.state, tau, self.dt, failed=self.failed)
             return TickAllocation(a.method, a.tx_n, a.ty_n, a.power_w, a.utilisation, a.tau_demand, a.tau_allocated,
@@ -201,14 +243,25 @@ class BridgeRunner:
         self._steer = p.azimuthing.tolist()
         self._hold = (HOLD_AZIMUTH_BELOW * np.asarray(self.capacity, dtype=float)).tolist()
         self._axis = list(zip(np.cos(p.fixed_azimuth_rad).tolist(), np.sin(p.fixed_azimuth_rad).tolist()))
+        self.excitation: Excitation = scenario.excitation
+        self._rotating = [i for i, s in enumerate(self._steer) if s]
 
-    def setpoints(self, tx: Array, ty: Array) -> tuple[Array, Array]:
+    def setpoints(self, tx: Array, ty: Array, t_s: float | None = None) -> tuple[Array, Array]:
+        """(rpm, azimuth [rad]) set-points; ``t_s`` [s], the run time: once an azimuth-schedule
+        step is in force (and no manual segment), each rotating unit is set to its angle whatever
+        its thrust, as the stand turns the pair — a vanishing vector has no direction to give."""
         az = self.azimuth.tolist()
+        fixed: tuple[float, ...] | None = None
+        if t_s is not None and self.excitation.angle_steps and self.excitation.manual_at(t_s) is None:
+            k = self.excitation.angle_index(t_s)
+            fixed = self.excitation.angle_steps[k].angles_rad if k >= 0 else None
         thrust = []
         for i, (x, y) in enumerate(zip(np.asarray(tx, dtype=float).tolist(), np.asarray(ty, dtype=float).tolist())):
             if self._steer[i]:
                 mag = math.hypot(x, y)
-                if mag > self._hold[i]:
+                if fixed is not None:
+                    az[i] = fixed[self._rotating.index(i)]
+                elif mag > self._hold[i]:
                     az[i] = math.atan2(y, x)
                 thrust.append(mag)
             else:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import sys
 
-from ..loop.lockstep import TickInputs
+from ..loop.lockstep import NS, TickInputs
 from ..loop.runners import BridgeRunner
 from . import conversions as cv
 from .node_common import DpNode, run_node
@@ -34,7 +34,7 @@ class ActuatorBridgeNode(DpNode):
     def process(self, ready) -> None:
         for t, alloc, sides in ready:
             tx, ty = cv.thrust_vectors_of_allocation(alloc, self.names)
-            rpm, az = self.core.setpoints(tx, ty)
+            rpm, az = self.core.setpoints(tx, ty, t / NS)
             self.setpoint_pub.publish(cv.setpoints_msg(t, self.names, rpm, az))
             actual = sides["plant_actuators"]
             if actual is not None:

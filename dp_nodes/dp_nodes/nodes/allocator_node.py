@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import sys
 
-from ..loop.lockstep import TickInputs
+from ..loop.lockstep import NS, TickInputs
 from ..loop.runners import AllocatorRunner
 from . import conversions as cv
 from .node_common import DpNode, run_node
@@ -24,7 +24,7 @@ class AllocatorNode(DpNode):
 
     def on_force(self, msg) -> None:
         for t, m, _ in self.inputs.add_trigger(cv.stamp_ns(msg), msg):
-            a = self.core.step(cv.tau_of_wrench(m))
+            a = self.core.step(cv.tau_of_wrench(m), t / NS)
             self.result_pub.publish(cv.allocation_msg(
                 t, a.method, self.scenario.thruster_names, a.tx_n, a.ty_n, a.power_w, a.utilisation, a.tau_demand,
                 a.tau_allocated, a.feasible, a.balance_error, a.solve_time_s))

@@ -40,7 +40,10 @@ class ControllerNode(DpNode):
     def on_observer(self, msg) -> None:
         for t, est, _ in self.inputs.add_trigger(cv.stamp_ns(msg), msg):
             eta_hat_tank, nu_hat_body, _, _ = cv.arrays_of_observer(est)
-            if self.mode == DpStatus.MODE_DP:
+            mode = self.mode
+            if self.core.at(t / NS) and mode == DpStatus.MODE_DP:
+                mode = DpStatus.MODE_MANUAL   # the excitation's manual thrust: the allocator gives it
+            if mode == DpStatus.MODE_DP:
                 tau = self.core.step(eta_hat_tank, nu_hat_body)
             else:
                 tau = np.zeros(3)
@@ -48,7 +51,7 @@ class ControllerNode(DpNode):
             self.force_pub.publish(cv.wrench_msg(t, tau))  # first: the allocator waits for it
             ind = self.core.indicators(t / NS, eta_hat_tank)
             self.status_pub.publish(cv.status_msg(
-                t, self.mode, self.core.alarms(ind), self.core.reference, ind.radius_m, ind.radius_max_m,
+                t, mode, self.core.alarms(ind), self.core.reference, ind.radius_m, ind.radius_max_m,
                 ind.heading_error_rad, ind.heading_error_max_rad, ind.rms_radius_m, ind.rms_heading_error_rad,
                 t / NS, ind.within_limits))
             self.answer(t)
