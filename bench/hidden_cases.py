@@ -3,11 +3,14 @@
     ./dp python bench/hidden_cases.py make [CASE ...]    (re)write bags/hidden/CASE/ (deterministic)
     ./dp python bench/hidden_cases.py score [CASE ...]   diagnose, refit, held-out 5-s NRMSE
 
-``score``, per case: ``diagnose`` on every run but the last (the baseline model given), whether
-its first finding is the hidden effect (or one of the confounded class), its main parameter
-against the truth, the refit in simulation error (``--apply``), and the 5-s NRMSE of the held-out
-last run, per DOF, with the baseline and with the refitted model. The issue's bar: the fall of
-the 5-s NRMSE ≥ 50 %; the clean case reports nothing missing.
+``score``, per case: ``diagnose`` on every run but the held-out last ones (``held_out`` in
+cases.yaml; the baseline model given), whether its first finding is the hidden effect (or one of
+the confounded class), its main parameter against the truth, the refit in simulation error
+(``--apply``), and the 5-s NRMSE of each held-out run, per DOF, with the baseline and with the
+refitted model, and the fall of their sum over runs and DOFs, beside the truth model's (what the
+mocap noise leaves). The issue's bar: the fall of the 5-s NRMSE ≥ 50 %; the clean case reports
+nothing missing. Several held-out runs, because one alone is a draw: with the truth's own model
+the fall varies from run to run by a factor of two and more (thrust case: 9-76 %).
 """
 
 from __future__ import annotations
@@ -60,7 +63,7 @@ def score(names: list[str]) -> None:
         baseline_path = case.directory / "baseline.yaml"
         bags = sorted((case.directory / "runs").iterdir())
         cases = [load_case(b, model=baseline_path, env=None) for b in bags]
-        fit_runs, held = cases[:-1], cases[-1]
+        fit_runs, held = cases[:-case.held_out], cases[-case.held_out:]
         model = load_plant_model(baseline_path)
         t0 = time.perf_counter()
         res = diagnose(model, [(c.run, c.environment, c.env_offset_s) for c in fit_runs])
@@ -88,19 +91,22 @@ def score(names: list[str]) -> None:
         t_fit = time.perf_counter() - t0
         fixed = apply_effects(model, [REGISTRY[best["effect"]].setting(best["thruster"], **fit.parameters)])
         truth = load_plant_model(case.directory / "truth.yaml")
-        before, after, best_possible = (_nrmse(m, held, settings) for m in (model, fixed, truth))
-        falls = {d: 1.0 - after[d] / before[d] for d in DOFS}
-        mean_fall = 1.0 - sum(after.values()) / sum(before.values())
+        # per held-out run and DOF; the fall of their sum (each run's NRMSE by its own spread)
+        before, after, best_possible = ([_nrmse(m, h, settings) for h in held] for m in (model, fixed, truth))
+        total = {k: sum(sum(r.values()) for r in v) for k, v in
+                 (("before", before), ("after", after), ("truth", best_possible))}
+        mean_fall = 1.0 - total["after"] / total["before"]
         refitted = fit.parameters.get(main) if best["effect"] == case.effect else -fit.parameters.get("kappa", 0.0)
         print(f"{case.name:<28} first: {label} ({'right' if right else 'WRONG'}; stability {best['stability']:.2f}, "
               f"p {best['p_value']:.3f}, equivalent {best['equivalent'] or '-'}); "
               f"{main} {_g(est)} vs truth {truth_value:g} "
               f"({'within' if within else 'NOT within'} 20 %), refit {_g(refitted)}; "
               f"diagnose {t_diag:.1f} s, refit {t_fit:.1f} s")
-        print(f"{'':<28} held-out {held.run.name} 5-s NRMSE x/y/psi "
-              + " / ".join(f"{before[d]:.4f}->{after[d]:.4f} ({100 * falls[d]:+.0f} %)" for d in DOFS)
-              + f"; summed over DOFs {100 * mean_fall:.0f} % fall (with the truth's model "
-              f"{100 * (1.0 - sum(best_possible.values()) / sum(before.values())):.0f} %: the noise floor)")
+        for h, b, a in zip(held, before, after):
+            print(f"{'':<28} held-out {h.run.name} 5-s NRMSE x/y/psi "
+                  + " / ".join(f"{b[d]:.4f}->{a[d]:.4f} ({100 * (1.0 - a[d] / b[d]):+.0f} %)" for d in DOFS))
+        print(f"{'':<28} summed over the {len(held)} held-out runs and DOFs: {100 * mean_fall:.0f} % fall "
+              f"(with the truth's model {100 * (1.0 - total['truth'] / total['before']):.0f} %: the noise floor)")
 
 
 def main() -> None:

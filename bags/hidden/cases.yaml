@@ -2,7 +2,7 @@
 # arguments, written by `./dp python bench/hidden_cases.py make` (deterministic in the seed) and
 # scored by `./dp python bench/hidden_cases.py score`. Every case: stand bags of excitation runs on
 # the MSV 1:36 (CFD hydrodynamics), the stand's mocap noise, stamp jitter, invalid frames and an
-# unmodelled slow disturbance. The last run of each case is the held-out one (not diagnosed).
+# unmodelled slow disturbance. The last `held_out` runs of each case are held out (not diagnosed).
 # answer: what diagnose should name first -- the hidden effect, or (confounded) the class it is in.
 cases:
   hull_interaction_app_b:
@@ -11,7 +11,7 @@ cases:
     thruster: Thr2
     params: {loss: 0.4, centre_deg: 225, width_deg: 25}
     pairs: [[315, 45], [135, 225], [40, 320], [90, 250], [180, 200], [45, 215]]
-    runs: 6
+    runs: 12
     seed: 31
   thrust_coefficient:
     effect: thrust_coefficient
@@ -43,5 +43,11 @@ cases:
     effect: none
     seed: 37
 defaults:
-  runs: 4
-  duration_s: 90.0
+  # short, hard runs: 30 s of PRBS at up to 90 % of each drive's rpm keeps the model within about
+  # 1 m of its start (the tank is 7 m wide), and lifts a small effect's signature above the
+  # mocap noise's floor of the 5-s prediction error (bench/hidden_floor.py: 90 s at 60 % moved
+  # it 2-3 m and left a 4 deg heading bias at a 15-25 % fall)
+  runs: 10
+  duration_s: 30.0
+  rpm_fraction: 0.9
+  held_out: 3                 # the last three runs: the refit's 5-s error is judged on them

@@ -174,16 +174,18 @@ TRUTH_DT_S = 0.01
 def excitation_runs(truth: PlantModel, count: int, duration_s: float, seed: int, *,
                     sampling: SamplingSpec = SamplingSpec(), env: EnvironmentSpec = EnvironmentSpec(),
                     disturbance: SlowDisturbance = SlowDisturbance(),
-                    pairs: tuple[tuple[float, float], ...] = AZIMUTH_PAIRS) -> list[MeasuredRun]:
-    """``count`` runs of :func:`prbs_setpoints` excitation, run k with the azimuths (of the first two
-    azimuthing units) fixed at ``pairs[k]`` (cycling; default :data:`AZIMUTH_PAIRS`) [deg],
-    deterministic in ``seed``."""
+                    pairs: tuple[tuple[float, float], ...] = AZIMUTH_PAIRS,
+                    rpm_fraction: float = 0.6) -> list[MeasuredRun]:
+    """``count`` runs of :func:`prbs_setpoints` excitation (rpm levels within ±``rpm_fraction`` of
+    the maximum), run k with the azimuths (of the first two azimuthing units) fixed at ``pairs[k]``
+    (cycling; default :data:`AZIMUTH_PAIRS`) [deg], deterministic in ``seed``."""
     rng = np.random.default_rng(seed)
     steer = [n for n, a in zip(truth.thrusters.names, truth.thrusters.azimuthing) if a][:2]
     out = []
     for k in range(count):
         pair = pairs[k % len(pairs)]
-        sp = prbs_setpoints(truth, duration_s, seed=int(rng.integers(1 << 31)), azimuth_deg=dict(zip(steer, pair)))
+        sp = prbs_setpoints(truth, duration_s, seed=int(rng.integers(1 << 31)), azimuth_deg=dict(zip(steer, pair)),
+                            rpm_fraction=rpm_fraction)
         out.append(simulate_run(truth, env, sp, name=f"run_{k:02d}", seed=int(rng.integers(1 << 31)),
                                 sampling=sampling, dt_s=TRUTH_DT_S, disturbance=disturbance))
     return out

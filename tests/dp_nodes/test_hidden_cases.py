@@ -1,5 +1,5 @@
 """The hidden-effect cases shipped in bags/hidden/ (cases.yaml): each is what make-hidden writes
-from its line (bit for bit), and diagnose, given every run but the held-out last one and the
+from its line (bit for bit), and diagnose, given every run but the held-out last ones and the
 baseline model, names the hidden effect (or its confounded class) first with the main parameter
 within 20 % of the truth; the clean case reports nothing missing. (The 5-s NRMSE after --apply is
 bench/hidden_cases.py's figure.)"""
@@ -55,7 +55,7 @@ def _vessel(path: Path) -> str:
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
 def test_diagnose_names_the_hidden_effect_of_each_shipped_case(case):
     baseline = case.directory / "baseline.yaml"
-    bags = sorted((case.directory / "runs").iterdir())[:-1]
+    bags = sorted((case.directory / "runs").iterdir())[:-case.held_out]
     runs = [load_case(b, model=baseline, env=None) for b in bags]
     result = diagnose(load_plant_model(baseline), [(r.run, r.environment, r.env_offset_s) for r in runs])
     if case.effect == NONE:

@@ -196,3 +196,40 @@ def test_the_graph_computes_exactly_what_the_same_loop_computes_in_one_process(r
     assert np.array_equal(np.array(pose), rec["pose"], equal_nan=True)
     assert np.array_equal(np.array(force), rec["tau_control"])
     assert np.array_equal(np.array(rpm), rec["rpm_cmd"])
+
+
+#: One short run with every kind of excitation: an azimuth step at 3 s, manual thrust 5-7 s, a reference step at 8 s.
+EXCITE = ["excitation.azimuth_schedule=[{t_s: 3, angles_deg: {Thr1: 315, Thr2: 225}}]",
+          "excitation.manual_thrust=[{t_s: 5, duration_s: 2, thrust_n: {Thr1: 0.2, Thr3: 0.3}, azimuth_deg: {Thr1: 90}}]",
+          "excitation.reference_steps=[{t_s: 8, x_m: 0.05, heading_deg: 92}]"]
+
+
+def test_an_excitation_schedule_runs_in_the_graph_exactly_as_in_one_process(run_graph):
+    """The controller, allocator and bridge nodes follow the scenario's schedule on the sim clock,
+    to the bit as the in-process loop does; the status says manual while DP is off."""
+    args = [a for s in EXCITE for a in ("--set", s)]
+    proc, out = run_graph("excite_sweep", "--duration", "10", *args)
+    assert proc.returncode in (0, 1), proc.stderr
+    with open(out / "bag" / "bag_0.mcap", "rb") as f:
+        r = make_reader(f, decoder_factories=[DecoderFactory()])
+        got: dict[str, list] = {}
+        for _, ch, _, m in r.iter_decoded_messages(topics=["/control/force", "/acs/setpoints", "/control/status"]):
+            got.setdefault(ch.topic, []).append(m)
+    rec = run_inprocess(load_scenario("excite_sweep", duration_s=10.0, overrides=EXCITE)).arrays()
+    force = [[m.wrench.force.x, m.wrench.force.y, m.wrench.torque.z] for m in got["/control/force"]]
+    rpm = [[t.rpm for t in m.thrusters] for m in got["/acs/setpoints"]]
+    az = [[t.azimuth_rad for t in m.thrusters] for m in got["/acs/setpoints"]]
+    assert np.array_equal(np.array(force), rec["tau_control"])
+    assert np.array_equal(np.array(rpm), rec["rpm_cmd"])
+    assert np.array_equal(np.array(az), rec["azimuth_cmd"])
+    t = rec["t"]
+    manual = (t >= 5.0 - 1e-9) & (t < 7.0 - 1e-9)
+    modes = np.array([m.mode for m in got["/control/status"]])
+    consts = dict(line.split("#")[0].split()[1].split("=") for line in
+                  (REPO / "dp_msgs" / "msg" / "DpStatus.msg").read_text().splitlines() if line.startswith("uint8 MODE_"))
+    assert np.all(modes[manual] == int(consts["MODE_MANUAL"])) and np.all(modes[~manual] == int(consts["MODE_DP"]))
+    assert np.allclose(np.array(az)[manual][:, 0], math.pi / 2)              # the manual direction
+    assert np.allclose(np.array(az)[(t > 3.05) & (t < 5.0)][:, 1] % (2 * math.pi), math.radians(225.0))
+    ref = np.array([m.eta_reference for m in got["/control/status"]])
+    assert np.allclose(ref[t >= 8.0 - 1e-9], [0.05, 0.0, math.radians(92.0)])
+    assert np.allclose(ref[t < 8.0 - 1e-9], [0.0, 0.0, math.radians(90.0)])

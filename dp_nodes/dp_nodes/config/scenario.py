@@ -75,7 +75,7 @@ class Scenario:
 
 
 def resolve_scenario(name_or_path: str | Path) -> Path:
-    """A path, or the name of a shipped scenario (``test21`` … ``test30``)."""
+    """A path, or the name of a shipped scenario (``test21`` … ``test30``, ``excite_*``)."""
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml") or p.exists():
         return p

@@ -6,7 +6,7 @@ same plus the hidden effect in its ``effects:`` section) and ``DIR/runs/run_NN/`
 (rosbag2 directory, wall-clock stamps with jitter, invalid frames, no simulator topics:
 :mod:`dp_nodes.bags.stand`) of an excitation run: every thruster's rpm switched between random
 levels (sim_plant.validation.synthetic.prbs_setpoints) with the azimuths fixed at a different pair
-of angles in each run, as the stand fixes them before a run. Beside the hidden effect the truth
+of angles in each run, as the stand fixes them before a run (``--rpm-fraction``: how hard). Beside the hidden effect the truth
 has an unmodelled slowly varying disturbance (sim_plant.validation.synthetic.STAND_DISTURBANCE,
 ``--disturbance 0`` switches it off): no model of the library explains it, as on the real stand.
 ``--effect none`` hides nothing (the clean case). Deterministic in ``--seed``.
@@ -32,6 +32,8 @@ from ..bags.stand import write_stand_bag
 
 #: ``--effect none``: the clean case, nothing hidden
 NONE = "none"
+#: make-hidden's default rpm levels, as a share of each drive's maximum (the shipped cases set their own)
+DEFAULT_RPM_FRACTION = 0.6
 DEFAULT_VESSEL = Path(__file__).resolve().parents[3] / "static_tool" / "vessels" / "msv_1to36_cfd.yaml"
 
 
@@ -66,6 +68,9 @@ class HiddenCase:
     duration_s: float
     pairs: tuple[tuple[float, float], ...]
     answer: tuple[str, ...]
+    rpm_fraction: float = DEFAULT_RPM_FRACTION
+    #: the last ``held_out`` runs are not diagnosed: the refit's prediction error is judged on them
+    held_out: int = 1
 
     @property
     def directory(self) -> Path:
@@ -78,13 +83,16 @@ def load_cases(path: Path = CASES_FILE) -> tuple[HiddenCase, ...]:
     r = FieldReader(source)
     top = r.mapping(raw, "")
     r.check_keys(top, "", {"cases", "defaults"})
-    defaults = r.section(top.get("defaults"), "defaults", {"runs", "duration_s"})
+    defaults = r.section(top.get("defaults"), "defaults", {"runs", "duration_s", "rpm_fraction", "held_out"})
+    held = int(r.number(defaults, "held_out", "defaults", default=1.0, positive=True))
     runs = int(r.number(defaults, "runs", "defaults", default=4.0, positive=True))
     duration = r.number(defaults, "duration_s", "defaults", default=90.0, positive=True)
+    fraction = _fraction(r, defaults, "defaults", DEFAULT_RPM_FRACTION)
     out = []
     for name, entry in r.mapping(top.get("cases"), "cases").items():
         where = f"cases.{name}"
-        c = r.section(entry, where, {"effect", "thruster", "params", "pairs", "seed", "answer", "runs", "duration_s"})
+        c = r.section(entry, where, {"effect", "thruster", "params", "pairs", "seed", "answer", "runs", "duration_s",
+                                     "rpm_fraction", "held_out"})
         effect = r.text(c, "effect", where)
         thruster = r.text(c, "thruster", where) if "thruster" in c else None
         # the parameters' names and ranges are the effect's to check (make_hidden does)
@@ -94,10 +102,21 @@ def load_cases(path: Path = CASES_FILE) -> tuple[HiddenCase, ...]:
         pairs = pairs or AZIMUTH_PAIRS
         label = effect if thruster is None else f"{effect}:{thruster}"
         answer = tuple(str(a) for a in r.items(c, "answer", where, required=False)) or ((label,) if effect != NONE else ())
-        out.append(HiddenCase(str(name), effect, thruster, params, int(r.number(c, "seed", where)),
-                              int(r.number(c, "runs", where, default=float(runs), positive=True)),
-                              r.number(c, "duration_s", where, default=duration, positive=True), pairs, answer))
+        n = int(r.number(c, "runs", where, default=float(runs), positive=True))
+        h = int(r.number(c, "held_out", where, default=float(held), positive=True))
+        if h >= n:
+            raise r.fail(f"{where}.held_out", h, f"must leave runs to diagnose (runs: {n})")
+        out.append(HiddenCase(str(name), effect, thruster, params, int(r.number(c, "seed", where)), n,
+                              r.number(c, "duration_s", where, default=duration, positive=True), pairs, answer,
+                              _fraction(r, c, where, fraction), h))
     return tuple(out)
+
+
+def _fraction(r: FieldReader, m: dict[str, object], where: str, default: float) -> float:
+    f = r.number(m, "rpm_fraction", where, default=default, positive=True)
+    if f > 1.0:
+        raise r.fail(f"{where}.rpm_fraction", f, "must be at most 1 (of the maximum rpm)")
+    return f
 
 
 def _read_pair(r: FieldReader, where: str, value: object) -> tuple[float, float]:
@@ -109,7 +128,7 @@ def _read_pair(r: FieldReader, where: str, value: object) -> tuple[float, float]
 def write_case(case: HiddenCase, out: Path | None = None) -> dict[str, object]:
     """make-hidden of one case, into ``out`` (default: its directory beside cases.yaml)."""
     return make_hidden(case.effect, case.thruster, case.params, case.seed, out or case.directory, runs=case.runs,
-                       duration_s=case.duration_s, pairs=case.pairs)
+                       duration_s=case.duration_s, pairs=case.pairs, rpm_fraction=case.rpm_fraction)
 
 
 def _pair(text: str) -> tuple[float, float]:
@@ -124,8 +143,11 @@ def _pair(text: str) -> tuple[float, float]:
 def make_hidden(effect: str, thruster: str | None, params: dict[str, float], seed: int, out: Path, *,
                 vessel: Path = DEFAULT_VESSEL, runs: int = 4, duration_s: float = 180.0,
                 disturbance: SlowDisturbance = STAND_DISTURBANCE,
-                pairs: tuple[tuple[float, float], ...] = AZIMUTH_PAIRS) -> dict[str, object]:
+                pairs: tuple[tuple[float, float], ...] = AZIMUTH_PAIRS,
+                rpm_fraction: float = DEFAULT_RPM_FRACTION) -> dict[str, object]:
     """Write the dataset (see the module docstring); returns what ``hidden.json`` holds."""
+    if not 0.0 < rpm_fraction <= 1.0:
+        raise InputError("argument", "--rpm-fraction", f"{rpm_fraction:g}", "must be in (0, 1]")
     if effect != NONE and effect not in REGISTRY:
         raise InputError("argument", "--effect", effect, f"must be one of {', '.join(REGISTRY)} or {NONE}")
     if effect == NONE and (thruster or params):
@@ -147,11 +169,12 @@ def make_hidden(effect: str, thruster: str | None, params: dict[str, float], see
     (out / "truth.yaml").write_text(dump_yaml({"base": base, **({"effects": entries} if entries else {})}),
                                     encoding="utf-8")
     written = []
-    for k, run in enumerate(excitation_runs(truth, runs, duration_s, seed, disturbance=disturbance, pairs=pairs)):
+    for k, run in enumerate(excitation_runs(truth, runs, duration_s, seed, disturbance=disturbance, pairs=pairs,
+                                            rpm_fraction=rpm_fraction)):
         bag = write_stand_bag(run, out / "runs" / run.name, epoch_s=1.765e9 + 3600.0 * k, split_s=60.0)
         written.append(str(bag.relative_to(out)))
     info: dict[str, object] = {"effect": entries[0] if entries else None, "seed": seed, "vessel": base,
-                               "runs": written, "duration_s": duration_s,
+                               "runs": written, "duration_s": duration_s, "rpm_fraction": rpm_fraction,
                                "disturbance": {"force_n": disturbance.force_n, "moment_nm": disturbance.moment_nm,
                                                "time_constant_s": disturbance.time_constant_s},
                                "azimuth_pairs_deg": [list(pairs[k % len(pairs)]) for k in range(runs)]}
@@ -169,6 +192,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--vessel", type=Path, default=DEFAULT_VESSEL, help="the baseline model (default: the MSV 1:36, CFD)")
     p.add_argument("--runs", type=int, default=4)
     p.add_argument("--duration", type=float, default=180.0, help="seconds per run")
+    p.add_argument("--rpm-fraction", type=float, default=DEFAULT_RPM_FRACTION, metavar="F",
+                   help="the PRBS's rpm levels within ±F of each drive's maximum (default %(default)g)")
     p.add_argument("--disturbance", type=float, default=1.0, metavar="SCALE",
                    help=f"the unmodelled slow disturbance, times {STAND_DISTURBANCE.force_n:g} N / "
                         f"{STAND_DISTURBANCE.moment_nm:g} N·m over {STAND_DISTURBANCE.time_constant_s:g} s (0: none)")
@@ -183,7 +208,8 @@ def main(argv: list[str] | None = None) -> int:
         dist = SlowDisturbance(STAND_DISTURBANCE.force_n * args.disturbance, STAND_DISTURBANCE.moment_nm * args.disturbance,
                                STAND_DISTURBANCE.time_constant_s)
         info = make_hidden(args.effect, args.thruster, _params(args.param), args.seed, args.out, vessel=args.vessel,
-                           runs=args.runs, duration_s=args.duration, disturbance=dist, pairs=pairs)
+                           runs=args.runs, duration_s=args.duration, disturbance=dist, pairs=pairs,
+                           rpm_fraction=args.rpm_fraction)
     except (InputError, FileExistsError) as exc:
         print(f"./dp make-hidden: {exc}", file=sys.stderr)
         return 2

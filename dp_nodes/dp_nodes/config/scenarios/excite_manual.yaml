@@ -36,7 +36,7 @@ excitation:
     - {t_s: 60, duration_s: 2, thrust_n: {Thr1: 0.3, Thr2: 0.3}, azimuth_deg: {Thr1: 180, Thr2: 180}}
     - {t_s: 100, duration_s: 3, thrust_n: {Thr3: 0.3, Thr4: 0.3}}
     - {t_s: 140, duration_s: 3, thrust_n: {Thr3: 0.25, Thr4: -0.25}}
-    - {t_s: 180, duration_s: 2, thrust_n: {Thr1: 0.3, Thr2: 0.3}, azimuth_deg: {Thr1: 90, Thr2: 90}}
+    - {t_s: 180, duration_s: 2, thrust_n: {Thr1: 0.3, Thr2: 0.3}, azimuth_deg: {Thr1: 70, Thr2: 70}}
 evaluation:
   radius_limit_m: 0.5
   heading_limit_deg: 20

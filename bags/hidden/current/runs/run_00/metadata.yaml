@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 90000472452
+    nanoseconds: 30001034325
   starting_time:
     nanoseconds_since_epoch: 1764999999999577548
-  message_count: 2703
+  message_count: 903
   topics_with_message_count:
   - topic_metadata:
       name: /qualisys/pose
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 901
+    message_count: 301
   - topic_metadata:
       name: /acs/feedback
       type: dp_msgs/msg/ActuatorFeedback
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 901
+    message_count: 301
   - topic_metadata:
       name: /acs/setpoints
       type: dp_msgs/msg/ActuatorSetpoints
@@ -72,24 +72,17 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 901
+    message_count: 301
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
   - run_00_0.mcap
-  - run_00_1.mcap
   files:
   - path: run_00_0.mcap
     starting_time:
       nanoseconds_since_epoch: 1764999999999577548
     duration:
-      nanoseconds: 59900472452
-    message_count: 1800
-  - path: run_00_1.mcap
-    starting_time:
-      nanoseconds_since_epoch: 1765000060000050000
-    duration:
-      nanoseconds: 30000000000
+      nanoseconds: 30001034325
     message_count: 903
   custom_data: {}
   ros_distro: jazzy
