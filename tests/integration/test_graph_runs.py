@@ -233,3 +233,27 @@ def test_an_excitation_schedule_runs_in_the_graph_exactly_as_in_one_process(run_
     ref = np.array([m.eta_reference for m in got["/control/status"]])
     assert np.allclose(ref[t >= 8.0 - 1e-9], [0.05, 0.0, math.radians(92.0)])
     assert np.allclose(ref[t < 8.0 - 1e-9], [0.0, 0.0, math.radians(90.0)])
+
+
+def test_the_azimuth_sweep_through_the_runner_reveals_app_b_skeg_loss(run_graph, tmp_path):
+    """Issue 13 item 5 end to end: the node graph runs excite_sweep (the fixed pair turned through
+    App. B's skeg sector, in test 21's current) on a truth whose starboard azimuth loses 40 % around
+    225°; diagnose, given the recorded run and the baseline, names that loss on Thr2 first, with
+    its depth within 20 % and its centre within one grid step, beyond the null calibration."""
+    from dp_nodes.validation.runs import load_case
+    from sim_plant.config import load_plant_model
+    from sim_plant.validation.diagnose import diagnose
+    from tests.msv_model import MSV_CFD_PATH
+
+    truth = tmp_path / "truth.yaml"
+    truth.write_text(f"base: {MSV_CFD_PATH}\neffects:\n"
+                     "  - {name: hull_interaction, thruster: Thr2, loss: 0.4, centre_deg: 225, width_deg: 25}\n")
+    proc, out = run_graph("excite_sweep", "--set", f"vessel={truth}")
+    assert proc.returncode == 0, proc.stderr
+    case = load_case(out, model=MSV_CFD_PATH)
+    result = diagnose(load_plant_model(MSV_CFD_PATH), [(case.run, case.environment, case.env_offset_s)])
+    best = result["findings"][0]
+    assert (best["effect"], best["thruster"]) == ("hull_interaction", "Thr2"), result["ranking"][:3]
+    assert best["parameters"]["loss"] == pytest.approx(0.4, rel=0.2)
+    assert best["parameters"]["centre_deg"] == pytest.approx(225.0, abs=15.0)
+    assert best["score"] > result["threshold_delta_bic"]
