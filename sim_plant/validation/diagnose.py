@@ -20,8 +20,9 @@ ln(grid size)/ln N_eff. With two runs or more each candidate is also scored on e
 A finding needs a ΔBIC above the null calibration's threshold (calibration.py: the 95th
 percentile of the largest ΔBIC over all candidates on phase-randomised surrogates of the
 residual), at least :data:`DELTA_BIC_THRESHOLD` (the surrogates alone let about one clean dataset
-in seven through: bench/diagnose.py), and a positive held-out share. Its uncertainty and stability
-come from a block bootstrap over time (calibration.py). ``--apply``'s refit in simulation error
+in seven through: bench/diagnose.py), and a positive held-out share. Its uncertainty (the
+bootstrap θ̂'s central 68 % half-range, :func:`robust_sd`) and stability come from a block
+bootstrap over time (calibration.py). ``--apply``'s refit in simulation error
 is refit.py.
 """
 
@@ -328,7 +329,7 @@ def diagnose(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, f
         lab = labels[g]
         mine = [k for k, other in enumerate(labels) if other == lab]
         theta = boot.best_of(mine)
-        unc = {k: float(np.std(theta[:, i], ddof=1)) for i, k in enumerate(tried[g][0].keys)}
+        unc = {k: robust_sd(theta[:, i]) for i, k in enumerate(tried[g][0].keys)}
         unc.update(_profile_spread(f, [tried[k][0] for k in boot.best_group(mine)]))
         out.append({**f.summary(), "uncertainty": unc, "ols_uncertainty": f.uncertainty,
                     "p_value": null.p_value(f.delta_bic), "stability": float(boot.first[mine].sum()),
@@ -343,9 +344,17 @@ def diagnose(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, f
             "not_screened": NOT_SCREENED}
 
 
+def robust_sd(x: Array) -> float:
+    """Half the central 68 % range of ``x`` (σ for a normal sample): the bootstrap's spread without
+    the few draws whose blocks miss the one window that excites the effect (then the best grid
+    point of a profile is one the data hardly constrain, and its θ̂ any number)."""
+    lo, hi = np.percentile(np.asarray(x, dtype=float), [15.865525393145708, 84.13447460685429])
+    return float(hi - lo) / 2.0
+
+
 def _profile_spread(f: Finding, best_per_draw: list[Candidate]) -> dict[str, float]:
     """The uncertainty of a profiled parameter (a hull centre, a wind direction, an onset): the
-    spread over the bootstrap draws of the best grid point, with a uniform error within one grid
+    spread (:func:`robust_sd`) over the bootstrap draws of the best grid point, with a uniform error within one grid
     step; angles over the whole circle (a ``_deg`` key whose range is 360°) wrap."""
     out: dict[str, float] = {}
     if not best_per_draw or not best_per_draw[0].fixed or best_per_draw[0].grid_points == 1:
@@ -360,9 +369,9 @@ def _profile_spread(f: Finding, best_per_draw: list[Candidate]) -> dict[str, flo
         values = np.array([dict(c.fixed)[key] for c in best_per_draw])
         p = e.parameter(key)
         if key.endswith("_deg") and p.high - p.low >= 360.0:
-            spread = float(np.degrees(np.std(np.angle(np.exp(1j * np.radians(values - f.parameters[key]))), ddof=1)))
+            spread = float(np.degrees(robust_sd(np.angle(np.exp(1j * np.radians(values - f.parameters[key]))))))
         else:
-            spread = float(np.std(values, ddof=1))
+            spread = robust_sd(values)
         out[key] = math.hypot(spread, (grid[1] - grid[0]) / math.sqrt(12.0))
     return out
 

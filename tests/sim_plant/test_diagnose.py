@@ -131,3 +131,16 @@ def test_a_missing_wave_drift_is_found_in_a_sea_state_and_nothing_in_the_same_se
     # without a sea state the effect is not screened (it would do nothing)
     calm = diagnose(model, [(r, EnvironmentSpec(), 0.0) for r in excitation_runs(model, 2, 30.0, 5)])
     assert all(r["effect"] != "wave_drift" for r in calm["ranking"])
+
+
+def test_the_bootstrap_spread_is_sigma_for_a_normal_sample_and_ignores_a_few_wild_draws():
+    import numpy as np
+
+    from sim_plant.validation.diagnose import robust_sd
+
+    x = np.random.default_rng(1).normal(0.4, 0.02, 200)
+    assert robust_sd(x) == pytest.approx(0.02, rel=0.15)
+    wild = x.copy()
+    wild[:6] = 500.0   # draws whose blocks missed the exciting window: the grid's best point unconstrained
+    assert np.std(wild) > 50.0
+    assert robust_sd(wild) == pytest.approx(robust_sd(x), rel=0.15)
