@@ -44,7 +44,7 @@ class Child:
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="dp run", description="run a scenario through the node graph")
-    p.add_argument("scenario", nargs="?", help="scenario YAML, or a shipped scenario name (test21 … test30, excite_steps|sweep|manual)")
+    p.add_argument("scenario", nargs="?", help="scenario YAML, or a shipped scenario name (test21 … test30, excite_steps …)")
     p.add_argument("--replay", type=Path, default=None, metavar="BAG",
                    help="replay a recorded run (its scenario is taken from the bag); see --use")
     p.add_argument("--use", choices=("control", "plant"), default="control",
