@@ -35,6 +35,16 @@ def _messages(bag):
     return out
 
 
+def _decoded(bag: Path, topics: list[str]) -> dict[str, list]:
+    """The messages of ``topics``, decoded, by topic, in log order."""
+    with open(bag, "rb") as f:
+        r = make_reader(f, decoder_factories=[DecoderFactory()])
+        got: dict[str, list] = {}
+        for _, ch, _, m in r.iter_decoded_messages(topics=topics):
+            got.setdefault(ch.topic, []).append(m)
+    return got
+
+
 def test_test21_current_is_kept_within_dnv_limits_with_pid_and_qp(run_graph):
     """Stand test 21 (current 0.03 m/s, beam) with the simulator's QP allocation: within 0.14 m / 3°."""
     proc, out = run_graph("test21", "--set", "allocation.method=qp")
@@ -184,11 +194,7 @@ def test_the_graph_computes_exactly_what_the_same_loop_computes_in_one_process(r
     assert os.environ.get("OPENBLAS_NUM_THREADS") == "1"
     proc, out = run_graph("test29", "--duration", "8")
     assert proc.returncode in (0, 1), proc.stderr
-    with open(out / "bag" / "bag_0.mcap", "rb") as f:
-        r = make_reader(f, decoder_factories=[DecoderFactory()])
-        got: dict[str, list] = {}
-        for _, ch, _, m in r.iter_decoded_messages(topics=["/qualisys/pose", "/control/force", "/acs/setpoints"]):
-            got.setdefault(ch.topic, []).append(m)
+    got = _decoded(out / "bag" / "bag_0.mcap", ["/qualisys/pose", "/control/force", "/acs/setpoints"])
     rec = run_inprocess(load_scenario("test29", duration_s=8.0)).arrays()
     pose = [[m.x_m, m.y_m, m.yaw_rad] for m in got["/qualisys/pose"]]
     force = [[m.wrench.force.x, m.wrench.force.y, m.wrench.torque.z] for m in got["/control/force"]]
@@ -200,7 +206,7 @@ def test_the_graph_computes_exactly_what_the_same_loop_computes_in_one_process(r
 
 #: One short run with every kind of excitation: an azimuth step at 3 s, manual thrust 5-7 s, a reference step at 8 s.
 EXCITE = ["excitation.azimuth_schedule=[{t_s: 3, angles_deg: {Thr1: 315, Thr2: 225}}]",
-          "excitation.manual_thrust=[{t_s: 5, duration_s: 2, thrust_n: {Thr1: 0.2, Thr3: 0.3}, azimuth_deg: {Thr1: 90}}]",
+          "excitation.manual_thrust=[{t_s: 5, duration_s: 2, thrust_n: {Thr1: 0.2, Thr3: 0.3}, azimuth_deg: {Thr1: 60}}]",
           "excitation.reference_steps=[{t_s: 8, x_m: 0.05, heading_deg: 92}]"]
 
 
@@ -210,11 +216,7 @@ def test_an_excitation_schedule_runs_in_the_graph_exactly_as_in_one_process(run_
     args = [a for s in EXCITE for a in ("--set", s)]
     proc, out = run_graph("excite_sweep", "--duration", "10", *args)
     assert proc.returncode in (0, 1), proc.stderr
-    with open(out / "bag" / "bag_0.mcap", "rb") as f:
-        r = make_reader(f, decoder_factories=[DecoderFactory()])
-        got: dict[str, list] = {}
-        for _, ch, _, m in r.iter_decoded_messages(topics=["/control/force", "/acs/setpoints", "/control/status"]):
-            got.setdefault(ch.topic, []).append(m)
+    got = _decoded(out / "bag" / "bag_0.mcap", ["/control/force", "/acs/setpoints", "/control/status"])
     rec = run_inprocess(load_scenario("excite_sweep", duration_s=10.0, overrides=EXCITE)).arrays()
     force = [[m.wrench.force.x, m.wrench.force.y, m.wrench.torque.z] for m in got["/control/force"]]
     rpm = [[t.rpm for t in m.thrusters] for m in got["/acs/setpoints"]]
@@ -228,7 +230,7 @@ def test_an_excitation_schedule_runs_in_the_graph_exactly_as_in_one_process(run_
     consts = dict(line.split("#")[0].split()[1].split("=") for line in
                   (REPO / "dp_msgs" / "msg" / "DpStatus.msg").read_text().splitlines() if line.startswith("uint8 MODE_"))
     assert np.all(modes[manual] == int(consts["MODE_MANUAL"])) and np.all(modes[~manual] == int(consts["MODE_DP"]))
-    assert np.allclose(np.array(az)[manual][:, 0], math.pi / 2)              # the manual direction
+    assert np.allclose(np.array(az)[manual][:, 0], math.radians(60.0))        # the manual direction
     assert np.allclose(np.array(az)[(t > 3.05) & (t < 5.0)][:, 1] % (2 * math.pi), math.radians(225.0))
     ref = np.array([m.eta_reference for m in got["/control/status"]])
     assert np.allclose(ref[t >= 8.0 - 1e-9], [0.05, 0.0, math.radians(92.0)])

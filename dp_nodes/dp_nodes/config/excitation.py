@@ -23,6 +23,7 @@ file, the field and the value.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -49,6 +50,15 @@ def _in_order(r: FieldReader, times: list[float], path: str) -> None:
             raise r.fail(f"{path}[{i}].t_s", times[i], f"must be after the previous entry's {times[i - 1]:g} s")
 
 
+def _entries(r: FieldReader, m: dict[str, Any], key: str, path: str, keys: set[str]) -> Iterator[tuple[str, dict[str, Any]]]:
+    """(where, mapping) of each entry of the list ``m[key]``, its keys checked."""
+    for i, item in enumerate(r.items(m, key, path, required=False)):
+        where = f"{path}.{key}[{i}]"
+        e = r.mapping(item, where)
+        r.check_keys(e, where, keys)
+        yield where, e
+
+
 def _pose(r: FieldReader, m: dict[str, Any], where: str, base: Array) -> tuple[float, float, float]:
     return (r.number(m, "x_m", where, default=float(base[0])), r.number(m, "y_m", where, default=float(base[1])),
             math.radians(r.number(m, "heading_deg", where, default=math.degrees(float(base[2])))))
@@ -68,10 +78,7 @@ def read_excitation(raw: object, source: str, *, vessel: Vessel, reference: Arra
 
     steps: list[ReferenceStep] = []
     p = f"{path}.reference_steps"
-    for i, item in enumerate(r.items(m, "reference_steps", path, required=False)):
-        where = f"{p}[{i}]"
-        e = r.mapping(item, where)
-        r.check_keys(e, where, {"t_s", "x_m", "y_m", "heading_deg"})
+    for where, e in _entries(r, m, "reference_steps", path, {"t_s", "x_m", "y_m", "heading_deg"}):
         steps.append(ReferenceStep(_time(r, e, "t_s", where, duration_s), _pose(r, e, where, reference)))
     _in_order(r, [s.t_s for s in steps], p)
     if m.get("reference_prbs") is not None:
@@ -98,10 +105,7 @@ def read_excitation(raw: object, source: str, *, vessel: Vessel, reference: Arra
     if schedule and method != "fixed_angle":
         raise r.fail(p, f"{len(schedule)} entries", f"needs allocation.method fixed_angle (got {method}: "
                      "the QP chooses its own angles)")
-    for i, item in enumerate(schedule):
-        where = f"{p}[{i}]"
-        e = r.mapping(item, where)
-        r.check_keys(e, where, {"t_s", "angles_deg"})
+    for where, e in _entries(r, m, "azimuth_schedule", path, {"t_s", "angles_deg"}):
         if not isinstance(e.get("angles_deg"), dict):
             raise r.fail(f"{where}.angles_deg", e.get("angles_deg", "<missing>"), f"expected {{name: deg}} for {', '.join(rot)}")
         deg = per_thruster(r, e, "angles_deg", where, rot)
@@ -110,10 +114,7 @@ def read_excitation(raw: object, source: str, *, vessel: Vessel, reference: Arra
 
     manual: list[ManualSegment] = []
     p = f"{path}.manual_thrust"
-    for i, item in enumerate(r.items(m, "manual_thrust", path, required=False)):
-        where = f"{p}[{i}]"
-        e = r.mapping(item, where)
-        r.check_keys(e, where, {"t_s", "duration_s", "thrust_n", "azimuth_deg"})
+    for where, e in _entries(r, m, "manual_thrust", path, {"t_s", "duration_s", "thrust_n", "azimuth_deg"}):
         t0 = _time(r, e, "t_s", where, duration_s)
         length = r.number(e, "duration_s", where, positive=True)
         if t0 + length > duration_s + 1e-9:
