@@ -20,7 +20,9 @@ ln(grid size)/ln N_eff. With two runs or more each candidate is also scored on e
 A finding needs a ΔBIC above the null calibration's threshold (calibration.py: the 95th
 percentile of the largest ΔBIC over all candidates on phase-randomised surrogates of the
 residual), at least :data:`DELTA_BIC_THRESHOLD` (the surrogates alone let about one clean dataset
-in seven through: bench/diagnose.py), and a positive held-out share. Its uncertainty (the
+in seven through: bench/diagnose.py), a positive held-out share, and every fitted parameter
+within the effect's physical range give or take a quarter of it (the ranking marks the others
+``physical: false``). Its uncertainty (the
 bootstrap θ̂'s central 68 % half-range, :func:`robust_sd`) and stability come from a block
 bootstrap over time (calibration.py). ``--apply``'s refit in simulation error
 is refit.py.
@@ -58,6 +60,8 @@ PROFILES: dict[str, tuple[str, str, tuple[float, ...]]] = {
     "wind": ("pressure_pa", "from_deg", tuple(float(a) for a in range(0, 360, 30))),
     "ventilation": ("loss", "onset_fraction", (0.4, 0.5, 0.6, 0.7, 0.8)),
 }
+#: How far beyond its physical range (a share of the range) a fitted parameter may lie and still be a finding.
+PHYSICAL_MARGIN = 0.25
 #: Finite-difference steps per parameter, in the file unit (small against the range, large against rounding).
 STEP_FRACTION = 1e-3
 #: What the data cannot tell apart and the run that would (design note §2.5), by effect name.
@@ -279,6 +283,20 @@ def _holds_out(f: Finding) -> bool:
     return f.held_out is None or f.held_out > 0.0
 
 
+def _physical(f: Finding) -> bool:
+    """Every fitted parameter within its effect's declared physical range (file units), widened by
+    :data:`PHYSICAL_MARGIN` of the range at either end for the estimate's noise (a true value at a
+    bound is estimated on both sides of it): a loss of 372 for a share of thrust, or a negative
+    damping factor, fits the noise, not the vessel."""
+    e = REGISTRY[f.effect]
+    out = True
+    for k, v in f.parameters.items():
+        p = e.parameter(k)
+        slack = PHYSICAL_MARGIN * (p.high - p.low)
+        out = out and p.low - slack <= v <= p.high + slack
+    return out
+
+
 def _label(c: Candidate) -> str:
     return c.effect if c.thruster is None else f"{c.effect}:{c.thruster}"
 
@@ -312,7 +330,7 @@ def diagnose(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, f
     boot = block_bootstrap(design, seed=seed + 1)
     threshold = max(DELTA_BIC_THRESHOLD, null.threshold)
     findings = sorted(best.values(), key=lambda g: -scored[g].delta_bic)
-    passed = [g for g in findings if scored[g].delta_bic > threshold and _holds_out(scored[g])]
+    passed = [g for g in findings if scored[g].delta_bic > threshold and _holds_out(scored[g]) and _physical(scored[g])]
     out = []
     for g in passed[:5]:
         f = scored[g]
@@ -340,7 +358,8 @@ def diagnose(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, f
             "bootstrap": {"draws": len(boot.stats), "block_s": block_length(design) / RESIDUAL_RATE_HZ},
             "n_eff": n_eff, "runs": [d.run.name for d in data], "seed": seed,
             "ranking": [{"effect": scored[g].effect, "thruster": scored[g].thruster, "score": scored[g].delta_bic,
-                         "held_out_explained": scored[g].held_out} for g in findings[:15]],
+                         "held_out_explained": scored[g].held_out, "physical": _physical(scored[g])}
+                        for g in findings[:15]],
             "not_screened": NOT_SCREENED}
 
 

@@ -144,3 +144,17 @@ def test_the_bootstrap_spread_is_sigma_for_a_normal_sample_and_ignores_a_few_wil
     wild[:6] = 500.0   # draws whose blocks missed the exciting window: the grid's best point unconstrained
     assert np.std(wild) > 50.0
     assert robust_sd(wild) == pytest.approx(robust_sd(x), rel=0.15)
+
+
+def test_a_fit_outside_the_effects_physical_range_is_no_finding(model):
+    """A clean dataset (bench/diagnose.py's null seed 505) on which a slipstream loss of Thr3 fits
+    the noise with loss 373 (a share of thrust: 0-0.8) just above the ΔBIC floor: ranked, marked
+    unphysical, not reported."""
+    from sim_plant.validation.synthetic import DETECTION_RUN_S, DETECTION_RUNS, STAND_DISTURBANCE
+
+    runs = excitation_runs(model, DETECTION_RUNS, DETECTION_RUN_S, seed=505, disturbance=STAND_DISTURBANCE)
+    result = diagnose(model, [(r, EnvironmentSpec(), 0.0) for r in runs])
+    top = result["ranking"][0]
+    assert (top["effect"], top["thruster"]) == ("thruster_interaction", "Thr3")
+    assert top["score"] > result["threshold_delta_bic"] and top["physical"] is False
+    assert result["nothing_missing"] and result["findings"] == []
