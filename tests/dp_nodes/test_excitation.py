@@ -101,10 +101,16 @@ def test_manual_thrust_turns_dp_off_and_gives_the_set_thrust_and_its_force():
     # before and after: DP on, and the first tick after the segment is the controller's again
     after = int(np.argmax(rec["t"] >= 103.0 - 1e-9))
     assert np.any(rec["tau_control"][after] != 0.0) and np.any(rec["tau_control"][_ticks(rec, 90.0, 100.0)] != 0.0)
-    # the pushes move the vessel and DP brings it back
-    k = int(np.searchsorted(rec["t_truth"], 103.0))
-    assert abs(rec["eta_truth"][k, 0]) > 0.005
-    assert np.max(np.abs(rec["eta_truth"][:, :2])) < 0.1
+    # the push moves the vessel as its force points (body +y is tank −x at heading 90°; the tunnels
+    # ahead of the origin turn it CCW): against the same run without that segment, 3 s after it
+    without = run_inprocess(load_scenario("excite_manual", duration_s=110.0, overrides=[
+        "excitation.manual_thrust=[{t_s: 20, duration_s: 2, thrust_n: {Thr1: 0.3, Thr2: 0.3}, azimuth_deg: {Thr1: 0, Thr2: 0}},"
+        " {t_s: 60, duration_s: 2, thrust_n: {Thr1: 0.3, Thr2: 0.3}, azimuth_deg: {Thr1: 180, Thr2: 180}}]"])).arrays()
+    k = int(np.searchsorted(rec["t_truth"], 106.0))
+    dx, dy, dpsi = rec["eta_truth"][k] - without["eta_truth"][k]
+    assert dx < -0.005 and abs(dy) < abs(dx) / 2 and dpsi > 0.01
+    # and DP holds the vessel near the start between the pushes
+    assert np.max(np.abs(rec["eta_truth"][:, :2])) < 0.05
 
 
 @pytest.mark.parametrize("override, field, says", [
@@ -142,3 +148,15 @@ def test_overlapping_manual_segments_and_a_step_inside_the_prbs_are_refused():
             "excitation.manual_thrust=[{t_s: 20, duration_s: 5}, {t_s: 22, duration_s: 2}]"])
     with pytest.raises(InputError, match="falls inside reference_prbs"):
         load_scenario("excite_steps", overrides=["excitation.reference_steps=[{t_s: 260, x_m: 0.1}]"])
+
+
+def test_after_manual_thrust_the_qp_rate_limits_start_from_where_the_drives_are():
+    s = load_scenario("excite_manual")                  # QP allocation
+    alloc = AllocatorRunner(s, TICK)
+    a = alloc.step(np.zeros(3), 20.0)                   # ahead on both azimuths, 0.3 N each
+    np.testing.assert_allclose(a.tx_n, [0.3, 0.3, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(alloc.state.tx_n, a.tx_n)
+    np.testing.assert_allclose(alloc.state.ty_n, a.ty_n)
+    np.testing.assert_allclose(alloc.state.angle_rad[:2], 0.0)
+    b = alloc.step(np.array([0.0, 0.0, 0.0]), 22.0)     # DP again, no demand: the thrust ramps down from 0.3 N
+    assert b.method != a.method and 0.0 < b.tx_n[0] < 0.3

@@ -22,7 +22,7 @@ the first control tick at or after it (within :data:`TICK_TOLERANCE_S`).
 from __future__ import annotations
 
 import bisect
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -64,6 +64,12 @@ class Excitation:
     reference_steps: tuple[ReferenceStep, ...] = ()
     angle_steps: tuple[AngleStep, ...] = ()
     manual: tuple[ManualSegment, ...] = ()
+    _reference_times: tuple[float, ...] = field(init=False, repr=False, compare=False)  # for the lookups at every tick
+    _angle_times: tuple[float, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_reference_times", tuple(s.t_s for s in self.reference_steps))
+        object.__setattr__(self, "_angle_times", tuple(s.t_s for s in self.angle_steps))
 
     @property
     def empty(self) -> bool:
@@ -71,11 +77,11 @@ class Excitation:
 
     def reference_index(self, t_s: float) -> int:
         """The index of the reference step in force at ``t_s`` (−1: none yet, the scenario's reference)."""
-        return bisect.bisect_right([s.t_s for s in self.reference_steps], t_s + TICK_TOLERANCE_S) - 1
+        return bisect.bisect_right(self._reference_times, t_s + TICK_TOLERANCE_S) - 1
 
     def angle_index(self, t_s: float) -> int:
         """The index of the angle step in force at ``t_s`` (−1: the allocation section's angles)."""
-        return bisect.bisect_right([s.t_s for s in self.angle_steps], t_s + TICK_TOLERANCE_S) - 1
+        return bisect.bisect_right(self._angle_times, t_s + TICK_TOLERANCE_S) - 1
 
     def manual_at(self, t_s: float) -> ManualSegment | None:
         """The manual segment ``t_s`` falls in ([t_s, end_s) on the tick grid), or None: DP."""

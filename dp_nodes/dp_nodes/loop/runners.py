@@ -194,10 +194,14 @@ class AllocatorRunner:
         self._xy = np.array([[t.x_m, t.y_m] for t in self.vessel.thrusters], dtype=float)
 
     def _manual(self, m: ManualSegment, tau: Array) -> TickAllocation:
-        """The segment's thrust vectors (failed units give none), with what they sum to."""
+        """The segment's thrust vectors (failed units give none), with what they sum to. The QP's
+        rate limits then start from them when DP takes over again: they are where the drives are."""
         tx, ty = m.vectors()
         off = np.asarray(self.failed, dtype=bool)
         tx, ty = np.where(off, 0.0, tx), np.where(off, 0.0, ty)
+        if self.settings.method == "qp":
+            rot = np.array([t.rotates for t in self.vessel.thrusters])
+            self.state = AllocatorState(tx, ty, np.where(rot, np.asarray(m.azimuth_rad), self.state.angle_rad))
         thrust = np.hypot(tx, ty)
         util = thrust / self.capacity
         allocated = np.array([tx.sum(), ty.sum(), float(np.sum(self._xy[:, 0] * ty - self._xy[:, 1] * tx))])
@@ -244,7 +248,7 @@ class BridgeRunner:
         self._hold = (HOLD_AZIMUTH_BELOW * np.asarray(self.capacity, dtype=float)).tolist()
         self._axis = list(zip(np.cos(p.fixed_azimuth_rad).tolist(), np.sin(p.fixed_azimuth_rad).tolist()))
         self.excitation: Excitation = scenario.excitation
-        self._rotating = [i for i, s in enumerate(self._steer) if s]
+        self._slot = {i: k for k, i in enumerate(i for i, s in enumerate(self._steer) if s)}  # unit → its angle in a step
 
     def setpoints(self, tx: Array, ty: Array, t_s: float | None = None) -> tuple[Array, Array]:
         """(rpm, azimuth [rad]) set-points; ``t_s`` [s], the run time: once an azimuth-schedule
@@ -260,7 +264,7 @@ class BridgeRunner:
             if self._steer[i]:
                 mag = math.hypot(x, y)
                 if fixed is not None:
-                    az[i] = fixed[self._rotating.index(i)]
+                    az[i] = fixed[self._slot[i]]
                 elif mag > self._hold[i]:
                     az[i] = math.atan2(y, x)
                 thrust.append(mag)
