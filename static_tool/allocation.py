@@ -401,14 +401,17 @@ class QpAllocator:
         w = pos - i0
         return np.asarray(self._loss_table[rows, i0] * (1.0 - w) + self._loss_table[rows, i0 + 1] * w, dtype=float)
 
-    def capacity(self, u: Array) -> Array:
+    def capacity(self, u: Array, *, forbidden: bool = True) -> Array:
         """Exact available thrust of each actuator in the direction of its force in ``u`` [N]
-        (unit ventilation); for a rotating unit the continuous loss is read from a 0.01° table."""
+        (unit ventilation); for a rotating unit the continuous loss is read from a 0.01° table.
+        ``forbidden=False``: a rotating unit's forbidden sectors are not masked (the drive's own
+        capacity there, for a thrust a rate-limited slew carries through a sector)."""
         t = u.reshape(self.n, 2)
         theta = wrap_2pi(np.arctan2(t[:, 1], t[:, 0]))
         rot_cap = self._continuous_capacity(theta)
-        off = np.abs(angle_offset(theta[:, None], self._sector_centre))
-        rot_cap = np.where(np.any(off < self._sector_half, axis=1), 0.0, rot_cap)
+        if forbidden:
+            off = np.abs(angle_offset(theta[:, None], self._sector_centre))
+            rot_cap = np.where(np.any(off < self._sector_half, axis=1), 0.0, rot_cap)
         along = np.einsum("ij,ij->i", t, self._axis)
         seg_cap = np.where(along >= 0.0, self._seg_cap[:, 0], self._seg_cap[:, 1])
         cap = np.where(self._rot, rot_cap, seg_cap)
@@ -416,11 +419,12 @@ class QpAllocator:
             cap[i] = float(self.regions[i].capacity_n(theta[i]))
         return cap
 
-    def power(self, u: Array, ventilation: Array) -> tuple[Array, Array]:
-        """(utilisation, power [kW]) per thruster of allocation ``u`` with exact capacities."""
+    def power(self, u: Array, ventilation: Array, *, forbidden: bool = True) -> tuple[Array, Array]:
+        """(utilisation, power [kW]) per thruster of allocation ``u`` with exact capacities
+        (``forbidden``: as :meth:`capacity`; with it, thrust inside a forbidden sector is u = inf)."""
         t = u.reshape(self.n, 2)
         mag = np.hypot(t[:, 0], t[:, 1])
-        cap = self.capacity(u) * ventilation
+        cap = self.capacity(u, forbidden=forbidden) * ventilation
         with np.errstate(divide="ignore", invalid="ignore"):
             util = np.where(mag == 0.0, 0.0, np.where(cap > 0.0, mag / cap, np.inf))
         return util, power_kw(self._brake_kw, util)

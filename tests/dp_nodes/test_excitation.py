@@ -160,3 +160,37 @@ def test_after_manual_thrust_the_qp_rate_limits_start_from_where_the_drives_are(
     np.testing.assert_allclose(alloc.state.angle_rad[:2], 0.0)
     b = alloc.step(np.array([0.0, 0.0, 0.0]), 22.0)     # DP again, no demand: the thrust ramps down from 0.3 N
     assert b.method != a.method and 0.0 < b.tx_n[0] < 0.3
+
+
+def test_thrust_a_slew_carries_through_a_forbidden_sector_is_charged_the_drives_power():
+    """The QP's rate limits let an azimuth keep thrust while it slews through a forbidden sector
+    (the thrust ramps down no faster than the drive allows). Its power is then the drive's at that
+    angle, P_B (T / T_cap(θ))^1.5 with the sector unmasked, not u = T / 0 = inf. In calm water under
+    excite_steps some ticks do that: every power stays finite and within the brake power."""
+    import dp_nodes.loop.inprocess as inprocess
+
+    s = load_scenario("excite_steps", overrides=["excitation.reference_prbs=null"], duration_s=250.0)
+    seen = []
+    real = AllocatorRunner.step
+
+    def spy(self, tau, t_s=None):
+        a = real(self, tau, t_s)
+        seen.append((a, self.qp.case(self.failed)))
+        return a
+
+    AllocatorRunner.step = spy
+    try:
+        inprocess.run_inprocess(s, record=False)
+    finally:
+        AllocatorRunner.step = real
+    brake_w = np.array([1000.0 * t.brake_power_kw for t in s.allocation.vessel.thrusters])
+    inside = 0
+    for a, case in seen:
+        assert np.all(np.isfinite(a.power_w)) and np.all(a.power_w <= brake_w * (1.0 + 1e-9))
+        for i, r in enumerate(case.regions):
+            theta = math.atan2(a.ty_n[i], a.tx_n[i])
+            if a.tx_n[i] ** 2 + a.ty_n[i] ** 2 > 0.0 and not r.allowed_at(theta):
+                inside += 1
+                u = np.column_stack([a.tx_n, a.ty_n]).ravel() * s.allocation.vessel.force_scale
+                assert np.isinf(case.qp.power(u, np.ones(len(a.tx_n)))[1][i])   # the static rule: no thrust there
+    assert inside > 0   # the path was exercised

@@ -899,7 +899,9 @@ class DynamicAllocator:
     def _finish(self, c: _Case, tau_m: Array, u_full: Array, theta_prev: Array, vent: Array, feasible: bool,
                 method: str, zones: tuple[int, ...], solved: int, power: tuple[Array, Array] | None, t0: float,
                 wins: list[_Window]) -> tuple[DynamicAllocation, AllocatorState]:
-        util, p_kw = c.qp.power(u_full, vent) if power is None else power
+        # a slew limited in rate can carry thrust through a forbidden sector (the thrust ramps down
+        # no faster than the drive allows): its power is the drive's there, not u = T / 0
+        util, p_kw = c.qp.power(u_full, vent, forbidden=False) if power is None else power
         t = u_full.reshape(self.n, 2) / self.force_scale
         mag = np.hypot(t[:, 0], t[:, 1])
         beta = theta_prev.copy()
