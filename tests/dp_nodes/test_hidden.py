@@ -59,6 +59,7 @@ def test_make_hidden_refuses_in_one_line(tmp_path):
     for args, expected in ((["--effect", "no_such"], "--effect = 'no_such'"),
                            (["--effect", "none", "--param", "kappa=0.1"], "hides nothing"),
                            (["--effect", "none", "--disturbance", "-1"], "must be 0 or more"),
+                           (["--effect", "none", "--rpm-fraction", "1.5"], "--rpm-fraction = '1.5': must be in (0, 1]"),
                            (["--effect", "thrust_coefficient", "--param", "kappa=2"], "outside its range"),
                            (["--effect", "mocap_latency", "--param", "delay"], "expected KEY=NUMBER")):
         proc = subprocess.run([str(REPO / "dp"), "make-hidden", *args, "--seed", "1", "--out", str(tmp_path / "x")],

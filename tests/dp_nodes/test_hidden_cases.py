@@ -80,3 +80,10 @@ def test_a_bad_cases_file_is_refused_naming_file_field_and_value(tmp_path):
     with pytest.raises(InputError) as err:
         load_cases(bad)
     assert str(bad) in str(err.value) and "cases.x.pairs" in str(err.value) and "[1, 2, 3]" in str(err.value)
+    for text, field, value in (("cases:\n  x: {effect: current, seed: 1, rpm_fraction: 1.2}\n", "cases.x.rpm_fraction", "1.2"),
+                               ("defaults: {runs: 3, held_out: 3}\ncases:\n  x: {effect: current, seed: 1}\n",
+                                "cases.x.held_out", "3")):
+        bad.write_text(text)
+        with pytest.raises(InputError) as err:
+            load_cases(bad)
+        assert field in str(err.value) and value in str(err.value), str(err.value)
