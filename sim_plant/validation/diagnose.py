@@ -22,10 +22,9 @@ percentile of the largest ΔBIC over all candidates on phase-randomised surrogat
 residual), at least :data:`DELTA_BIC_THRESHOLD` (the surrogates alone let about one clean dataset
 in seven through: bench/diagnose.py), a positive held-out share, and every fitted parameter
 within the effect's physical range give or take a quarter of it (the ranking marks the others
-``physical: false``). Its uncertainty (the
-bootstrap θ̂'s central 68 % half-range, :func:`robust_sd`) and stability come from a block
-bootstrap over time (calibration.py). ``--apply``'s refit in simulation error
-is refit.py.
+``physical: false``). Its uncertainty (the bootstrap θ̂'s central 68 % half-range,
+:func:`robust_sd`) and stability come from a block bootstrap over time (calibration.py).
+``--apply``'s refit in simulation error is refit.py.
 """
 
 from __future__ import annotations
