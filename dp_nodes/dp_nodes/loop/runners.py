@@ -175,6 +175,7 @@ class AllocatorRunner:
         names = [t.name for t in self.vessel.thrusters]
         self.failed = [n in scenario.failed_thrusters for n in names]
         self.capacity = capacities_n(self.vessel)
+        self._rotates = np.array([t.rotates for t in self.vessel.thrusters])
         self.brake_kw = np.array([t.brake_power_kw for t in self.vessel.thrusters])
         if self.settings.method == "qp":
             self.qp = DynamicAllocator(self.vessel, self.settings.qp)
@@ -184,11 +185,10 @@ class AllocatorRunner:
             fa = self.settings.fixed_angle
             assert fa is not None
             self.fixed = self._fixed_first = FixedAngleAllocator(self.vessel, fa)
-            rot = np.array([t.rotates for t in self.vessel.thrusters])
             self._fixed_steps = []
             for a in scenario.excitation.angle_steps:  # the schedule's angles, prepared once
                 angles = fa.angles_rad.copy()
-                angles[rot] = a.angles_rad
+                angles[self._rotates] = a.angles_rad
                 self._fixed_steps.append(FixedAngleAllocator(self.vessel, replace(fa, angles_rad=angles)))
         self.excitation: Excitation = scenario.excitation
         self._xy = np.array([[t.x_m, t.y_m] for t in self.vessel.thrusters], dtype=float)
@@ -200,8 +200,7 @@ class AllocatorRunner:
         off = np.asarray(self.failed, dtype=bool)
         tx, ty = np.where(off, 0.0, tx), np.where(off, 0.0, ty)
         if self.settings.method == "qp":
-            rot = np.array([t.rotates for t in self.vessel.thrusters])
-            self.state = AllocatorState(tx, ty, np.where(rot, np.asarray(m.azimuth_rad), self.state.angle_rad))
+            self.state = AllocatorState(tx, ty, np.where(self._rotates, np.asarray(m.azimuth_rad), self.state.angle_rad))
         thrust = np.hypot(tx, ty)
         util = thrust / self.capacity
         allocated = np.array([tx.sum(), ty.sum(), float(np.sum(self._xy[:, 0] * ty - self._xy[:, 1] * tx))])
