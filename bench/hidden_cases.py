@@ -10,7 +10,7 @@ the confounded class), its main parameter against the truth, the refit in simula
 refitted model, and the fall of their sum over runs and DOFs, beside the truth model's (what the
 mocap noise leaves). The issue's bar: the fall of the 5-s NRMSE ≥ 50 %; the clean case reports
 nothing missing. Several held-out runs, because one alone is a draw: with the truth's own model
-the fall varies from run to run by a factor of two and more (thrust case: 9-76 %).
+the fall varies from run to run by a factor of two and more (the first thrust case, 90-s runs: 9-76 %).
 """
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ from __future__ import annotations
 import shutil
 import sys
 import time
-from dataclasses import replace
 
 from machine import machine
 
@@ -26,10 +25,8 @@ from dp_nodes.validation.hidden import NONE, load_cases, write_case
 from dp_nodes.validation.runs import load_case
 from sim_plant.config import load_plant_model
 from sim_plant.effects import REGISTRY, apply_effects
-from sim_plant.validation.compare import CompareSettings, fit_metrics, predict_k_step
 from sim_plant.validation.diagnose import diagnose
-from sim_plant.validation.refit import REFIT_HORIZON_S, refit
-from sim_plant.validation.smoothing import smooth_pose
+from sim_plant.validation.refit import held_out_nrmse, refit, summed_fall
 
 DOFS = ("x", "y", "psi")
 
@@ -44,19 +41,12 @@ def make(names: list[str]) -> None:
         print(f"{case.name}: {len(info['runs'])} runs in {case.directory}")  # type: ignore[arg-type]
 
 
-def _nrmse(model, c, settings) -> dict[str, float]:  # type: ignore[no-untyped-def]
-    motion = smooth_pose(c.run.pose, settings.smoother)
-    pred = predict_k_step(model, c.environment, c.run, motion, settings, env_offset_s=c.env_offset_s)[0]
-    return {d: m["nrmse"] for d, m in fit_metrics(pred).items()}
-
-
 def _g(value: float | None) -> str:
     return "-" if value is None else f"{value:.4g}"
 
 
 def score(names: list[str]) -> None:
     print(machine("one process, one BLAS thread"))
-    settings = replace(CompareSettings(), horizons_s=(REFIT_HORIZON_S,))
     for case in load_cases():
         if names and case.name not in names:
             continue
@@ -92,10 +82,8 @@ def score(names: list[str]) -> None:
         fixed = apply_effects(model, [REGISTRY[best["effect"]].setting(best["thruster"], **fit.parameters)])
         truth = load_plant_model(case.directory / "truth.yaml")
         # per held-out run and DOF; the fall of their sum (each run's NRMSE by its own spread)
-        before, after, best_possible = ([_nrmse(m, h, settings) for h in held] for m in (model, fixed, truth))
-        total = {k: sum(sum(r.values()) for r in v) for k, v in
-                 (("before", before), ("after", after), ("truth", best_possible))}
-        mean_fall = 1.0 - total["after"] / total["before"]
+        held_runs = [(h.run, h.environment, h.env_offset_s) for h in held]
+        before, after, best_possible = (held_out_nrmse(m, held_runs) for m in (model, fixed, truth))
         refitted = fit.parameters.get(main) if best["effect"] == case.effect else -fit.parameters.get("kappa", 0.0)
         print(f"{case.name:<28} first: {label} ({'right' if right else 'WRONG'}; stability {best['stability']:.2f}, "
               f"p {best['p_value']:.3f}, equivalent {best['equivalent'] or '-'}); "
@@ -105,8 +93,8 @@ def score(names: list[str]) -> None:
         for h, b, a in zip(held, before, after):
             print(f"{'':<28} held-out {h.run.name} 5-s NRMSE x/y/psi "
                   + " / ".join(f"{b[d]:.4f}->{a[d]:.4f} ({100 * (1.0 - a[d] / b[d]):+.0f} %)" for d in DOFS))
-        print(f"{'':<28} summed over the {len(held)} held-out runs and DOFs: {100 * mean_fall:.0f} % fall "
-              f"(with the truth's model {100 * (1.0 - total['truth'] / total['before']):.0f} %: the noise floor)")
+        print(f"{'':<28} summed over the {len(held)} held-out runs and DOFs: {100 * summed_fall(before, after):.0f} % fall "
+              f"(with the truth's model {100 * summed_fall(before, best_possible):.0f} %: the noise floor)")
 
 
 def main() -> None:

@@ -16,7 +16,7 @@ cases:
   thrust_coefficient:
     effect: thrust_coefficient
     thruster: Thr1
-    params: {kappa: -0.25}
+    params: {kappa: -0.35}
     seed: 32
   mocap_latency:
     effect: mocap_latency

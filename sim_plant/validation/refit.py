@@ -107,3 +107,17 @@ def refit(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, floa
     at_start = _nrmse(with_values(x0), runs, motions, s)[1]
     after = _nrmse(with_values(sol.x), runs, motions, s)[1]
     return Refit(effect, thruster, params, clipped, before, at_start, after, evaluations)
+
+
+def held_out_nrmse(model: PlantModel, runs: list[tuple[MeasuredRun, EnvironmentSpec, float]],
+                   settings: CompareSettings = CompareSettings()) -> list[dict[str, float]]:
+    """The :data:`REFIT_HORIZON_S`-s NRMSE per run and DOF (each run's own spread), predictions
+    started every ``settings.stride_s``: what a refit is judged by on runs it was not fitted to."""
+    s = replace(settings, horizons_s=(REFIT_HORIZON_S,))
+    return _nrmse(model, runs, [smooth_pose(run.pose, s.smoother) for run, _, _ in runs], s)[1]
+
+
+def summed_fall(before: list[dict[str, float]], after: list[dict[str, float]]) -> float:
+    """1 − ΣΣ after / ΣΣ before over runs and DOFs [-]: the fall of the NRMSE summed over both."""
+    total = [sum(sum(row.values()) for row in table) for table in (before, after)]
+    return 1.0 - total[1] / total[0]

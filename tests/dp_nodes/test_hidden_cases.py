@@ -1,8 +1,9 @@
 """The hidden-effect cases shipped in bags/hidden/ (cases.yaml): each is what make-hidden writes
 from its line (bit for bit), and diagnose, given every run but the held-out last ones and the
 baseline model, names the hidden effect (or its confounded class) first with the main parameter
-within 20 % of the truth; the clean case reports nothing missing. (The 5-s NRMSE after --apply is
-bench/hidden_cases.py's figure.)"""
+within 20 % of the truth, and the refit (what --apply writes) brings the 5-s NRMSE of the held-out
+runs, summed over runs and DOFs, down by at least half; the clean case reports nothing missing.
+(bench/hidden_cases.py prints the figures run by run.)"""
 
 from __future__ import annotations
 
@@ -15,8 +16,9 @@ import pytest
 from dp_nodes.validation.hidden import DEFAULT_VESSEL, NONE, load_cases, write_case
 from dp_nodes.validation.runs import load_case
 from sim_plant.config import load_plant_model
-from sim_plant.effects import REGISTRY
+from sim_plant.effects import REGISTRY, apply_effects
 from sim_plant.validation.diagnose import diagnose
+from sim_plant.validation.refit import held_out_nrmse, refit, summed_fall
 from static_tool.errors import InputError
 
 CASES = load_cases()
@@ -53,11 +55,13 @@ def _vessel(path: Path) -> str:
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
-def test_diagnose_names_the_hidden_effect_of_each_shipped_case(case):
+def test_diagnose_names_the_hidden_effect_of_each_shipped_case_and_the_refit_halves_the_error(case):
     baseline = case.directory / "baseline.yaml"
-    bags = sorted((case.directory / "runs").iterdir())[:-case.held_out]
-    runs = [load_case(b, model=baseline, env=None) for b in bags]
-    result = diagnose(load_plant_model(baseline), [(r.run, r.environment, r.env_offset_s) for r in runs])
+    bags = sorted((case.directory / "runs").iterdir())
+    runs = [(c.run, c.environment, c.env_offset_s) for c in (load_case(b, model=baseline, env=None) for b in bags)]
+    fit_runs, held = runs[:-case.held_out], runs[-case.held_out:]
+    model = load_plant_model(baseline)
+    result = diagnose(model, fit_runs)
     if case.effect == NONE:
         assert result["nothing_missing"] and result["findings"] == [], result["ranking"][:3]
         return
@@ -72,6 +76,10 @@ def test_diagnose_names_the_hidden_effect_of_each_shipped_case(case):
         assert (best["effect"], case.effect) == ("thrust_coefficient", "hull_interaction")
         assert -best["parameters"]["kappa"] == pytest.approx(truth, rel=0.2)
         assert case.effect + ":" + str(case.thruster) in best["equivalent"] and best["separating_run"]
+    fit = refit(model, fit_runs, best["effect"], best["thruster"], best["parameters"])
+    fixed = apply_effects(model, [REGISTRY[best["effect"]].setting(best["thruster"], **fit.parameters)])
+    fall = summed_fall(held_out_nrmse(model, held), held_out_nrmse(fixed, held))
+    assert fall >= 0.5, f"{case.name}: the held-out 5-s NRMSE falls {100 * fall:.1f} %"
 
 
 def test_a_bad_cases_file_is_refused_naming_file_field_and_value(tmp_path):

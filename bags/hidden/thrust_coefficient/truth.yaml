@@ -2,4 +2,4 @@ base: ../../../static_tool/vessels/msv_1to36_cfd.yaml
 effects:
 - name: thrust_coefficient
   thruster: Thr1
-  kappa: -0.25
+  kappa: -0.35
