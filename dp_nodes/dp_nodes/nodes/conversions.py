@@ -34,6 +34,7 @@ from dp_msgs.msg import (
 
 from ..loop.lockstep import NS
 from ..loop.mocap_model import usable_frame
+from ..stand.qtm_frames import StandFrame
 
 Array = NDArray[np.float64]
 
@@ -80,6 +81,13 @@ def pose_msg(t_ns: int, frame: int, camera_time_s: float, eta: Array, valid: boo
     m.z_m = m.roll_rad = m.pitch_rad = 0.0
     m.residual_m = float(residual_m)
     m.valid = bool(valid)
+    return m
+
+
+def stand_pose_msg(t_ns: int, f: StandFrame, frame_id: str = "tank") -> MocapPose:
+    """A QTM frame as received at ``t_ns`` (wall clock on the stand): every field of MocapPose."""
+    m = pose_msg(t_ns, f.frame_number, f.camera_time_s, (f.x_m, f.y_m, f.yaw_rad), f.valid, f.residual_m, frame_id)
+    m.z_m, m.roll_rad, m.pitch_rad = float(f.z_m), float(f.roll_rad), float(f.pitch_rad)
     return m
 
 

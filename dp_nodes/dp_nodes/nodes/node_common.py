@@ -81,6 +81,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--loop", action="store_true", help="replay node, playback: start again at the end")
     p.add_argument("--run-nodes", default=None, metavar="A,B,…",
                    help="the nodes of this run (default: graph.yaml's nodes), whose readers this node's writers wait for")
+    p.add_argument("--stand", type=Path, default=None, metavar="STAND.yaml",
+                   help="qualisys: the real stand's QTM (config/stand.yaml's layout) instead of the simulator")
     p.add_argument("--imposed", action="store_true",
                    help="plant: take the replayed actuator feedback as the drives' state (replay use b)")
     args = rclpy.utilities.remove_ros_args(sys.argv if argv is None else argv)[1:]

@@ -1,14 +1,30 @@
-"""Qualisys motion capture, simulation backend: 10 Hz frames of the plant's truth
-(:mod:`dp_nodes.loop.mocap_model`), published as the stand's position source."""
+"""Qualisys motion capture: the stand's position source, 10 Hz frames on the pose topic.
+
+Two backends, the same topic and message:
+
+- simulation (default): frames of the plant's truth (:mod:`dp_nodes.loop.mocap_model`), in
+  lockstep or real time;
+- the real stand (``--stand STAND.yaml``, real time): QTM's frames over its real-time protocol
+  (:mod:`dp_nodes.stand.qtm_client`), stamped with the wall clock when they arrive. A frame with
+  the body untracked or a poor fit is published invalid (NaN pose); when no frame has come for
+  ``stale_s`` (a stall, a lost link), an invalid frame repeating the last frame number is
+  published every period until frames come again; a lost connection is re-made.
+"""
 
 from __future__ import annotations
 
+import math
 import sys
+import time
 
 import numpy as np
+from rclpy.clock import Clock, ClockType
 
+from ..config.stand import QtmLink, load_stand
 from ..loop.lockstep import NS
 from ..loop.mocap_model import TruthHistory, sample_frame
+from ..stand.qtm_client import QtmStream
+from ..stand.qtm_frames import StaleWatch, StandFrame, invalid_frame
 from . import conversions as cv
 from .node_common import DpNode, run_node
 
@@ -18,12 +34,18 @@ class QualisysNode(DpNode):
 
     def __init__(self, args) -> None:
         super().__init__(args)
+        self.pose_pub = self.pub("pose")
+        self.frame = 0
+        self.stream: QtmStream | None = None
+        if args.stand is not None:
+            if self.lockstep:
+                raise SystemExit("qualisys: --stand runs in real time (--mode realtime): the stand has no sim clock")
+            self._live(load_stand(args.stand).qualisys)
+            return
         self.params = self.scenario.qualisys
         self.rng = np.random.default_rng([self.scenario.seed, 1])
         self.period_ns = round(NS / self.graph.topic("pose").rate_hz)
         self.history = TruthHistory(self.graph.plant_dt_s, self.params.latency_s)
-        self.frame = 0
-        self.pose_pub = self.pub("pose")
         self.sub("truth", self.on_truth)
 
     def on_truth(self, msg) -> None:
@@ -36,6 +58,39 @@ class QualisysNode(DpNode):
         self.pose_pub.publish(cv.pose_msg(t, self.frame, f.camera_time_s, f.eta, f.valid, f.residual_m))
         if t % self.step_ns == 0:
             self.answer(t)
+
+    # --- the real stand -----------------------------------------------------------------------------
+    def _live(self, link: QtmLink) -> None:
+        self.link = link
+        self.watch = StaleWatch(link.stale_s, time.monotonic())
+        self.last: StandFrame = invalid_frame(0, math.nan, "stale")
+        self.was_stale = False
+        self.create_timer(1.0 / link.rate_hz, self.check_stale, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.stream = QtmStream(link, self.on_stand_frame, lambda text: self.get_logger().info(text)).start()
+
+    def on_stand_frame(self, f: StandFrame) -> None:
+        """A frame from QTM (called in the client's thread; rcl's publish is thread-safe)."""
+        self.watch.frame(time.monotonic())
+        self.last = f
+        self.pose_pub.publish(cv.stand_pose_msg(time.time_ns(), f))
+
+    def check_stale(self) -> None:
+        stale = self.watch.stale(time.monotonic())
+        if stale != self.was_stale:
+            self.was_stale = stale
+            # one call site per severity: rclpy's logger refuses a site whose severity changes
+            last = f"last frame {self.last.frame_number}, stale after {self.link.stale_s:g} s"
+            if stale:
+                self.get_logger().warning(f"QTM frames stopped: publishing invalid frames ({last})")
+            else:
+                self.get_logger().info(f"QTM frames came back ({last})")
+        if stale:
+            self.pose_pub.publish(cv.stand_pose_msg(
+                time.time_ns(), invalid_frame(self.last.frame_number, self.last.camera_time_s, "stale")))
+
+    def close(self) -> None:
+        if self.stream is not None:
+            self.stream.stop()
 
 
 def main(argv: list[str] | None = None) -> int:
