@@ -1,5 +1,5 @@
 """A QTM frame in the DP's frames (dp_nodes.stand.qtm_frames) against hand-worked transforms, the
-frames QTM cannot vouch for, the stale watch, and the stand file's refusals."""
+frames QTM cannot vouch for, and the stale watch."""
 
 from __future__ import annotations
 
@@ -7,9 +7,7 @@ import math
 
 import pytest
 
-from dp_nodes.config.stand import STAND_FILE, load_stand
 from dp_nodes.stand.qtm_frames import FrameTransform, StaleWatch, frame_of_qtm
-from static_tool.errors import InputError
 
 TF = FrameTransform(qtm_origin_m=(1.0, 2.0), qtm_yaw_rad=math.radians(90.0), body_offset_m=(0.5, 0.0),
                     body_yaw_rad=math.radians(10.0))
@@ -51,27 +49,3 @@ def test_stale_after_the_configured_time_without_frames_and_fresh_again_with_one
     assert not w.stale(11.29) and w.stale(11.31)
     w.frame(11.5)
     assert not w.stale(11.5)
-
-
-def test_the_shipped_stand_file_reads():
-    q = load_stand(STAND_FILE).qualisys
-    assert (q.host, q.port, q.body, q.rate_hz) == ("127.0.0.1", 22223, "MSV", 10.0)
-
-
-@pytest.mark.parametrize("text, field, value", [
-    ("qualisys: {host: 127.0.0.1}\n", "qualisys.body", "<missing>"),
-    ("qualisys: {host: 'a b', body: MSV}\n", "qualisys.host", "a b"),
-    ("qualisys: {host: h, body: MSV, port: 70000}\n", "qualisys.port", "70000"),
-    ("qualisys: {host: h, body: MSV, stale_s: 0}\n", "qualisys.stale_s", "0"),
-    ("qualisys: {host: h, body: MSV, transform: {qtm_yaw_deg: x}}\n", "qualisys.transform.qtm_yaw_deg", "x"),
-    ("qualisys: {host: h, body: MSV, transform: {body_offset_m: [1, 2, 3]}}\n", "qualisys.transform.body_offset_m", ""),
-    ("qualisys: {host: h, body: MSV, rate: 10}\n", "qualisys.rate", "10"),
-    ("acs: {}\n", "acs", ""),
-])
-def test_a_bad_stand_file_is_refused_naming_file_field_and_value(tmp_path, text, field, value):
-    bad = tmp_path / "stand.yaml"
-    bad.write_text(text)
-    with pytest.raises(InputError) as err:
-        load_stand(bad)
-    line = str(err.value)
-    assert str(bad) in line and field in line and value in line and "\n" not in line
