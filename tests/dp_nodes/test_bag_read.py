@@ -111,3 +111,12 @@ def test_every_topic_of_a_reference_run_is_complete(name: str) -> None:
         period = round(NS / spec.rate_hz)
         assert [t for t, _ in msgs] == [k * period for k in range(n)], spec.name
         assert counts[spec.name] == n, spec.name
+
+
+def test_missing_frames_are_counted_in_the_streams_own_step():
+    from dp_nodes.bags.measured import dropped_frames
+
+    assert dropped_frames(np.array([1, 2, 3, 5, 6])) == (1, 1)             # one frame a step: frame 4 lost
+    assert dropped_frames(np.array([10, 20, 30, 60, 70, 80])) == (2, 10)   # every tenth (QTM at 100 Hz → 10 Hz): 40, 50 lost
+    assert dropped_frames(np.array([(1 << 32) - 10, 0, 10, 20])) == (0, 10)  # the u32 counter wraps
+    assert dropped_frames(np.array([7, 7, 7])) == (0, 1)                    # a stale frame repeats its number

@@ -117,6 +117,19 @@ def _seconds(samples: list[tuple[int, Any]], t0_ns: int) -> np.ndarray:
     return np.array([ns - t0_ns for ns, _ in samples], dtype=float) / NS
 
 
+def dropped_frames(frame: np.ndarray) -> tuple[int, int]:
+    """(frames missing, the stream's step) of a frame counter (u32, wraps). QTM streaming at a
+    fraction of its camera rate numbers the frames it sends 10, 20, 30 …: the step is the most
+    common increment, and a jump of k steps is k − 1 frames missing."""
+    jumps = np.diff(frame) % (1 << 32)
+    up = jumps[jumps > 0]
+    if up.size == 0:
+        return 0, 1
+    values, counts = np.unique(up, return_counts=True)
+    step = int(values[counts.argmax()])
+    return int(np.sum(np.maximum(up // step - 1, 0))), step
+
+
 def _pose(samples: list[tuple[int, Any]], t0_ns: int, notes: list[str]) -> PoseSeries:
     n = len(samples)
     eta = np.full((n, 3), np.nan)
@@ -137,10 +150,10 @@ def _pose(samples: list[tuple[int, Any]], t0_ns: int, notes: list[str]) -> PoseS
     if (~valid).any():
         notes.append(f"pose: {int((~valid).sum())} of {n} frames invalid"
                      + (f" ({non_finite} flagged valid but not finite)" if non_finite else ""))
-    jumps = np.diff(frame) % (1 << 32)
-    dropped = int(np.sum(np.where(jumps > 1, jumps - 1, 0)))
+    dropped, step = dropped_frames(frame)
     if dropped and np.any(frame != 0):
-        notes.append(f"pose: {dropped} camera frames missing (frame-counter gaps)")
+        every = f"; the stream sends every {step}th camera frame" if step > 1 else ""
+        notes.append(f"pose: {dropped} frames missing (frame-counter gaps{every})")
     _gaps(t, "pose", notes)
     return PoseSeries(t, eta, valid, frame, resid)
 

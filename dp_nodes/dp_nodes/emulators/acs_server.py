@@ -19,12 +19,14 @@ device -- in the tests one end of a :class:`PtyPair`, a software null-modem cabl
 from __future__ import annotations
 
 import asyncio
+import logging
 import math
 import os
 import select
 import threading
 import time
 import tty
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from pymodbus.server import ModbusSerialServer, ModbusTcpServer
@@ -42,11 +44,16 @@ from ..stand.acs_map import (
 )
 
 LOOPBACK = "127.0.0.1"
+# pymodbus logs a packet dump for every request it does not answer (silence()): the tests' logs
+# would fill with what is on purpose
+logging.getLogger("pymodbus").setLevel(logging.CRITICAL)
 READ_HOLDING, READ_INPUT, WRITE_SINGLE, WRITE_MULTIPLE = 3, 4, 6, 16
 
 
 @dataclass(frozen=True)
 class DriveModel:
+    """One drive's response: first-order rpm lag under a rate limit, azimuth slew rate."""
+
     rpm_time_constant_s: float = 0.2
     rpm_rate_rpm_s: float = 360.0
     slew_deg_s: float = 90.0
@@ -71,10 +78,10 @@ class AcsEmulator:
     """The server in a thread of its own (:meth:`start` / :meth:`stop`); ``serial_device`` for
     RTU, else TCP on 127.0.0.1 (``port`` 0: any free one, :attr:`port` after start)."""
 
-    def __init__(self, acs_map: AcsMap, drive: DriveModel = DriveModel(), *, device_id: int = 1,
+    def __init__(self, acs_map: AcsMap, drive: DriveModel | Sequence[DriveModel] = DriveModel(), *, device_id: int = 1,
                  watchdog_s: float = 1.0, port: int = 0, serial_device: str | None = None, baudrate: int = 19200) -> None:
         self.map = acs_map
-        self.drive = drive
+        self.drives = [drive] * len(acs_map.thrusters) if isinstance(drive, DriveModel) else list(drive)
         self.device_id = device_id
         self.watchdog_s = watchdog_s
         self.serial_device = serial_device
@@ -129,6 +136,12 @@ class AcsEmulator:
         with self._lock:
             self._silent_until = time.monotonic() + seconds
 
+    def actual(self) -> tuple[list[float], list[float]]:
+        """The drives' rpm and azimuth [rad] now, in the map's order."""
+        with self._lock:
+            self._advance(time.monotonic())
+            return [d.rpm for d in self._drives], [d.azimuth for d in self._drives]
+
     def watchdog_tripped(self) -> bool:
         with self._lock:
             return self._tripped(time.monotonic())
@@ -147,8 +160,8 @@ class AcsEmulator:
     def _advance(self, now: float) -> None:
         dt, self._t = now - self._t, now
         tripped = self._tripped(now)
-        for d in self._drives:
-            d.advance(dt, self.drive, 0.0 if (d.fault or tripped) else d.set_rpm)
+        for d, model in zip(self._drives, self.drives):
+            d.advance(dt, model, 0.0 if (d.fault or tripped) else d.set_rpm)
 
     def _status(self, d: _Drive, tripped: bool) -> int:
         word = (0 if d.fault else STATUS_READY) | (STATUS_RUNNING if abs(d.rpm) > 0.5 else 0)

@@ -24,10 +24,16 @@ from static_tool.errors import InputError
 from ..bags.read import BagError, bag_topics, project_bag, run_record
 from ..config.graph import GRAPH_FILE, PLANT_REPLAY_NODES, PLANT_REPLAY_TOPICS, REPLAY_NODES, REPLAYED, load_graph
 from ..config.scenario import Scenario, load_scenario, resolve_scenario, scenario_from_mapping, scenario_yaml
+from ..config.stand import STAND_FILE, load_stand
 from .cpu_latency import CpuLatencyRequest
 from .ros_env import child_env
 
 POLL_S = 0.05
+PROFILES = ("sim", "stand", "stand-emulated")
+STAND_EMULATOR = "stand_emulator"
+#: The stand profiles: how long the first QTM frames may take after the start [s, wall time]
+STAND_CONNECT_S = 60.0
+STAND_NODES_SKIPPED = ("plant",)
 STOP_GRACE_S = 3.0
 #: The recorder's grace after SIGINT: it drains first (at most RECORDER_DRAIN_MAX_S = 8 s, a quiet
 #: machine 0.3 s), and a starved one must not be cut off with messages still to file.
@@ -76,6 +82,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--out", type=Path, default=None, help="run directory (default out/runs/<scenario>)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario field, e.g. --set allocation.method=qp")
+    p.add_argument("--profile", choices=PROFILES, default="sim",
+                   help="sim: against the simulator (default); stand: the real stand's QTM and ACS (--stand FILE), "
+                        "in real time; stand-emulated: the same backends against the QTM and ACS emulators on "
+                        "127.0.0.1 with the vessel behind them")
+    p.add_argument("--stand", type=Path, default=None, metavar="STAND.yaml",
+                   help="with --profile stand|stand-emulated: the stand file (default dp_nodes/config/stand.yaml)")
     p.add_argument("--graph", type=Path, default=GRAPH_FILE, help=argparse.SUPPRESS)
     p.add_argument("--quiet", action="store_true", help="print only the summary line")
     p.add_argument("--rerun", nargs="?", const="serve", default=None, metavar="URL",
@@ -97,7 +109,8 @@ def stop(children: list[Child], *, failed: bool = False) -> None:
     if failed:
         groups = [(children, FAILED_STOP_GRACE_S)]
     else:
-        groups = [([c for c in children if c.name != "recorder"], STOP_GRACE_S),
+        groups = [([c for c in children if c.name not in ("recorder", STAND_EMULATOR)], STOP_GRACE_S),
+                  ([c for c in children if c.name == STAND_EMULATOR], STOP_GRACE_S),
                   ([c for c in children if c.name == "recorder"], RECORDER_STOP_GRACE_S)]
     for group, grace in groups:
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
@@ -148,6 +161,14 @@ def replay_plan(args: argparse.Namespace, graph, bag: Path) -> tuple[tuple[str, 
 
 def check_modes(args: argparse.Namespace) -> None:
     """Settle --lockstep/--realtime/--rate/--topics/--loop/--use, or say which combination is wrong."""
+    if args.profile != "sim":
+        if args.replay is not None:
+            raise InputError("argument", "--replay", "given", f"--profile {args.profile} runs the stand, not a bag")
+        if args.mode == "lockstep":
+            raise InputError("argument", "--lockstep", "given", f"--profile {args.profile} runs on the wall clock")
+        args.mode = "realtime"
+    elif args.stand is not None:
+        raise InputError("argument", "--stand", str(args.stand), "is for --profile stand|stand-emulated")
     if args.replay is None:
         for flag, given in (("--rate", args.rate is not None), ("--topics", bool(args.topics)), ("--loop", args.loop),
                             ("--use", args.use != "control"), ("--model", args.model is not None),
@@ -265,6 +286,8 @@ def run(argv: list[str] | None = None) -> int:
             given = resolve_scenario(args.scenario)
             scenario = load_scenario(given, overrides=args.set, duration_s=args.duration)
             out = (args.out or Path("out") / "runs" / given.stem).resolve()
+        if args.profile != "sim":
+            load_stand(args.stand or STAND_FILE)  # refused here, in one line, before anything starts
     except (InputError, BagError) as exc:
         print(f"dp run: {exc}", file=sys.stderr)
         return 2
@@ -295,7 +318,30 @@ def run(argv: list[str] | None = None) -> int:
         if not cpu_latency.held:
             print(f"dp run: CPU wake-up latency request {cpu_latency.status}; latency may be higher", file=sys.stderr)
     t0 = time.monotonic()
+    stand_file = out / "stand.yaml"
     try:
+        if args.profile != "sim":
+            nodes = tuple(n for n in nodes if n not in STAND_NODES_SKIPPED)
+            driver = "qualisys"
+            stand_file.unlink(missing_ok=True)
+            template = (args.stand or STAND_FILE).resolve()
+            if args.profile == "stand-emulated":
+                log = logs / f"{STAND_EMULATOR}.log"
+                with open(log, "wb") as fh:
+                    proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.emulators.stand", "--scenario", str(scenario_path),
+                                             "--stand", str(template), "--out", str(stand_file)],
+                                            stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+                children.append(Child(STAND_EMULATOR, proc, log))
+                while not stand_file.exists():
+                    if proc.poll() is not None or time.monotonic() - t0 > STAND_CONNECT_S:
+                        print(f"dp run: the emulated stand did not start; its log {log}:\n{tail(log)}", file=sys.stderr)
+                        return 2
+                    time.sleep(POLL_S)
+            else:
+                stand_file.write_text(template.read_text(encoding="utf-8"), encoding="utf-8")
+            for name in ("qualisys", "actuator_bridge"):
+                extra[name] = [*extra.get(name, []), "--stand", str(stand_file)]
+            common[common.index("--run-nodes") + 1] = ",".join(nodes)
         for name in nodes:
             log = logs / f"{name}.log"
             with open(log, "wb") as fh:
@@ -309,6 +355,8 @@ def run(argv: list[str] | None = None) -> int:
             print(f"dp run: {scenario.name}: {len(children)} {nodes_word} started ({args.mode}, ROS_DOMAIN_ID "
                   f"{env.get('ROS_DOMAIN_ID')}), {scenario.duration_s:.0f} s of sim time", file=sys.stderr)
         plant = next(c for c in children if c.name == driver)
+        if args.profile != "sim":
+            return _supervise_stand(children, plant, scenario, graph, out, t0, args, cpu_latency)
         # a generous wall-time budget: connection plus the run at 1x in real time, or lockstep
         if args.loop:
             budget = float("inf")  # until Ctrl-C
@@ -374,6 +422,48 @@ def run(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         stop(children, failed=failed)
         cpu_latency.release()
+
+
+def _supervise_stand(children: list[Child], qualisys: Child, scenario: Scenario, graph, out: Path, t0: float,
+                     args: argparse.Namespace, cpu_latency: CpuLatencyRequest) -> int:
+    """A stand run: wait for QTM's first frames, run the scenario's duration on the wall clock,
+    stop everything (the bridge writes zero rpm as it stops), summarise the bag."""
+    def dead() -> Child | None:
+        return next((c for c in children if c.proc.poll() is not None), None)
+
+    while "streaming" not in qualisys.log.read_text(errors="replace"):
+        if (c := dead()) is not None or time.monotonic() - t0 > STAND_CONNECT_S:
+            why = (f"node '{c.name}' (pid {c.proc.pid}) stopped with exit code {c.proc.returncode}" if c is not None
+                   else f"no frames from QTM within {STAND_CONNECT_S:.0f} s")
+            log = (c or qualisys).log
+            print(f"dp run: {why}; its log {log}:\n{tail(log)}", file=sys.stderr)
+            return 2
+        time.sleep(POLL_S)
+    start = time.monotonic()
+    if not args.quiet:
+        print(f"dp run: QTM streaming after {start - t0:.1f} s; running {scenario.duration_s:g} s on the wall clock",
+              file=sys.stderr)
+    while time.monotonic() - start < scenario.duration_s:
+        if (c := dead()) is not None:
+            print(f"dp run: node '{c.name}' (pid {c.proc.pid}) stopped with exit code {c.proc.returncode} during "
+                  f"the run; its log {c.log}:\n{tail(c.log)}", file=sys.stderr)
+            return 2
+        time.sleep(POLL_S)
+    wall = time.monotonic() - t0
+    stop(children)
+    rec = next(c for c in children if c.name == "recorder")
+    if rec.proc.returncode != 0:
+        print(f"dp run: the recorder stopped with exit code {rec.proc.returncode}; its log {rec.log}:\n"
+              f"{tail(rec.log)}", file=sys.stderr)
+        return 2
+    from ..loop.summary import summarise
+
+    summary = summarise(out / "bag" / "bag_0.mcap", scenario, graph)
+    summary.update(wall_time_s=wall, mode="realtime", profile=args.profile, cpu_latency_request=cpu_latency.status)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
+    print(summary["text"])
+    print(f"dp run: bag {out / 'bag' / 'bag_0.mcap'}, summary {out / 'summary.json'}")
+    return 0 if summary["kept"] else 1
 
 
 def main() -> None:

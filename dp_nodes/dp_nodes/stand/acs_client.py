@@ -1,14 +1,17 @@
 """The actuator bridge's side of the ACS link: the 10 Hz Modbus exchange, with pymodbus.
 
-Every cycle (``rate_hz``, on a monotonic schedule, in a thread of its own) the link writes the
-heartbeat counter and the latest set-points (:mod:`.acs_map`), then reads the feedback and hands
-it to ``on_feedback``. The set-points it writes are the last given to :meth:`AcsLinkThread.set`,
+Each cycle (in a thread of its own) the link writes the heartbeat counter and the latest
+set-points (:mod:`.acs_map`), then reads the feedback and hands it to ``on_feedback``. A cycle
+runs as soon as the chain gives new set-points (:meth:`AcsLinkThread.set`: the frame → write
+latency is the chain's, not a timer's phase), and at the latest :data:`FALLBACK_PERIODS` periods
+of ``rate_hz`` after the last one, so that the heartbeat and the feedback go on when the chain
+is quiet. The set-points it writes are the last given to :meth:`AcsLinkThread.set`,
 unless they are older than ``setpoint_timeout_s`` -- the chain above stopped (a node died) -- or
 not finite: then zero rpm (azimuths held), and ``on_event`` says why, once per episode. A cycle
 whose request is not answered within ``timeout_s``, or is refused, reports every drive with
 ``FAULT_COMM`` and the link is re-opened on the next cycle; the heartbeat then moves on, so the
 ACS's own watchdog trips only when the bridge itself stops. :meth:`stop` writes zero rpm once
-before it closes the line.
+before it closes the line (up to :data:`STOP_ATTEMPTS` tries).
 """
 
 from __future__ import annotations
@@ -29,6 +32,12 @@ from .acs_map import FAULT_COMM, HEARTBEAT_MODULUS, NonFinite, decode_feedback, 
 # pymodbus logs every unanswered request with a packet dump; the link reports each failed cycle
 # itself (on_event), once, in one line
 logging.getLogger("pymodbus").setLevel(logging.CRITICAL)
+
+#: A cycle runs at the latest this many periods after the last (set-points wake it sooner).
+FALLBACK_PERIODS = 1.5
+
+#: Attempts at the zero-rpm write when the link stops (each within ``timeout_s``).
+STOP_ATTEMPTS = 3
 
 #: (rpm, azimuth [rad], status word) per thruster in the map's order, and whether the ACS answered.
 FeedbackSink = Callable[[list[float], list[float], list[int], bool], None]
@@ -60,6 +69,7 @@ class AcsLinkThread:
         self._heartbeat = 0
         self._client: Any = None
         self._stop = threading.Event()
+        self._wake = threading.Event()
         self._thread = threading.Thread(target=self._run, name="acs-link", daemon=True)
         self._why_zero = ""
         self.cycles = 0
@@ -74,9 +84,11 @@ class AcsLinkThread:
         with self._lock:
             self._rpm, self._azimuth = list(rpm), list(azimuth_rad)
             self._given_at = time.monotonic()
+        self._wake.set()
 
     def stop(self) -> None:
         self._stop.set()
+        self._wake.set()
         self._thread.join(5.0)
 
     # --- the exchange -----------------------------------------------------------------------------
@@ -126,7 +138,7 @@ class AcsLinkThread:
 
     def _cycle(self) -> None:
         rpm, az, why = self._setpoints(time.monotonic())
-        if why != self._why_zero:
+        if why != self._why_zero and self._given_at > -math.inf:  # before the first set-points: zero, quietly
             self._why_zero = why
             self.on_event(why or "set-points from the chain again")
         got = self._exchange(rpm, az)
@@ -139,17 +151,16 @@ class AcsLinkThread:
             self.on_feedback(*got, True)
 
     def _run(self) -> None:
-        period = 1.0 / self.link.rate_hz
-        due = time.monotonic()
+        fallback = FALLBACK_PERIODS / self.link.rate_hz
         while not self._stop.is_set():
+            self._wake.clear()
             self._cycle()
-            due += period
-            late = time.monotonic() - due
-            if late > period:  # a cycle overran by a whole period: start the schedule again from now
-                due = time.monotonic()
-            self._stop.wait(max(0.0, due - time.monotonic()))
+            self._wake.wait(fallback)
         with self._lock:
             self._given_at = -float("inf")
-        self._exchange([0.0] * len(self.map.thrusters), self._setpoints(time.monotonic())[1])
+        azimuth = self._setpoints(time.monotonic())[1]
+        for _ in range(STOP_ATTEMPTS):  # the last word to the drives: zero rpm, azimuths held
+            if self._exchange([0.0] * len(self.map.thrusters), azimuth) is not None:
+                break
         if self._client is not None:
             self._client.close()

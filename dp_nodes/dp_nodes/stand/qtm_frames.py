@@ -85,6 +85,18 @@ def frame_of_qtm(frame_number: int, timestamp_us: int, position_mm: Sequence[flo
                       roll, pitch, residual_m, True)
 
 
+def qtm_of_pose(x_m: float, y_m: float, psi_rad: float, transform: FrameTransform) -> tuple[tuple[float, float], float]:
+    """The inverse of :func:`frame_of_qtm` in the plane: the rigid body's QTM position [mm] and
+    yaw a3 [deg] for the ship at (x, y, ψ) in the tank frame (what an emulated QTM reports)."""
+    tf = transform
+    c, s = math.cos(psi_rad), math.sin(psi_rad)
+    bx, by = tf.body_offset_m
+    dx, dy = x_m + c * bx - s * by - tf.qtm_origin_m[0], y_m + s * bx + c * by - tf.qtm_origin_m[1]
+    cq, sq = math.cos(tf.qtm_yaw_rad), math.sin(tf.qtm_yaw_rad)
+    yaw = wrap_pi_scalar(psi_rad + tf.body_yaw_rad - tf.qtm_yaw_rad)
+    return ((cq * dx + sq * dy) / MM, (-sq * dx + cq * dy) / MM), math.degrees(yaw)
+
+
 class StaleWatch:
     """Whether frames have stopped coming: none for more than ``stale_s`` [s] on a monotonic clock
     (before the first frame: counted from ``start_s``). The clock is the caller's, so the

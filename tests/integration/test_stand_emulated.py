@@ -1,0 +1,78 @@
+"""``./dp run SCENARIO --profile stand-emulated``: the stand's nodes (no plant, wall clock) with the
+real-stand backends against the QTM and ACS emulators, the vessel behind them. The run records
+the stand's bag layout (no /sim/* topics) that compare reads as a stand bag; every TCP socket a
+process of the run listens on is on 127.0.0.1; the observer, controller and allocator are the
+very processes of a simulation run (same module, same arguments but the profile's)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import REPO, runner_env
+from mcap.reader import make_reader
+
+from dp_nodes.bags.measured import read_measured_run
+
+pytestmark = pytest.mark.slow
+
+
+def _listening(pid: int) -> list[str]:
+    """Local addresses (hex ip:port of /proc/net/tcp*) of the TCP sockets ``pid`` listens on."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = str(fd.readlink())
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    found = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            f = line.split()
+            if f[3] == "0A" and f[9] in inodes:  # state LISTEN
+                found.append(f[1])
+    return found
+
+
+def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_only(tmp_path):
+    out = tmp_path / "run"
+    runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
+                               "--duration", "8", "--out", str(out), "--no-cpu-latency-request"],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
+    listening: dict[str, list[str]] = {}
+    deadline = time.monotonic() + 120.0
+    try:
+        while runner.poll() is None and time.monotonic() < deadline:
+            log = out / "logs" / "qualisys.log"
+            if (out / "pids.json").exists() and log.exists() and "streaming" in log.read_text(errors="replace"):
+                for name, pid in json.loads((out / "pids.json").read_text()).items():
+                    listening[name] = _listening(pid)
+                break
+            time.sleep(0.1)
+        text, _ = runner.communicate(timeout=120)
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+    assert runner.returncode in (0, 1), text
+    assert listening, text
+    tcp = [a for addrs in listening.values() for a in addrs]
+    assert any(listening.get("stand_emulator", [])), listening  # the QTM and ACS emulators' servers
+    assert all(a.startswith("0100007F:") or a.startswith("0000000000000000FFFF00000100007F:") for a in tcp), listening
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["profile"] == "stand-emulated"
+    with open(out / "bag" / "bag_0.mcap", "rb") as f:
+        topics = {ch.topic for _, ch, _ in make_reader(f).iter_messages()}
+    assert {"/qualisys/pose", "/acs/feedback", "/acs/setpoints", "/allocation/result"} <= topics
+    assert not any(t.startswith("/sim/") for t in topics) and "/clock" not in topics
+    run = read_measured_run(out / "bag")
+    assert run.pose.valid.mean() > 0.9 and run.pose.t_s[-1] > 5.0
+    assert abs(run.feedback.rpm).max() > 0.0  # the drives turned: set-points reached the emulated ACS
+    assert not any("missing" in n for n in run.notes), run.notes  # every 10th camera frame is the stream's step
+    stand = (out / "stand.yaml").read_text()
+    assert "host: 127.0.0.1" in stand and "transport: tcp" in stand
