@@ -98,6 +98,7 @@ class AcsEmulator:
         self._thread = threading.Thread(target=self._run, name="acs-emulator", daemon=True)
         self._started = threading.Event()
         self.writes = 0
+        self.write_ns: list[int] = []  # wall clock [ns] of each set-point write
         self.reads = 0
 
     # --- life cycle -------------------------------------------------------------------------------
@@ -175,6 +176,7 @@ class AcsEmulator:
             self._advance(now)
             if function_code in (WRITE_SINGLE, WRITE_MULTIPLE) and set_values is not None:
                 self.writes += 1
+                self.write_ns.append(time.time_ns())
                 regs = {address + i: int(v) for i, v in enumerate(set_values)}
                 hb = regs.get(self.map.heartbeat)
                 if hb is not None and hb != self._heartbeat:

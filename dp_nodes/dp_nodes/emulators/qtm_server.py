@@ -124,6 +124,7 @@ class QtmEmulator:
         self._started = threading.Event()
         self.frame = 0
         self.frames_sent = 0
+        self.sent_ns: list[tuple[int, int]] = []  # (frame number, wall clock [ns]) of each frame sent
         self.connections = 0
         self.commands: list[str] = []
 
@@ -236,6 +237,7 @@ class QtmEmulator:
         for c in streaming:
             c.send(data_packet(round(camera_s * 1e6), frame, c.components, poses))
             self.frames_sent += 1
+        self.sent_ns.append((frame, time.time_ns()))
 
     async def _serve(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         with self._lock:

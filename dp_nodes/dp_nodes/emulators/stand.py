@@ -7,7 +7,8 @@ mode) is moved, in real time at the plant's step, by the emulated drives' actual
 (:mod:`.qtm_server`) reports its pose through the stand file's transform with the scenario's
 mocap noise (seeded). Both serve on 127.0.0.1 on free ports; the stand file the nodes are given
 (``--out``) is the template's with those ports, the ACS on Modbus TCP. It runs until SIGINT or
-SIGTERM.
+SIGTERM, and then writes beside that file ``emulated_stand.json``: the wall-clock time of every
+frame QTM sent and of every set-point write the ACS took (bench/live_loop.py's latencies).
 
 The nodes then run exactly as on the real stand: the same ``--stand`` backends, wall-clock time.
 """
@@ -15,6 +16,7 @@ The nodes then run exactly as on the real stand: the same ``--stand`` backends, 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import signal
 import sys
@@ -33,6 +35,7 @@ from ..stand.qtm_frames import qtm_of_pose
 from .acs_server import AcsEmulator, DriveModel
 from .qtm_server import BodyPose, QtmEmulator
 
+TIMING_FILE = "emulated_stand.json"
 #: The emulated cameras' rate [Hz] (the node streams every tenth frame at 10 Hz).
 CAMERA_HZ = 100.0
 #: The ACS's watchdog: drives to zero when the heartbeat has not moved for this long [s].
@@ -130,6 +133,9 @@ def main(argv: list[str] | None = None) -> int:
         stopping.wait()
     finally:
         em.stop()
+    timing = {"frames_sent": em.qtm.sent_ns, "acs_writes_ns": em.acs.write_ns,
+              "qtm": f"127.0.0.1:{em.qtm.port}", "acs": f"127.0.0.1:{em.acs.port}"}
+    args.out.with_name(TIMING_FILE).write_text(json.dumps(timing), encoding="utf-8")
     return 0
 
 
