@@ -5,8 +5,9 @@ node its own process with the real-stand backends, the QTM and ACS emulators on 
 the vessel behind them. The emulated stand logs (emulated_stand.json) the wall-clock time of
 every frame QTM sent and of every set-point write the ACS took; the frame's latency is the time
 to the first write after it, before the next frame (one frame, one chain, one write: the ACS link
-writes when the chain gives new set-points). A period with no write is a missed period. The frames counted are those from the chain's first
-write to its last (before: the nodes are still matching; after: the chain has stopped).
+writes when the chain gives new set-points). A period with no write is a missed period. The
+frames counted are those from the chain's first write to its last (before: the nodes are still
+matching; after: the chain has stopped).
 Targets: p99 < 10 ms, no missed periods.
 
 Run: ./dp python bench/live_loop.py [--seconds 600] [--out DIR]
@@ -23,7 +24,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
 from machine import machine
 
 REPO = Path(__file__).resolve().parents[1]

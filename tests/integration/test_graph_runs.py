@@ -259,3 +259,19 @@ def test_the_azimuth_sweep_through_the_runner_reveals_app_b_skeg_loss(run_graph,
     assert best["parameters"]["loss"] == pytest.approx(0.4, rel=0.2)
     assert best["parameters"]["centre_deg"] == pytest.approx(225.0, abs=15.0)
     assert best["score"] > result["threshold_delta_bic"]
+
+
+def test_a_marker_loss_gives_the_same_fail_safe_in_the_graph_as_in_one_process(run_graph):
+    """Three seconds without usable frames (qualisys.outages_s): the controller node holds the last
+    force and ramps it down exactly as the in-process loop does, and its status carries the alarm
+    for just the ticks the position was lost, recorded in the bag."""
+    over = ["qualisys.outages_s=[[4.0, 7.0]]"]
+    proc, out = run_graph("test21", "--duration", "9", "--set", over[0])
+    assert proc.returncode in (0, 1), proc.stderr
+    got = _decoded(out / "bag" / "bag_0.mcap", ["/control/force", "/control/status"])
+    rec = run_inprocess(load_scenario("test21", duration_s=9.0, overrides=over)).arrays()
+    force = [[m.wrench.force.x, m.wrench.force.y, m.wrench.torque.z] for m in got["/control/force"]]
+    assert np.array_equal(np.array(force), rec["tau_control"])
+    t = rec["t"]
+    alarmed = np.array([any(a.startswith("position lost") for a in m.alarms) for m in got["/control/status"]])
+    assert np.array_equal(alarmed, (t > 4.45) & (t < 7.0 - 1e-9))  # last frame 3.9 s: lost from 4.5 s to the first new one

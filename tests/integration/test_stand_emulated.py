@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 from conftest import REPO, runner_env
 from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
 
 from dp_nodes.bags.measured import read_measured_run
 
@@ -41,11 +42,15 @@ def _listening(pid: int) -> list[str]:
 
 
 def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_only(tmp_path):
+    """... and a 3-s marker loss on the emulated QTM gives the controller's fail-safe, its alarm in
+    the bag, and DP again when the markers are back."""
     out = tmp_path / "run"
     runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
-                               "--duration", "8", "--out", str(out), "--no-cpu-latency-request"],
+                               "--duration", "10", "--set", "qualisys.outages_s=[[3.0, 6.0]]", "--out", str(out),
+                               "--no-cpu-latency-request"],
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
     listening: dict[str, list[str]] = {}
+    cmdlines: dict[str, list[str]] = {}
     deadline = time.monotonic() + 120.0
     try:
         while runner.poll() is None and time.monotonic() < deadline:
@@ -53,6 +58,7 @@ def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_o
             if (out / "pids.json").exists() and log.exists() and "streaming" in log.read_text(errors="replace"):
                 for name, pid in json.loads((out / "pids.json").read_text()).items():
                     listening[name] = _listening(pid)
+                    cmdlines[name] = Path(f"/proc/{pid}/cmdline").read_bytes().decode().split("\0")
                 break
             time.sleep(0.1)
         text, _ = runner.communicate(timeout=120)
@@ -64,6 +70,9 @@ def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_o
     tcp = [a for addrs in listening.values() for a in addrs]
     assert any(listening.get("stand_emulator", [])), listening  # the QTM and ACS emulators' servers
     assert all(a.startswith("0100007F:") or a.startswith("0000000000000000FFFF00000100007F:") for a in tcp), listening
+    for name in ("observer", "controller", "allocator"):  # the simulation's processes, nothing of the stand
+        assert f"dp_nodes.nodes.{name}_node" in cmdlines[name] and "--stand" not in cmdlines[name], cmdlines[name]
+    assert all("--stand" in cmdlines[n] for n in ("qualisys", "actuator_bridge")) and "plant" not in cmdlines
     summary = json.loads((out / "summary.json").read_text())
     assert summary["profile"] == "stand-emulated"
     with open(out / "bag" / "bag_0.mcap", "rb") as f:
@@ -71,7 +80,14 @@ def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_o
     assert {"/qualisys/pose", "/acs/feedback", "/acs/setpoints", "/allocation/result"} <= topics
     assert not any(t.startswith("/sim/") for t in topics) and "/clock" not in topics
     run = read_measured_run(out / "bag")
-    assert run.pose.valid.mean() > 0.9 and run.pose.t_s[-1] > 5.0
+    assert 0.5 < run.pose.valid.mean() < 0.85 and run.pose.t_s[-1] > 8.0  # 3 s of 10 lost
+    with open(out / "bag" / "bag_0.mcap", "rb") as f:
+        statuses = [m for _, _, _, m in make_reader(f, decoder_factories=[DecoderFactory()])
+                    .iter_decoded_messages(topics=["/control/status"])]
+    lost = [any(a.startswith("position lost") for a in m.alarms) for m in statuses]
+    first = lost.index(True)
+    assert any(lost) and not lost[-1] and not any(lost[:first]) and sum(lost) >= 20  # alarm, then DP again
+    assert any("thrust ramping to zero" in a for m in statuses for a in m.alarms)
     assert abs(run.feedback.rpm).max() > 0.0  # the drives turned: set-points reached the emulated ACS
     assert not any("missing" in n for n in run.notes), run.notes  # every 10th camera frame is the stream's step
     stand = (out / "stand.yaml").read_text()

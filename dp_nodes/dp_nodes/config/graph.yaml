@@ -30,10 +30,10 @@ topics:
   truth:               {name: /sim/truth,           type: dp_msgs/msg/PlantTruth,        publisher: plant,   rate_hz: 20, subscribers: [qualisys, recorder, rerun]}
   environment:         {name: /sim/environment,     type: dp_msgs/msg/Environment,       publisher: plant,   rate_hz: 10, subscribers: [recorder, rerun]}
   plant_actuators:     {name: /sim/actuators,       type: dp_msgs/msg/ActuatorFeedback,  publisher: plant,   rate_hz: 10, subscribers: [actuator_bridge, recorder]}
-  pose:                {name: /qualisys/pose,       type: dp_msgs/msg/MocapPose,         publisher: qualisys, rate_hz: 10, subscribers: [observer, recorder, rerun]}
+  pose:                {name: /qualisys/pose,       type: dp_msgs/msg/MocapPose,         publisher: qualisys, rate_hz: 10, subscribers: [observer, controller, recorder, rerun]}
   observer:            {name: /observer/state,      type: dp_msgs/msg/ObserverState,     publisher: observer, rate_hz: 10, subscribers: [controller, recorder, rerun]}
   control_force:       {name: /control/force,       type: geometry_msgs/msg/WrenchStamped, publisher: controller, rate_hz: 10, subscribers: [allocator, recorder, rerun]}
-  dp_status:           {name: /control/status,      type: dp_msgs/msg/DpStatus,          publisher: controller, rate_hz: 10, subscribers: [recorder, rerun]}
+  dp_status:           {name: /control/status,      type: dp_msgs/msg/DpStatus,          publisher: controller, rate_hz: 10, subscribers: [actuator_bridge, recorder, rerun]}
   allocation:          {name: /allocation/result,   type: dp_msgs/msg/AllocationResult,  publisher: allocator, rate_hz: 10, subscribers: [actuator_bridge, observer, recorder, rerun]}
   setpoints:           {name: /acs/setpoints,       type: dp_msgs/msg/ActuatorSetpoints, publisher: actuator_bridge, rate_hz: 10, subscribers: [plant, recorder, rerun]}
   feedback:            {name: /acs/feedback,        type: dp_msgs/msg/ActuatorFeedback,  publisher: actuator_bridge, rate_hz: 10, subscribers: [recorder, rerun]}

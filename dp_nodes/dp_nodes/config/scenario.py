@@ -25,6 +25,7 @@ from static_tool.fields import FieldReader, dump_yaml, parse_yaml, read_yaml
 from static_tool.vessel import Vessel, builtin_vessel_path, load_vessel
 
 from ..core.excitation import Excitation
+from ..core.failsafe import FailSafeParams
 from ..core.indicators import IndicatorParams
 from ..core.observer import ObserverParams
 from ..core.pid import PidParams
@@ -34,19 +35,22 @@ from .excitation import read_excitation
 Array = NDArray[np.float64]
 SCENARIO_DIR = Path(__file__).with_name("scenarios")
 _TOP = {"name", "description", "vessel", "duration_s", "seed", "initial", "reference", "environment", "qualisys",
-        "observer", "controller", "allocation", "failed_thrusters", "evaluation", "excitation"}
+        "observer", "controller", "allocation", "failed_thrusters", "evaluation", "excitation", "failsafe"}
 
 
 @dataclass(frozen=True)
 class QualisysParams:
     """The motion-capture model: 10 Hz frames of the truth with seeded white noise, a latency
-    (the frame shows the vessel ``latency_s`` before it is published) and random dropouts (a frame
-    without the rigid body: published with ``valid = false`` and NaN pose, as QTM reports it)."""
+    (the frame shows the vessel ``latency_s`` before it is published), random dropouts (a frame
+    without the rigid body: published with ``valid = false`` and NaN pose, as QTM reports it), and
+    outages: windows in which every frame is lost (markers covered, QTM stalled) -- the fail-safe
+    tests' marker losses, the same in the simulator and on the emulated stand."""
 
     position_noise_m: float = 0.0005
     heading_noise_rad: float = math.radians(0.05)
     latency_s: float = 0.0
     dropout_probability: float = 0.0
+    outages_s: tuple[tuple[float, float], ...] = ()  # [start, end) windows of lost markers [s of run time]
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,7 @@ class Scenario:
     evaluation: IndicatorParams  # reference, limits, window
     raw: dict[str, Any]   # the scenario as run (scenario_from_mapping): overrides applied, vessel path absolute
     excitation: Excitation = Excitation()  # reference steps, azimuth schedule, manual thrust (config.excitation)
+    failsafe: FailSafeParams = FailSafeParams()  # the controller's reaction to a lost position (core.failsafe)
 
     @property
     def thruster_names(self) -> tuple[str, ...]:
@@ -145,7 +150,8 @@ def _pose(r: FieldReader, raw: object, path: str, default: Array | None = None) 
 
 
 def _qualisys(r: FieldReader, raw: object) -> QualisysParams:
-    m = r.section(raw, "qualisys", {"position_noise_m", "heading_noise_deg", "latency_s", "dropout_probability"})
+    m = r.section(raw, "qualisys", {"position_noise_m", "heading_noise_deg", "latency_s", "dropout_probability",
+                                    "outages_s"})
     d = QualisysParams()
     p = r.number(m, "dropout_probability", "qualisys", default=d.dropout_probability, minimum=0.0)
     if p >= 1.0:
@@ -153,7 +159,28 @@ def _qualisys(r: FieldReader, raw: object) -> QualisysParams:
     return QualisysParams(
         r.number(m, "position_noise_m", "qualisys", default=d.position_noise_m, minimum=0.0),
         math.radians(r.number(m, "heading_noise_deg", "qualisys", default=math.degrees(d.heading_noise_rad), minimum=0.0)),
-        r.number(m, "latency_s", "qualisys", default=d.latency_s, minimum=0.0), p)
+        r.number(m, "latency_s", "qualisys", default=d.latency_s, minimum=0.0), p, _outages(r, m))
+
+
+def _outages(r: FieldReader, m: dict[str, Any]) -> tuple[tuple[float, float], ...]:
+    out = []
+    for k, w in enumerate(r.items(m, "outages_s", "qualisys", required=False)):
+        where = f"qualisys.outages_s[{k}]"
+        if not isinstance(w, list) or len(w) != 2:
+            raise r.fail(where, w, "expected [start, end] in seconds")
+        a, b = (r.check_number(v, where, minimum=0.0) for v in w)
+        if b <= a:
+            raise r.fail(where, w, "the end must come after the start")
+        out.append((a, b))
+    return tuple(out)
+
+
+def _failsafe(r: FieldReader, raw: object) -> FailSafeParams:
+    m = r.section(raw, "failsafe", {"position_timeout_s", "hold_s", "ramp_s"})
+    d = FailSafeParams()
+    return FailSafeParams(r.number(m, "position_timeout_s", "failsafe", default=d.position_timeout_s, positive=True),
+                          r.number(m, "hold_s", "failsafe", default=d.hold_s, minimum=0.0),
+                          r.number(m, "ramp_s", "failsafe", default=d.ramp_s, positive=True))
 
 
 def load_scenario(path: str | Path, *, overrides: Sequence[str] = (), duration_s: float | None = None) -> Scenario:
@@ -217,6 +244,7 @@ def scenario_from_mapping(raw0: object, source: str, base_dir: Path, *, override
         evaluation=sections.evaluation(top.get("evaluation"), source, vessel, reference),
         raw=top,
         excitation=excitation,
+        failsafe=_failsafe(r, top.get("failsafe")),
     )
 
 

@@ -67,7 +67,7 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
             tau = np.zeros(3)
             ctrl.hold()
         else:
-            tau = ctrl.step(eta_hat_tank, nu_hat_body)
+            tau = ctrl.dp_step(t, frame.valid, eta_hat_tank, nu_hat_body)
         ctrl.indicators(t, eta_hat_tank)
         a = alloc.step(tau, t)
         rpm, az = bridge.setpoints(a.tx_n, a.ty_n, t)

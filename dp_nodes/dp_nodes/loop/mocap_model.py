@@ -3,7 +3,7 @@
 Pure numpy. A frame at publication time t shows the vessel at t − latency (linear interpolation of
 the plant's truth, heading unwrapped), plus seeded white noise; with probability
 ``dropout_probability`` the rigid body is lost for that frame (QTM then reports NaN and the frame
-is flagged invalid).
+is flagged invalid), and in the scenario's outage windows every frame is.
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ def sample_frame(history: TruthHistory, t_s: float, params: QualisysParams, rng:
     seen_at = t_s - params.latency_s
     noise = rng.standard_normal(3)
     lost = rng.random() < params.dropout_probability
-    if lost:
+    if lost or any(a <= t_s < b for a, b in params.outages_s):
         return MocapFrame(np.full(3, np.nan), seen_at, False, math.nan)
     x, y, psi = history.at_floats(seen_at)
     n0, n1, n2 = noise.tolist()

@@ -19,6 +19,7 @@ from static_tool.vessel import Vessel
 
 from ..config.scenario import Scenario
 from ..config.sections import AllocationSettings, plant_model
+from ..core import failsafe as fs
 from ..core import indicators as ind
 from ..core import observer as obs
 from ..core import pid
@@ -102,6 +103,9 @@ class ControllerRunner:
         self.last: ind.Indicators | None = None
         self.excitation: Excitation = scenario.excitation
         self._step_index = -1
+        self.failsafe_params: fs.FailSafeParams = scenario.failsafe
+        self.failsafe = fs.FailSafeState.initial()
+        self.failsafe_alarm: str | None = None
 
     def at(self, t_s: float) -> bool:
         """The excitation schedule at run time ``t_s`` [s]: the reference step in force becomes
@@ -116,6 +120,17 @@ class ControllerRunner:
     def step(self, eta_hat: Array, nu_hat: Array) -> Array:
         out, self.state = pid.step(self.state, pid.PidInput(eta_hat, nu_hat, self.reference), self.dt, self.params)
         return np.asarray(out.tau_body, dtype=float)
+
+    def dp_step(self, t_s: float, position_usable: bool, eta_hat: Array, nu_hat: Array) -> Array:
+        """The DP force at ``t_s`` with the position guard (:mod:`~dp_nodes.core.failsafe`): the
+        PID's while the position is trusted, the held and then ramped force while it is lost."""
+        out, self.failsafe = fs.assess(self.failsafe, t_s, position_usable, self.failsafe_params)
+        self.failsafe_alarm = out.alarm
+        if out.lost:
+            return fs.held(self.failsafe, out)
+        tau = self.step(eta_hat, nu_hat)
+        self.failsafe = fs.passed(self.failsafe, tau)
+        return tau
 
     def hold(self) -> None:
         """Not in DP: forget the integral so that DP starts again without a kick."""
@@ -132,7 +147,7 @@ class ControllerRunner:
         return self.last
 
     def alarms(self, i: ind.Indicators) -> list[str]:
-        out = []
+        out = [self.failsafe_alarm] if self.failsafe_alarm else []
         if i.radius_m > self.eval_params.radius_limit_m:
             out.append(f"position: {i.radius_m:.3f} m from the reference (limit {self.eval_params.radius_limit_m} m)")
         if abs(i.heading_error_rad) > self.eval_params.heading_limit_rad:
@@ -249,10 +264,14 @@ class BridgeRunner:
         self.excitation: Excitation = scenario.excitation
         self._slot = {i: k for k, i in enumerate(i for i, s in enumerate(self._steer) if s)}  # unit → its angle in a step
 
-    def setpoints(self, tx: Array, ty: Array, t_s: float | None = None) -> tuple[Array, Array]:
+    def setpoints(self, tx: Array, ty: Array, t_s: float | None = None, *, stopped: bool = False) -> tuple[Array, Array]:
         """(rpm, azimuth [rad]) set-points; ``t_s`` [s], the run time: once an azimuth-schedule
         step is in force (and no manual segment), each rotating unit is set to its angle whatever
-        its thrust, as the stand turns the pair — a vanishing vector has no direction to give."""
+        its thrust, as the stand turns the pair — a vanishing vector has no direction to give.
+        ``stopped``: the emergency stop is on: zero rpm at once, whatever the allocation (its
+        rate limits would take the thrust down over several ticks), the azimuths held."""
+        if stopped:
+            return np.zeros(len(self._steer)), self.azimuth.copy()
         az = self.azimuth.tolist()
         fixed: tuple[float, ...] | None = None
         if t_s is not None and self.excitation.angle_steps and self.excitation.manual_at(t_s) is None:

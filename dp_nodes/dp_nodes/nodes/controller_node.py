@@ -27,24 +27,33 @@ class ControllerNode(DpNode):
         super().__init__(args)
         self.core = ControllerRunner(self.scenario, self.graph.step_s)
         self.mode = DpStatus.MODE_DP
-        self.inputs = TickInputs(self.step_ns, self.lockstep, {})
+        # the frame of the same tick: whether the position is trusted (core.failsafe)
+        self.inputs = TickInputs(self.step_ns, self.lockstep, {"pose": 0})
         self.force_pub = self.pub("control_force")
         self.status_pub = self.pub("dp_status")
         self.sub("observer", self.on_observer)
+        self.sub("pose", self.on_pose)
         s = self.graph.services
         self.create_service(message_class(s["set_reference"].type), s["set_reference"].name,
                             self.on_set_reference)
         self.create_service(message_class(s["set_mode"].type), s["set_mode"].name, self.on_set_mode)
         self.create_service(message_class(s["run_summary"].type), s["run_summary"].name, self.on_run_summary)
 
+    def on_pose(self, msg) -> None:
+        self.process(self.inputs.add_side("pose", cv.stamp_ns(msg), msg))
+
     def on_observer(self, msg) -> None:
-        for t, est, _ in self.inputs.add_trigger(cv.stamp_ns(msg), msg):
+        self.process(self.inputs.add_trigger(cv.stamp_ns(msg), msg))
+
+    def process(self, ready) -> None:
+        for t, est, sides in ready:
             eta_hat_tank, nu_hat_body, _, _ = cv.arrays_of_observer(est)
             mode = self.mode
             if self.core.at(t / NS) and mode == DpStatus.MODE_DP:
                 mode = DpStatus.MODE_MANUAL   # the excitation's manual thrust: the allocator gives it
             if mode == DpStatus.MODE_DP:
-                tau = self.core.step(eta_hat_tank, nu_hat_body)
+                pose = sides["pose"]
+                tau = self.core.dp_step(t / NS, pose is not None and cv.eta_of_pose(pose)[1], eta_hat_tank, nu_hat_body)
             else:
                 tau = np.zeros(3)
                 self.core.hold()
@@ -69,6 +78,12 @@ class ControllerNode(DpNode):
     def on_set_mode(self, request, response):
         if request.mode not in MODE_NAMES:
             response.accepted, response.message = False, f"unknown mode {request.mode} (have {MODE_NAMES})"
+            return response
+        if self.mode == DpStatus.MODE_EMERGENCY_STOP and request.mode not in (DpStatus.MODE_OFF,
+                                                                                DpStatus.MODE_EMERGENCY_STOP):
+            # latched: the operator resets it (mode off) before DP or manual may take the drives again
+            response.accepted = False
+            response.message = f"emergency stop latched: set mode off first, then {MODE_NAMES[request.mode]}"
             return response
         self.mode = request.mode
         response.accepted, response.message = True, f"mode {MODE_NAMES[self.mode]}"
