@@ -149,10 +149,12 @@ def test_stop_ends_the_stream_and_closes_the_connection(stand):
     em, stream, got, _ = stand
     got.wait(lambda fs: len(fs) >= 2)
     stream.stop()
-    assert "streamframes stop" in [c.lower() for c in em.commands]
     n = len(got.frames)
-    time.sleep(0.3)
-    assert len(got.frames) == n and em.streaming_clients() == 0
+    deadline = time.monotonic() + WAIT_S  # the emulator's thread takes the command when it takes it
+    while "streamframes stop" not in [c.lower() for c in em.commands] or em.streaming_clients():
+        assert time.monotonic() < deadline, em.commands
+        time.sleep(0.02)
+    assert len(got.frames) == n  # nothing after stop() returned
 
 
 def test_body_index_reads_both_parameter_layouts():

@@ -88,7 +88,10 @@ def test_the_qualisys_node_streams_the_stand_and_publishes_each_fault_as_invalid
 
         node.send_signal(signal.SIGINT)
         assert node.wait(30) == 0, log.read_text()
-        assert "streamframes stop" in [c.lower() for c in em.commands]
+        deadline = time.monotonic() + WAIT_S  # the emulator's thread takes the last command when it takes it
+        while "streamframes stop" not in [c.lower() for c in em.commands]:
+            assert time.monotonic() < deadline, em.commands
+            time.sleep(0.02)
         assert "came back" in log.read_text() and "stopped: publishing invalid frames" in log.read_text()
     finally:
         if node.poll() is None:
