@@ -78,3 +78,19 @@ def test_bad_outages_and_failsafe_fields_are_refused_naming_the_field():
                             ("failsafe.ramp=2", "failsafe.ramp")):
         with pytest.raises(InputError, match=field.replace("[", r"\[").replace("]", r"\]")):
             load_scenario("test21", overrides=[override])
+
+
+def test_a_value_that_is_not_finite_is_rejected_at_every_link_never_passed_on():
+    from dp_nodes.loop.runners import AllocatorRunner, BridgeRunner, ControllerRunner
+
+    sc = load_scenario("test21")
+    c = ControllerRunner(sc, 0.1)
+    tau = c.dp_step(0.0, True, np.array([0.01, 0.0, 1.57]), np.zeros(3))
+    bad = c.dp_step(0.1, True, np.array([np.nan, 0.0, 1.57]), np.zeros(3))
+    assert np.array_equal(bad, tau) and "not finite" in c.failsafe_alarm                  # the last force held
+    a = AllocatorRunner(sc, 0.1).step(np.array([0.1, np.inf, 0.0]))
+    assert a.method.startswith("rejected") and not a.feasible and not np.any(a.tx_n) and not np.any(a.ty_n)
+    b = BridgeRunner(sc)
+    _, az0 = b.setpoints(np.array([0.5, 0.5, 0.0, 0.0]), np.array([0.5, -0.5, 0.3, 0.3]))
+    rpm, az = b.setpoints(np.array([np.nan, 0.5, 0.0, 0.0]), np.zeros(4))
+    assert np.array_equal(rpm, np.zeros(4)) and np.array_equal(az, az0)                  # zero rpm, angles held

@@ -123,11 +123,17 @@ class ControllerRunner:
 
     def dp_step(self, t_s: float, position_usable: bool, eta_hat: Array, nu_hat: Array) -> Array:
         """The DP force at ``t_s`` with the position guard (:mod:`~dp_nodes.core.failsafe`): the
-        PID's while the position is trusted, the held and then ramped force while it is lost."""
-        out, self.failsafe = fs.assess(self.failsafe, t_s, position_usable, self.failsafe_params)
+        PID's while the position is trusted, the held and then ramped force while it is lost. An
+        estimate that is not finite is rejected (the last force, an alarm) and counts as a tick
+        without a usable position."""
+        finite = all(math.isfinite(v) for v in (*eta_hat.tolist(), *nu_hat.tolist()))
+        out, self.failsafe = fs.assess(self.failsafe, t_s, position_usable and finite, self.failsafe_params)
         self.failsafe_alarm = out.alarm
         if out.lost:
             return fs.held(self.failsafe, out)
+        if not finite:  # rejected, never passed on: the last DP force for this tick
+            self.failsafe_alarm = "observer estimate not finite: rejected, the last force held"
+            return np.array(self.failsafe.last_tau)
         tau = self.step(eta_hat, nu_hat)
         self.failsafe = fs.passed(self.failsafe, tau)
         return tau
@@ -224,7 +230,12 @@ class AllocatorRunner:
 
     def step(self, tau: Array, t_s: float | None = None) -> TickAllocation:
         """One tick's allocation of ``tau`` (body frame); ``t_s`` [s], the run time, for the
-        excitation schedule (manual thrust, the fixed angles in force)."""
+        excitation schedule (manual thrust, the fixed angles in force). A demand that is not
+        finite is rejected: no thrust this tick, said in the method."""
+        if not all(math.isfinite(v) for v in np.asarray(tau, dtype=float).tolist()):
+            zero = np.zeros(len(self.failed))
+            return TickAllocation(f"rejected: demand {np.asarray(tau).tolist()} not finite", zero, zero.copy(),
+                                  zero.copy(), zero.copy(), np.zeros(3), np.zeros(3), False, 0.0, 0.0)
         if t_s is not None and not self.excitation.empty:
             m = self.excitation.manual_at(t_s)
             if m is not None:
@@ -270,8 +281,8 @@ class BridgeRunner:
         its thrust, as the stand turns the pair — a vanishing vector has no direction to give.
         ``stopped``: the emergency stop is on: zero rpm at once, whatever the allocation (its
         rate limits would take the thrust down over several ticks), the azimuths held."""
-        if stopped:
-            return np.zeros(len(self._steer)), self.azimuth.copy()
+        if stopped or not all(math.isfinite(v) for v in (*np.asarray(tx).tolist(), *np.asarray(ty).tolist())):
+            return np.zeros(len(self._steer)), self.azimuth.copy()  # (a thrust that is not finite: rejected)
         az = self.azimuth.tolist()
         fixed: tuple[float, ...] | None = None
         if t_s is not None and self.excitation.angle_steps and self.excitation.manual_at(t_s) is None:
