@@ -18,7 +18,6 @@ device -- in the tests one end of a :class:`PtyPair`, a software null-modem cabl
 
 from __future__ import annotations
 
-import asyncio
 import logging
 import math
 import os
@@ -26,7 +25,7 @@ import select
 import threading
 import time
 import tty
-from collections.abc import Sequence
+from collections.abc import Awaitable, Callable, Sequence
 from dataclasses import dataclass
 
 from pymodbus.server import ModbusSerialServer, ModbusTcpServer
@@ -42,6 +41,7 @@ from ..stand.acs_map import (
     decode_setpoints,
     encode_feedback,
 )
+from .server_thread import ServerThread
 
 LOOPBACK = "127.0.0.1"
 # pymodbus logs a packet dump for every request it does not answer (silence()): the tests' logs
@@ -74,9 +74,11 @@ class _Drive:
         self.azimuth = math.remainder(self.azimuth + max(-step, min(step, turn)), 2.0 * math.pi)
 
 
-class AcsEmulator:
+class AcsEmulator(ServerThread):
     """The server in a thread of its own (:meth:`start` / :meth:`stop`); ``serial_device`` for
     RTU, else TCP on 127.0.0.1 (``port`` 0: any free one, :attr:`port` after start)."""
+
+    thread_name = "ACS emulator"
 
     def __init__(self, acs_map: AcsMap, drive: DriveModel | Sequence[DriveModel] = DriveModel(), *, device_id: int = 1,
                  watchdog_s: float = 1.0, port: int = 0, serial_device: str | None = None, baudrate: int = 19200) -> None:
@@ -86,42 +88,16 @@ class AcsEmulator:
         self.watchdog_s = watchdog_s
         self.serial_device = serial_device
         self.baudrate = baudrate
-        self._port = port
+        super().__init__(port)
         self._lock = threading.Lock()
         self._drives = [_Drive() for _ in acs_map.thrusters]
         self._heartbeat: int | None = None
         self._heartbeat_at = time.monotonic()
         self._t = time.monotonic()
         self._silent_until = 0.0
-        self._loop = asyncio.new_event_loop()
-        self._server: ModbusTcpServer | ModbusSerialServer | None = None
-        self._thread = threading.Thread(target=self._run, name="acs-emulator", daemon=True)
-        self._started = threading.Event()
         self.writes = 0
         self.write_ns: list[int] = []  # wall clock [ns] of each set-point write
         self.reads = 0
-
-    # --- life cycle -------------------------------------------------------------------------------
-    def start(self) -> AcsEmulator:
-        self._thread.start()
-        if not self._started.wait(10.0):
-            raise RuntimeError("the ACS emulator did not start")
-        return self
-
-    def stop(self) -> None:
-        if self._thread.is_alive():
-            self._loop.call_soon_threadsafe(self._loop.stop)
-            self._thread.join(5.0)
-
-    def __enter__(self) -> AcsEmulator:
-        return self.start()
-
-    def __exit__(self, *exc: object) -> None:
-        self.stop()
-
-    @property
-    def port(self) -> int:
-        return self._port
 
     # --- what the drives do -----------------------------------------------------------------------
     def fault(self, name: str) -> None:
@@ -208,31 +184,17 @@ class AcsEmulator:
                                   [SimData(0, count=self.map.feedback + self.map.feedback_count, values=0,
                                            datatype=DataType.REGISTERS)]))
 
-    def _run(self) -> None:
-        asyncio.set_event_loop(self._loop)
-
-        async def serve() -> None:
-            if self.serial_device is not None:
-                self._server = ModbusSerialServer(self._device(), port=self.serial_device, baudrate=self.baudrate,
-                                                  trace_packet=self._trace)
-            else:
-                self._server = ModbusTcpServer(self._device(), address=(LOOPBACK, self._port), trace_packet=self._trace)
-            await self._server.serve_forever(background=True)
-            if self.serial_device is None:
-                self._port = self._server.transport.sockets[0].getsockname()[1]  # type: ignore[attr-defined]
-
-        self._loop.run_until_complete(serve())
-        self._started.set()
-        try:
-            self._loop.run_forever()
-        finally:
-            if self._server is not None:
-                self._loop.run_until_complete(self._server.shutdown())
-            pending = [t for t in asyncio.all_tasks(self._loop) if not t.done()]
-            for t in pending:
-                t.cancel()
-            self._loop.run_until_complete(asyncio.gather(*pending, return_exceptions=True))
-            self._loop.close()
+    async def _open(self) -> Callable[[], Awaitable[None]]:
+        server: ModbusTcpServer | ModbusSerialServer
+        if self.serial_device is not None:
+            server = ModbusSerialServer(self._device(), port=self.serial_device, baudrate=self.baudrate,
+                                        trace_packet=self._trace)
+        else:
+            server = ModbusTcpServer(self._device(), address=(LOOPBACK, self._port), trace_packet=self._trace)
+        await server.serve_forever(background=True)
+        if self.serial_device is None:
+            self._port = server.transport.sockets[0].getsockname()[1]  # type: ignore[attr-defined]
+        return server.shutdown
 
 
 class PtyPair:

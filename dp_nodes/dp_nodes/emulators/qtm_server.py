@@ -35,8 +35,10 @@ import math
 import struct
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
+
+from .server_thread import ServerThread
 
 LOOPBACK = "127.0.0.1"
 
@@ -105,8 +107,10 @@ class _Client:
             self.writer.write(data)
 
 
-class QtmEmulator:
+class QtmEmulator(ServerThread):
     """The server, in a thread of its own with its own event loop (:meth:`start` / :meth:`stop`)."""
+
+    thread_name = "QTM emulator"
 
     def __init__(self, pose_source: PoseSource, bodies: tuple[str, ...] = ("MSV",), *, camera_hz: float = 100.0,
                  port: int = 0, version: str = "2023.1 (dp-stand emulator)") -> None:
@@ -114,41 +118,16 @@ class QtmEmulator:
         self.bodies = bodies
         self.camera_hz = camera_hz
         self.version = version
-        self._port = port
+        super().__init__(port)
         self._lock = threading.Lock()
         self._drop = self._untrack = self._bad_residual = 0
         self._stall_until = self._refuse_until = 0.0
         self._clients: list[_Client] = []
-        self._loop = asyncio.new_event_loop()
-        self._thread = threading.Thread(target=self._run, name="qtm-emulator", daemon=True)
-        self._started = threading.Event()
         self.frame = 0
         self.frames_sent = 0
         self.sent_ns: list[tuple[int, int]] = []  # (frame number, wall clock [ns]) of each frame sent
         self.connections = 0
         self.commands: list[str] = []
-
-    # --- life cycle -------------------------------------------------------------------------------
-    def start(self) -> QtmEmulator:
-        self._thread.start()
-        if not self._started.wait(5.0):
-            raise RuntimeError("the QTM emulator did not start")
-        return self
-
-    def stop(self) -> None:
-        if self._thread.is_alive():
-            self._loop.call_soon_threadsafe(self._loop.stop)
-            self._thread.join(5.0)
-
-    def __enter__(self) -> QtmEmulator:
-        return self.start()
-
-    def __exit__(self, *exc: object) -> None:
-        self.stop()
-
-    @property
-    def port(self) -> int:
-        return self._port
 
     # --- faults -----------------------------------------------------------------------------------
     def drop(self, frames: int) -> None:
@@ -189,23 +168,17 @@ class QtmEmulator:
             c.writer.close()
         self._clients.clear()
 
-    def _run(self) -> None:
-        asyncio.set_event_loop(self._loop)
-        server = self._loop.run_until_complete(asyncio.start_server(self._serve, LOOPBACK, self._port))
+    async def _open(self) -> Callable[[], Awaitable[None]]:
+        server = await asyncio.start_server(self._serve, LOOPBACK, self._port)
         self._port = server.sockets[0].getsockname()[1]
-        camera = self._loop.create_task(self._camera())
-        self._started.set()
-        try:
-            self._loop.run_forever()
-        finally:
-            camera.cancel()
+        self._loop.create_task(self._camera())
+
+        async def close() -> None:
             server.close()
             self._close_all()
-            pending = [t for t in asyncio.all_tasks(self._loop) if not t.done()]
-            for t in pending:
-                t.cancel()
-            self._loop.run_until_complete(asyncio.gather(*pending, return_exceptions=True))
-            self._loop.close()
+            await server.wait_closed()
+
+        return close
 
     async def _camera(self) -> None:
         period = 1.0 / self.camera_hz
