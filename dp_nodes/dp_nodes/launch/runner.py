@@ -388,12 +388,9 @@ def run(argv: list[str] | None = None) -> int:
         if args.topics:
             print(f"dp run: played {', '.join(args.topics)} of {args.replay} at x{args.rate:g} in {wall:.1f} s")
             return 0
-        rec = next(c for c in children if c.name == "recorder")
-        if rec.proc.returncode != 0:
-            print(f"dp run: the recorder stopped with exit code {rec.proc.returncode}; its log {rec.log}:\n"
-                  f"{tail(rec.log)}", file=sys.stderr)
+        if not _recorder_ok(children):
             return 2
-        from ..loop.summary import compare_prediction, summarise  # read the bag; no ROS needed
+        from ..loop.summary import compare_prediction  # read the bag; no ROS needed
 
         if args.replay is not None and args.use == "plant":
             comparison = compare_prediction(out / "bag" / "bag_0.mcap", graph)
@@ -402,14 +399,7 @@ def run(argv: list[str] | None = None) -> int:
             print(f"dp run: bag {out / 'bag' / 'bag_0.mcap'} (predicted /sim/truth next to measured "
                   f"/qualisys/pose), comparison {out / 'prediction.json'}")
             return 0
-        summary = summarise(out / "bag" / "bag_0.mcap", scenario, graph)
-        summary["wall_time_s"] = wall
-        summary["mode"] = args.mode
-        summary["cpu_latency_request"] = cpu_latency.status
-        (out / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
-        print(summary["text"])
-        print(f"dp run: bag {out / 'bag' / 'bag_0.mcap'}, summary {out / 'summary.json'}")
-        return 0 if summary["kept"] else 1
+        return _summary(out, scenario, graph, wall_time_s=wall, mode=args.mode, cpu_latency_request=cpu_latency.status)
     except Interrupted as exc:
         if args.loop:  # a looped playback ends this way
             failed = False
@@ -451,15 +441,27 @@ def _supervise_stand(children: list[Child], qualisys: Child, scenario: Scenario,
         time.sleep(POLL_S)
     wall = time.monotonic() - t0
     stop(children)
+    if not _recorder_ok(children):
+        return 2
+    return _summary(out, scenario, graph, wall_time_s=wall, mode="realtime", profile=args.profile,
+                    cpu_latency_request=cpu_latency.status)
+
+
+def _recorder_ok(children: list[Child]) -> bool:
+    """Whether the recorder ended cleanly (else said, with its log's tail)."""
     rec = next(c for c in children if c.name == "recorder")
     if rec.proc.returncode != 0:
         print(f"dp run: the recorder stopped with exit code {rec.proc.returncode}; its log {rec.log}:\n"
               f"{tail(rec.log)}", file=sys.stderr)
-        return 2
-    from ..loop.summary import summarise
+    return rec.proc.returncode == 0
+
+
+def _summary(out: Path, scenario: Scenario, graph, **about: object) -> int:
+    """The run's summary from its bag (``about``: how it ran), written and printed; the exit code."""
+    from ..loop.summary import summarise  # read the bag; no ROS needed
 
     summary = summarise(out / "bag" / "bag_0.mcap", scenario, graph)
-    summary.update(wall_time_s=wall, mode="realtime", profile=args.profile, cpu_latency_request=cpu_latency.status)
+    summary.update(about)
     (out / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
     print(summary["text"])
     print(f"dp run: bag {out / 'bag' / 'bag_0.mcap'}, summary {out / 'summary.json'}")
