@@ -122,7 +122,10 @@ def test_an_acs_that_does_not_answer_gives_comm_faults_then_the_link_recovers(ac
         t.stop()
     lost = [r for r in rows[n:] if not r[3]]
     assert all(r[2] == [FAULT_COMM] * 4 and all(math.isnan(v) for v in r[0]) for r in lost)
-    assert any("ACS:" in e for e in fed.events) and not em.watchdog_tripped()
+    said = [e for e in fed.events if e.startswith("ACS")]
+    episodes = sum(e.startswith("ACS:") for e in said)  # each said once, and its end once: not per cycle
+    assert episodes >= 1 and sum("answering again" in e for e in said) == episodes
+    assert not em.watchdog_tripped()
 
 
 def test_when_the_chain_stops_sending_the_link_writes_zero_rpm(acs):

@@ -9,7 +9,8 @@ is quiet. The set-points it writes are the last given to :meth:`AcsLinkThread.se
 unless they are older than ``setpoint_timeout_s`` -- the chain above stopped (a node died) -- or
 not finite: then zero rpm (azimuths held), and ``on_event`` says why, once per episode. A cycle
 whose request is not answered within ``timeout_s``, or is refused, reports every drive with
-``FAULT_COMM`` and the link is re-opened on the next cycle; the heartbeat then moves on, so the
+``FAULT_COMM`` (said once per episode, and again when the ACS answers) and the link is re-opened
+on the next cycle; the heartbeat then moves on, so the
 ACS's own watchdog trips only when the bridge itself stops. :meth:`stop` writes zero rpm once
 before it closes the line (up to :data:`STOP_ATTEMPTS` tries).
 """
@@ -72,6 +73,7 @@ class AcsLinkThread:
         self._wake = threading.Event()
         self._thread = threading.Thread(target=self._run, name="acs-link", daemon=True)
         self._why_zero = ""
+        self._failing = 0  # failed cycles in a row
         self.cycles = 0
         self.failed_cycles = 0
 
@@ -121,7 +123,7 @@ class AcsLinkThread:
         values = encode_setpoints(m, rpm, az)
         try:
             if not self._open():
-                return None
+                raise ConnectionError(f"cannot open the line ({self.link.transport})")
             if m.contiguous():
                 replies = [self._client.write_registers(m.heartbeat, [self._heartbeat, *values], device_id=dev)]
             else:
@@ -131,9 +133,14 @@ class AcsLinkThread:
             if any(r.isError() for r in (*replies, read)) or len(read.registers) != m.feedback_count:
                 raise ModbusException(f"ACS refused the request: {read if read.isError() else replies}")
         except (ModbusException, OSError) as exc:
-            self.on_event(f"ACS: {type(exc).__name__}: {exc}")
+            if not self._failing:  # once per episode, not ten lines a second
+                self.on_event(f"ACS: {type(exc).__name__}: {exc}; FAULT_COMM on every drive until it answers")
+            self._failing += 1
             self._client.close()
             return None
+        if self._failing:
+            self.on_event(f"ACS answering again after {self._failing} failed cycles")
+            self._failing = 0
         return decode_feedback(m, read.registers)
 
     def _cycle(self) -> None:
