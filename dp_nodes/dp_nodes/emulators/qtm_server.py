@@ -207,10 +207,12 @@ class QtmEmulator(ServerThread):
             poses = [BodyPose((math.nan,) * 3, (math.nan,) * 3, math.nan) for _ in poses]
         elif bad:
             poses = [BodyPose(p.position_mm, p.euler_deg, 50.0) for p in poses]
+        # the time before the send: taken after it, a thread switch in between can put it after the
+        # chain's answer to this very frame (bench/live_loop.py would count a missed period)
+        self.sent_ns.append((frame, time.time_ns()))
         for c in streaming:
             c.send(data_packet(round(camera_s * 1e6), frame, c.components, poses))
             self.frames_sent += 1
-        self.sent_ns.append((frame, time.time_ns()))
 
     async def _serve(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         with self._lock:
