@@ -6,8 +6,9 @@ Two backends, the same topic and message:
   lockstep or real time;
 - the real stand (``--stand STAND.yaml``, real time): QTM's frames over its real-time protocol
   (:mod:`dp_nodes.stand.qtm_client`), stamped with the wall clock when they arrive. A frame with
-  the body untracked or a poor fit is published invalid (NaN pose); when no frame has come for
-  ``stale_s`` (a stall, a lost link), an invalid frame repeating the last frame number is
+  the body untracked or a poor fit is published invalid (NaN pose). It connects once every node
+  of the run is matched (their READY on the ack topic), as the simulation's clock starts; when no
+  frame has come for ``stale_s`` (a stall, a lost link), an invalid frame repeating the last frame number is
   published every period until frames come again; a lost connection is re-made.
 """
 
@@ -21,12 +22,12 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 
 from ..config.stand import QtmLink, load_stand
-from ..loop.lockstep import NS
+from ..loop.lockstep import NS, READY_STEP
 from ..loop.mocap_model import TruthHistory, sample_frame
 from ..stand.qtm_client import QtmStream
 from ..stand.qtm_frames import StaleWatch, StandFrame, invalid_frame
 from . import conversions as cv
-from .node_common import DpNode, run_node
+from .node_common import DpNode, qos_profile, run_node
 
 
 class QualisysNode(DpNode):
@@ -65,8 +66,28 @@ class QualisysNode(DpNode):
         self.watch = StaleWatch(link.stale_s, time.monotonic())
         self.last: StandFrame = invalid_frame(0, math.nan, "stale")
         self.was_stale = False
-        self.create_timer(1.0 / link.rate_hz, self.check_stale, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.stream = QtmStream(link, self.on_stand_frame, lambda text: self.get_logger().info(text)).start()
+        # The frames drive the chain, as the plant's clock does in simulation: they start once every
+        # node of the run has its writers and readers matched (READY on the ack topic), so that the
+        # first frames are neither lost nor recorded by half the graph.
+        self.ready_nodes: set[str] = set()
+        self.sub_topic(self.graph.ack_topic, "dp_msgs/msg/StepAck", self.on_ack, qos_profile(self.graph.ack_qos))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0 / link.rate_hz, self.check_stale, clock=steady)
+        self.start_timer = self.create_timer(0.02, self.start_when_ready, clock=steady)
+        self.stream = QtmStream(link, self.on_stand_frame, lambda text: self.get_logger().info(text))
+
+    def on_ack(self, msg) -> None:
+        if int(msg.step) == READY_STEP:
+            self.ready_nodes.add(msg.node)
+
+    def start_when_ready(self) -> None:
+        waiting = [n for n in self.run_nodes if n != self.node_key and n not in self.ready_nodes]
+        if waiting or not self.ready or self.stream is None or self.stream.started:
+            return
+        self.start_timer.cancel()
+        self.get_logger().info("graph connected; connecting to QTM")
+        self.watch = StaleWatch(self.link.stale_s, time.monotonic())
+        self.stream.start()
 
     def on_stand_frame(self, f: StandFrame) -> None:
         """A frame from QTM (called in the client's thread; rcl's publish is thread-safe)."""
@@ -75,6 +96,8 @@ class QualisysNode(DpNode):
         self.pose_pub.publish(cv.stand_pose_msg(time.time_ns(), f))
 
     def check_stale(self) -> None:
+        if self.stream is None or not self.stream.started:
+            return
         stale = self.watch.stale(time.monotonic())
         if stale != self.was_stale:
             self.was_stale = stale

@@ -68,6 +68,10 @@ class QtmStream:
         self._thread.start()
         return self
 
+    @property
+    def started(self) -> bool:
+        return self._thread.is_alive() or self._thread.ident is not None
+
     def stop(self) -> None:
         """End the session (``streamframes stop``, then close) and the thread."""
         if self._thread.is_alive():
