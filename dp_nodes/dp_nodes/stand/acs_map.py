@@ -55,16 +55,23 @@ def _signed(counts: int) -> int:
     return counts - 0x10000 if counts & 0x8000 else counts
 
 
+def _rpm_counts(m: AcsMap, rpm: float) -> int:
+    """A signed 16-bit rpm register (saturated at the register's range)."""
+    return max(-0x8000, min(0x7FFF, round(rpm / m.rpm_per_count))) & 0xFFFF
+
+
+def _azimuth_counts(m: AcsMap, azimuth_rad: float) -> int:
+    """An unsigned azimuth register, 0 to one count short of 360°."""
+    return round(math.degrees(azimuth_rad) % 360.0 / m.azimuth_deg_per_count) % round(360.0 / m.azimuth_deg_per_count)
+
+
 def encode_setpoints(m: AcsMap, rpm: Sequence[float], azimuth_rad: Sequence[float]) -> list[int]:
     """Register values (rpm, azimuth per thruster, in the map's order) of the set-points."""
     values: list[int] = []
-    full = round(360.0 / m.azimuth_deg_per_count)
     for name, n, a in zip(m.thrusters, rpm, azimuth_rad, strict=True):
         if not (math.isfinite(n) and math.isfinite(a)):
             raise NonFinite(f"{name}: set-point rpm {n}, azimuth {a} rad")
-        n = min(max(n, -m.rpm_limit), m.rpm_limit)
-        counts = max(-0x8000, min(0x7FFF, round(n / m.rpm_per_count)))
-        values += [counts & 0xFFFF, round(math.degrees(a) % 360.0 / m.azimuth_deg_per_count) % full]
+        values += [_rpm_counts(m, min(max(n, -m.rpm_limit), m.rpm_limit)), _azimuth_counts(m, a)]
     return values
 
 
@@ -78,10 +85,8 @@ def decode_setpoints(m: AcsMap, registers: Sequence[int]) -> tuple[list[float], 
 def encode_feedback(m: AcsMap, rpm: Sequence[float], azimuth_rad: Sequence[float], status: Sequence[int]) -> list[int]:
     """Feedback registers (the emulator's side): rpm, azimuth, status per thruster."""
     values: list[int] = []
-    full = round(360.0 / m.azimuth_deg_per_count)
     for n, a, s in zip(rpm, azimuth_rad, status, strict=True):
-        counts = max(-0x8000, min(0x7FFF, round(n / m.rpm_per_count)))
-        values += [counts & 0xFFFF, round(math.degrees(a) % 360.0 / m.azimuth_deg_per_count) % full, int(s) & 0xFFFF]
+        values += [_rpm_counts(m, n), _azimuth_counts(m, a), int(s) & 0xFFFF]
     return values
 
 

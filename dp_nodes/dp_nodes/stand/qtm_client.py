@@ -70,7 +70,7 @@ class QtmStream:
 
     @property
     def started(self) -> bool:
-        return self._thread.is_alive() or self._thread.ident is not None
+        return self._thread.ident is not None  # set once start() has run the thread
 
     def stop(self) -> None:
         """End the session (``streamframes stop``, then close) and the thread."""
