@@ -12,7 +12,8 @@ import sys
 
 import pytest
 
-PURE = {"core": ("sim_plant",), "config": (), "loop": (), "bags": (), "validation": (), "stand": (), "emulators": ()}
+PURE = {"core": ("sim_plant",), "config": (), "loop": (), "bags": (), "validation": (), "stand": (), "emulators": (),
+        "panel": ()}
 ROS_VARS = ("PYTHONPATH", "LD_LIBRARY_PATH", "AMENT_PREFIX_PATH", "CMAKE_PREFIX_PATH", "COLCON_PREFIX_PATH")
 
 

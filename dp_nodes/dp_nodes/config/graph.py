@@ -23,7 +23,8 @@ REPLAY_NODES = ("recorder", "observer", "controller", "allocator", "actuator_bri
 REPLAYED_FOR_PLANT = ("pose", "feedback")
 PLANT_REPLAY_NODES = ("recorder", "replay", "plant")
 PLANT_REPLAY_TOPICS = ("clock", "truth", "environment", "plant_actuators", "pose", "feedback")
-NODE_NAMES = ("recorder", "qualisys", "observer", "controller", "allocator", "actuator_bridge", "plant", "replay", "rerun")
+NODE_NAMES = ("recorder", "qualisys", "observer", "controller", "allocator", "actuator_bridge", "plant", "replay", "rerun",
+              "panel")
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,19 @@ class ServiceSpec:
 
 
 @dataclass(frozen=True)
+class OperatorSpec:
+    """The operator's inputs from the panel (not recorded topics of the graph: they exist only
+    while an operator drives): the joystick (``sensor_msgs/Joy``, axes surge, sway, yaw in
+    [-1, 1]) that the controller turns into a force in manual mode, the manual rpm/azimuth
+    set-points the bridge takes in manual mode, and how long [s, wall time] either stays in force
+    after its last message."""
+
+    joy: ServiceSpec
+    manual: ServiceSpec
+    timeout_s: float
+
+
+@dataclass(frozen=True)
 class GraphConfig:
     """Everything about the graph's wiring. Times in s (sim time)."""
 
@@ -69,6 +83,7 @@ class GraphConfig:
     services: dict[str, ServiceSpec]
     nodes: tuple[str, ...]
     source: str
+    operator: OperatorSpec | None = None
 
     @property
     def substeps(self) -> int:
@@ -104,7 +119,7 @@ def load_graph(path: str | Path = GRAPH_FILE) -> GraphConfig:
     raw, source = read_yaml(path)
     r = FieldReader(source)
     top = r.mapping(raw, "<top>")
-    r.check_keys(top, "", {"plant", "lockstep", "qos", "topics", "services", "nodes"})
+    r.check_keys(top, "", {"plant", "lockstep", "qos", "topics", "services", "nodes", "operator"})
     nodes = r.items(top, "nodes", "", required=True)
     for i, n in enumerate(nodes):
         if n not in NODE_NAMES:
@@ -147,6 +162,16 @@ def load_graph(path: str | Path = GRAPH_FILE) -> GraphConfig:
         r.check_keys(s, path, {"name", "type", "server"})
         services[key] = ServiceSpec(key, r.text(s, "name", path), r.text(s, "type", path),
                                     r.choice(s, "server", path, NODE_NAMES))
+    operator = None
+    if "operator" in top:
+        op = r.mapping(top["operator"], "operator")
+        r.check_keys(op, "operator", {"joy", "manual", "timeout_s"})
+        ends = {}
+        for key in ("joy", "manual"):
+            e = r.mapping(op.get(key), f"operator.{key}")
+            r.check_keys(e, f"operator.{key}", {"name", "type"})
+            ends[key] = ServiceSpec(key, r.text(e, "name", f"operator.{key}"), r.text(e, "type", f"operator.{key}"), "panel")
+        operator = OperatorSpec(ends["joy"], ends["manual"], r.number(op, "timeout_s", "operator", positive=True))
     answer_from = r.items(ls, "answer_from", "lockstep", required=True)
     for i, n in enumerate(answer_from):
         if n not in nodes or n == "plant":
@@ -156,4 +181,4 @@ def load_graph(path: str | Path = GRAPH_FILE) -> GraphConfig:
         raise r.fail("lockstep.answer_lag_steps", lag, "must be a whole number")
     return GraphConfig(dt, step, r.text(ls, "ack_topic", "lockstep"), tuple(answer_from), int(lag),
                        r.number(ls, "answer_timeout_s", "lockstep", positive=True), qos["ack"], topics, services,
-                       tuple(nodes), source)
+                       tuple(nodes), source, operator)

@@ -2,7 +2,8 @@
 # Rates are in sim-time Hz and must divide the plant's step rate (1 / plant.dt_s) exactly, so that
 # a lockstep run publishes exactly rate * duration messages per topic. ``subscribers`` lists the
 # nodes that must be matched before the plant starts the clock (those of the run: ``rerun``, the
-# live Rerun view, only runs with ./dp run --rerun, which adds it to ``nodes`` in RUN_DIR/graph.yaml).
+# live Rerun view, only runs with ./dp run --rerun, which adds it to ``nodes`` in RUN_DIR/graph.yaml;
+# ``panel``, the operator panel, only runs with ./dp run --panel).
 plant:
   dt_s: 0.05            # RK4 step of the simulator (dissertation §3.2.2)
 # One lockstep step = one control tick. Sim time moves on only when the step is answered: by the
@@ -30,16 +31,26 @@ topics:
   truth:               {name: /sim/truth,           type: dp_msgs/msg/PlantTruth,        publisher: plant,   rate_hz: 20, subscribers: [qualisys, recorder, rerun]}
   environment:         {name: /sim/environment,     type: dp_msgs/msg/Environment,       publisher: plant,   rate_hz: 10, subscribers: [recorder, rerun]}
   plant_actuators:     {name: /sim/actuators,       type: dp_msgs/msg/ActuatorFeedback,  publisher: plant,   rate_hz: 10, subscribers: [actuator_bridge, recorder]}
-  pose:                {name: /qualisys/pose,       type: dp_msgs/msg/MocapPose,         publisher: qualisys, rate_hz: 10, subscribers: [observer, controller, recorder, rerun]}
-  observer:            {name: /observer/state,      type: dp_msgs/msg/ObserverState,     publisher: observer, rate_hz: 10, subscribers: [controller, recorder, rerun]}
-  control_force:       {name: /control/force,       type: geometry_msgs/msg/WrenchStamped, publisher: controller, rate_hz: 10, subscribers: [allocator, recorder, rerun]}
-  dp_status:           {name: /control/status,      type: dp_msgs/msg/DpStatus,          publisher: controller, rate_hz: 10, subscribers: [actuator_bridge, recorder, rerun]}
-  allocation:          {name: /allocation/result,   type: dp_msgs/msg/AllocationResult,  publisher: allocator, rate_hz: 10, subscribers: [actuator_bridge, observer, recorder, rerun]}
-  setpoints:           {name: /acs/setpoints,       type: dp_msgs/msg/ActuatorSetpoints, publisher: actuator_bridge, rate_hz: 10, subscribers: [plant, recorder, rerun]}
-  feedback:            {name: /acs/feedback,        type: dp_msgs/msg/ActuatorFeedback,  publisher: actuator_bridge, rate_hz: 10, subscribers: [recorder, rerun]}
+  pose:                {name: /qualisys/pose,       type: dp_msgs/msg/MocapPose,         publisher: qualisys, rate_hz: 10, subscribers: [observer, controller, recorder, rerun, panel]}
+  observer:            {name: /observer/state,      type: dp_msgs/msg/ObserverState,     publisher: observer, rate_hz: 10, subscribers: [controller, recorder, rerun, panel]}
+  control_force:       {name: /control/force,       type: geometry_msgs/msg/WrenchStamped, publisher: controller, rate_hz: 10, subscribers: [allocator, recorder, rerun, panel]}
+  dp_status:           {name: /control/status,      type: dp_msgs/msg/DpStatus,          publisher: controller, rate_hz: 10, subscribers: [actuator_bridge, recorder, rerun, panel]}
+  allocation:          {name: /allocation/result,   type: dp_msgs/msg/AllocationResult,  publisher: allocator, rate_hz: 10, subscribers: [actuator_bridge, observer, recorder, rerun, panel]}
+  setpoints:           {name: /acs/setpoints,       type: dp_msgs/msg/ActuatorSetpoints, publisher: actuator_bridge, rate_hz: 10, subscribers: [plant, recorder, rerun, panel]}
+  feedback:            {name: /acs/feedback,        type: dp_msgs/msg/ActuatorFeedback,  publisher: actuator_bridge, rate_hz: 10, subscribers: [recorder, rerun, panel]}
 services:
   set_reference: {name: /control/set_reference, type: dp_msgs/srv/SetReference, server: controller}
   set_mode:      {name: /control/set_mode,      type: dp_msgs/srv/SetMode,      server: controller}
   run_summary:   {name: /control/run_summary,   type: dp_msgs/srv/RunSummary,   server: controller}
+  set_recording: {name: /recorder/set_recording, type: std_srvs/srv/SetBool,      server: recorder}
+# The operator panel's inputs (./dp panel, ./dp run --panel): published only while an operator
+# drives, so not topics of the graph's lockstep or of the bag (what they cause is: the mode, the
+# force, the set-points). In manual mode the controller turns the joystick's axes (surge, sway,
+# yaw in [-1, 1]) into a force and the bridge takes the manual rpm/azimuth set-points, each while
+# its last message is younger than timeout_s (wall time); then zero force / the allocation again.
+operator:
+  joy:    {name: /panel/joy,    type: sensor_msgs/msg/Joy}
+  manual: {name: /panel/manual, type: dp_msgs/msg/ActuatorSetpoints}
+  timeout_s: 0.5
 # Processes the runner starts, in start order (the plant last: it starts the clock).
 nodes: [recorder, qualisys, observer, controller, allocator, actuator_bridge, plant]

@@ -95,6 +95,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         "on rerun+http://127.0.0.1:9876/proxy (another free port if taken; printed) for `rerun URL` "
                         "or `rerun --web-viewer --bind 127.0.0.1 URL`; with URL (e.g. rerun+http://127.0.0.1:9876/proxy) "
                         "send it to that running viewer; either way also saved to RUN_DIR/live.rrd")
+    p.add_argument("--panel", nargs="?", type=int, const=0, default=None, metavar="PORT",
+                   help="the operator panel with the run: a web page on http://127.0.0.1:PORT/ (default a free port; "
+                        "printed), see docs/stand.md")
     return p.parse_args(argv)
 
 
@@ -302,6 +305,9 @@ def run(argv: list[str] | None = None) -> int:
         from ..view.rerun_log import live_setup
 
         args.graph, nodes, extra["rerun"] = live_setup(args.rerun, args.graph, out, nodes)
+    if args.panel is not None:  # one more node; in the graph's subscriber lists already, so waited for
+        nodes = ("panel", *nodes)
+        extra["panel"] = ["--panel-port", str(args.panel)]
     env = child_env(dict(os.environ))
     # small matrices everywhere: BLAS threads would only compete with the other nodes for the cores
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -350,6 +356,13 @@ def run(argv: list[str] | None = None) -> int:
             children.append(Child(name, proc, log))
         # who is who, for the operator (and the tests that kill a node on purpose)
         (out / "pids.json").write_text(json.dumps({c.name: c.proc.pid for c in children}), encoding="utf-8")
+        # where the run's nodes meet: ./dp panel RUN_DIR attaches to them
+        (out / "ros.json").write_text(json.dumps({k: env.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
+                                                 | {"graph": str(Path(args.graph).resolve()), "mode": args.mode}),
+                                      encoding="utf-8")
+        if args.panel is not None:
+            panel = next(c for c in children if c.name == "panel")
+            _announce_panel(panel, t0, args.quiet)
         if not args.quiet:
             nodes_word = "node" if len(children) == 1 else "nodes"
             print(f"dp run: {scenario.name}: {len(children)} {nodes_word} started ({args.mode}, ROS_DOMAIN_ID "
@@ -416,8 +429,9 @@ def run(argv: list[str] | None = None) -> int:
 
 def _supervise_stand(children: list[Child], qualisys: Child, scenario: Scenario, graph, out: Path, t0: float,
                      args: argparse.Namespace, cpu_latency: CpuLatencyRequest) -> int:
-    """A stand run: wait for QTM's first frames, run the scenario's duration on the wall clock,
-    stop everything (the bridge writes zero rpm as it stops), summarise the bag."""
+    """A stand run: wait for QTM's first frames, run the scenario's duration on the wall clock (or
+    until SIGINT/SIGTERM: the operator ends the run), stop everything (the bridge writes zero rpm
+    as it stops), summarise the bag."""
     def dead() -> Child | None:
         return next((c for c in children if c.proc.poll() is not None), None)
 
@@ -433,18 +447,36 @@ def _supervise_stand(children: list[Child], qualisys: Child, scenario: Scenario,
     if not args.quiet:
         print(f"dp run: QTM streaming after {start - t0:.1f} s; running {scenario.duration_s:g} s on the wall clock",
               file=sys.stderr)
-    while time.monotonic() - start < scenario.duration_s:
-        if (c := dead()) is not None:
-            print(f"dp run: node '{c.name}' (pid {c.proc.pid}) stopped with exit code {c.proc.returncode} during "
-                  f"the run; its log {c.log}:\n{tail(c.log)}", file=sys.stderr)
-            return 2
-        time.sleep(POLL_S)
+    ended_by = None
+    try:
+        while time.monotonic() - start < scenario.duration_s:
+            if (c := dead()) is not None:
+                print(f"dp run: node '{c.name}' (pid {c.proc.pid}) stopped with exit code {c.proc.returncode} during "
+                      f"the run; its log {c.log}:\n{tail(c.log)}", file=sys.stderr)
+                return 2
+            time.sleep(POLL_S)
+    except Interrupted as exc:  # on the stand, Ctrl-C ends the run as its operator wants: bag and summary kept
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        ended_by = f"{exc} after {time.monotonic() - start:.1f} s"
+        print(f"dp run: ended by {ended_by} of {scenario.duration_s:g} s; stopping the nodes", file=sys.stderr)
     wall = time.monotonic() - t0
     stop(children)
     if not _recorder_ok(children):
         return 2
     return _summary(out, scenario, graph, wall_time_s=wall, mode="realtime", profile=args.profile,
-                    cpu_latency_request=cpu_latency.status)
+                    cpu_latency_request=cpu_latency.status, **({"ended_by": ended_by} if ended_by else {}))
+
+
+def _announce_panel(panel: Child, t0: float, quiet: bool) -> None:
+    """Print the panel's address once it serves (at most STAND_CONNECT_S)."""
+    while time.monotonic() - t0 < STAND_CONNECT_S and panel.proc.poll() is None:
+        for line in panel.log.read_text(errors="replace").splitlines():
+            if line.startswith("panel on "):
+                if not quiet:
+                    print(f"dp run: operator {line} (127.0.0.1 only)", file=sys.stderr)
+                return
+        time.sleep(POLL_S)
 
 
 def _recorder_ok(children: list[Child]) -> bool:

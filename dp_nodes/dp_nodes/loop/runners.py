@@ -106,6 +106,10 @@ class ControllerRunner:
         self.failsafe_params: fs.FailSafeParams = scenario.failsafe
         self.failsafe = fs.FailSafeState.initial()
         self.failsafe_alarm: str | None = None
+        vessel = scenario.allocation.vessel
+        cap = np.asarray(capacities_n(vessel), dtype=float)
+        lever = np.abs([t.x_m for t in vessel.thrusters])
+        self.joystick_full_scale = 0.5 * np.array([cap.sum(), cap.sum(), float(np.sum(cap * lever))])
 
     def at(self, t_s: float) -> bool:
         """The excitation schedule at run time ``t_s`` [s]: the reference step in force becomes
@@ -137,6 +141,12 @@ class ControllerRunner:
         tau = self.step(eta_hat, nu_hat)
         self.failsafe = fs.passed(self.failsafe, tau)
         return tau
+
+    def joystick_tau(self, axes: Array) -> Array:
+        """The force [N, N, N·m, body] of joystick ``axes`` (surge, sway, yaw, each in [-1, 1]):
+        full deflection is half of what the thrusters give together along that axis (Σ capacity
+        for X and Y, Σ capacity·|x| about z), leaving the allocation room to balance."""
+        return np.clip(np.asarray(axes, dtype=float), -1.0, 1.0) * self.joystick_full_scale
 
     def hold(self) -> None:
         """Not in DP: forget the integral so that DP starts again without a kick."""

@@ -14,10 +14,15 @@ Two backends, the same topics:
 In both, the controller's emergency stop (``DpStatus.MODE_EMERGENCY_STOP``, latched by the
 controller until the operator sets mode off) zeroes the rpm set-points in the tick its status
 says so (on the stand: at once), whatever the allocation; the azimuths are held.
+
+In manual mode the operator's rpm/azimuth set-points (graph.yaml ``operator.manual``, from the
+panel) replace the allocation's while their last message is younger than ``operator.timeout_s``
+(rpm clipped to each drive's range, a value that is not finite refused: zero rpm).
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -30,9 +35,10 @@ from ..loop.lockstep import NS, TickInputs
 from ..loop.runners import BridgeRunner
 from ..stand.acs_client import AcsLinkThread
 from . import conversions as cv
-from .node_common import DpNode, run_node
+from .node_common import DpNode, qos_profile, run_node
 
 E_STOP = DpStatus.MODE_EMERGENCY_STOP
+MANUAL = DpStatus.MODE_MANUAL
 
 
 class ActuatorBridgeNode(DpNode):
@@ -46,6 +52,12 @@ class ActuatorBridgeNode(DpNode):
         self.feedback_pub = self.pub("feedback")
         self.link: AcsLinkThread | None = None
         self.stopped = False  # the controller's emergency stop (DpStatus), latched there
+        self.mode = DpStatus.MODE_OFF  # the stand: the last DP status's mode
+        self.manual: tuple[float, np.ndarray, np.ndarray] | None = None  # (arrival, monotonic [s]; rpm, azimuth [rad])
+        op = self.graph.operator
+        if op is not None:
+            self.manual_timeout_s = op.timeout_s
+            self.sub_topic(op.manual.name, op.manual.type, self.on_manual, qos_profile(self.graph.topic("setpoints").qos))
         if args.stand is not None:
             if self.lockstep:
                 raise SystemExit("actuator_bridge: --stand runs in real time (--mode realtime): the stand has no sim clock")
@@ -62,6 +74,25 @@ class ActuatorBridgeNode(DpNode):
         self.sub("plant_actuators", self.on_plant_actuators)
         self.sub("dp_status", self.on_status)
 
+    def on_manual(self, msg) -> None:
+        rpm, az = cv.arrays_of_setpoints(msg, self.names)
+        if not (np.all(np.isfinite(rpm)) and np.all(np.isfinite(az))):
+            self.get_logger().warning(f"manual set-points not finite (rpm {rpm.tolist()}, azimuth {az.tolist()}): "
+                                      "refused, zero rpm")
+            rpm, az = np.zeros(len(self.names)), self.core.azimuth.copy()
+        self.manual = (time.monotonic(), np.clip(rpm, self.core.params.rpm_min, self.core.params.rpm_max),
+                       np.mod(az, 2.0 * math.pi))
+
+    def operator_setpoints(self, mode: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """The operator's manual set-points, when in manual mode and recent; else None."""
+        if mode != MANUAL or self.manual is None or time.monotonic() - self.manual[0] > self.manual_timeout_s:
+            return None
+        rpm, az = self.manual[1].copy(), self.manual[2].copy()
+        steer = np.asarray(self.core.params.azimuthing, dtype=bool)
+        az = np.where(steer, az, self.core.azimuth)  # a tunnel has no angle to set
+        self.core.azimuth = az.copy()  # DP takes over from where the units point
+        return rpm, az
+
     def on_status(self, msg) -> None:
         self.process(self.inputs.add_side("dp_status", cv.stamp_ns(msg), msg))
 
@@ -76,6 +107,9 @@ class ActuatorBridgeNode(DpNode):
             tx, ty = cv.thrust_vectors_of_allocation(alloc, self.names)
             status = sides["dp_status"]
             rpm, az = self.core.setpoints(tx, ty, t / NS, stopped=status is not None and status.mode == E_STOP)
+            manual = None if status is None else self.operator_setpoints(status.mode)
+            if manual is not None:
+                rpm, az = manual
             self.setpoint_pub.publish(cv.setpoints_msg(t, self.names, rpm, az))
             actual = sides["plant_actuators"]
             if actual is not None:
@@ -94,6 +128,7 @@ class ActuatorBridgeNode(DpNode):
                                   initial_azimuth_rad=[float(self.core.azimuth[i]) for i in self.to_map]).start()
 
     def on_stand_status(self, msg) -> None:
+        self.mode = msg.mode
         stopped = msg.mode == E_STOP
         if stopped and not self.stopped:  # at once, not at the next allocation
             self.stopped = True
@@ -106,6 +141,9 @@ class ActuatorBridgeNode(DpNode):
         t = cv.stamp_ns(msg)
         tx, ty = cv.thrust_vectors_of_allocation(msg, self.names)
         rpm, az = self.core.setpoints(tx, ty, t / NS, stopped=self.stopped)
+        manual = None if self.stopped else self.operator_setpoints(self.mode)
+        if manual is not None:
+            rpm, az = manual
         assert self.link is not None
         self.link.set([float(rpm[i]) for i in self.to_map], [float(az[i]) for i in self.to_map])
         self.setpoint_pub.publish(cv.setpoints_msg(t, self.names, rpm, az))

@@ -1,27 +1,42 @@
 """The DP controller: observer estimate → control force (MIMO PID, Eq. 5.17), the DP status with
-the live DNV footprint indicators, and the operator services (reference, mode, run summary)."""
+the live DNV footprint indicators, and the operator services (reference, mode, run summary).
+
+The PID gains are ROS parameters (``pid.kp``, ``pid.ki``: tank axes x, y, ψ; ``pid.kd``: body axes
+u, v, r; units in :mod:`dp_nodes.core.pid`), tuned live from the panel; a value that is not three
+finite non-negative numbers is refused. In manual mode the operator's joystick
+(graph.yaml ``operator.joy``, axes surge, sway, yaw in [-1, 1]) gives the force, scaled by
+:meth:`~dp_nodes.loop.runners.ControllerRunner.joystick_tau`, while its last message is younger
+than ``operator.timeout_s``; else the force is zero.
+"""
 
 from __future__ import annotations
 
 import json
 import math
 import sys
+import time
+from dataclasses import replace
 
 import numpy as np
+from rcl_interfaces.msg import SetParametersResult
 
 from dp_msgs.msg import DpStatus
 
 from ..loop.lockstep import NS, TickInputs
 from ..loop.runners import ControllerRunner
 from . import conversions as cv
-from .node_common import DpNode, message_class, run_node
+from .node_common import DpNode, message_class, qos_profile, run_node
 
 MODE_NAMES = {DpStatus.MODE_OFF: "off", DpStatus.MODE_DP: "dp", DpStatus.MODE_MANUAL: "manual",
               DpStatus.MODE_EMERGENCY_STOP: "emergency_stop"}
 
 
+GAINS = {"pid.kp": "Kp", "pid.ki": "Ki", "pid.kd": "Kd"}
+
+
 class ControllerNode(DpNode):
     node_key = "controller"
+    parameter_services = True
 
     def __init__(self, args) -> None:
         super().__init__(args)
@@ -38,7 +53,40 @@ class ControllerNode(DpNode):
                             self.on_set_reference)
         self.create_service(message_class(s["set_mode"].type), s["set_mode"].name, self.on_set_mode)
         self.create_service(message_class(s["run_summary"].type), s["run_summary"].name, self.on_run_summary)
+        for name, attr in GAINS.items():
+            self.declare_parameter(name, [float(v) for v in getattr(self.core.params, attr)])
+        self.add_on_set_parameters_callback(self.on_set_gains)
+        self.joy: tuple[float, np.ndarray] | None = None  # (arrival, monotonic [s]; axes)
+        op = self.graph.operator
+        if op is not None:
+            self.joy_timeout_s = op.timeout_s
+            self.sub_topic(op.joy.name, op.joy.type, self.on_joy, qos_profile(self.graph.topic("dp_status").qos))
 
+    def on_joy(self, msg) -> None:
+        axes = np.array(list(msg.axes)[:3] + [0.0] * (3 - len(msg.axes[:3])), dtype=float)
+        self.joy = (time.monotonic(), np.where(np.isfinite(axes), np.clip(axes, -1.0, 1.0), 0.0))
+
+    def manual_force(self) -> np.ndarray:
+        """The joystick's force [N, N, N·m, body] while its last message is recent, else zero."""
+        if self.joy is None or time.monotonic() - self.joy[0] > self.joy_timeout_s:
+            return np.zeros(3)
+        return self.core.joystick_tau(self.joy[1])
+
+    def on_set_gains(self, params) -> SetParametersResult:
+        new = {}
+        for p in params:
+            if p.name not in GAINS:
+                continue
+            v = p.value
+            if v is None or len(v) != 3 or not all(math.isfinite(x) and x >= 0.0 for x in v):
+                return SetParametersResult(successful=False,
+                                           reason=f"{p.name} = {list(v) if v is not None else v}: three finite "
+                                                  "non-negative numbers (x, y, psi)")
+            new[GAINS[p.name]] = np.array(v, dtype=float)
+        if new:
+            self.core.params = replace(self.core.params, **new)
+            self.get_logger().info("gains " + ", ".join(f"{k} {v.tolist()}" for k, v in new.items()))
+        return SetParametersResult(successful=True)
     def on_pose(self, msg) -> None:
         self.process(self.inputs.add_side("pose", cv.stamp_ns(msg), msg))
 
@@ -54,6 +102,9 @@ class ControllerNode(DpNode):
             if mode == DpStatus.MODE_DP:
                 pose = sides["pose"]
                 tau = self.core.dp_step(t / NS, pose is not None and cv.eta_of_pose(pose)[1], eta_hat_tank, nu_hat_body)
+            elif mode == DpStatus.MODE_MANUAL and self.mode == DpStatus.MODE_MANUAL:
+                tau = self.manual_force()  # the operator's joystick
+                self.core.hold()
             else:
                 tau = np.zeros(3)
                 self.core.hold()

@@ -83,6 +83,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="the nodes of this run (default: graph.yaml's nodes), whose readers this node's writers wait for")
     p.add_argument("--stand", type=Path, default=None, metavar="STAND.yaml",
                    help="qualisys: the real stand's QTM (config/stand.yaml's layout) instead of the simulator")
+    p.add_argument("--panel-port", type=int, default=0, metavar="PORT",
+                   help="panel: the HTTP port on 127.0.0.1 (0: a free one)")
     p.add_argument("--imposed", action="store_true",
                    help="plant: take the replayed actuator feedback as the drives' state (replay use b)")
     args = rclpy.utilities.remove_ros_args(sys.argv if argv is None else argv)[1:]
@@ -93,13 +95,15 @@ class DpNode(Node):
     """A node of the stand's graph. Subclasses create their publishers/subscriptions by topic key."""
 
     node_key = "node"
+    #: rclpy's parameter services (the controller's gains, tuned from the panel); the others have none
+    parameter_services = False
 
     def __init__(self, args: argparse.Namespace) -> None:
         # Time is sim time, taken from the stamps of the messages that trigger each callback (the
         # plant's /clock and truth stamps, propagated down the chain), never from a wall clock; so
         # the nodes need neither the /clock subscription of use_sim_time nor parameter services,
         # and without them rclpy's executor has far fewer entities to wait on per message.
-        super().__init__(self.node_key, start_parameter_services=False, enable_rosout=False)
+        super().__init__(self.node_key, start_parameter_services=self.parameter_services, enable_rosout=False)
         self.args = args
         self.lockstep = args.mode == "lockstep"
         self.graph: GraphConfig = load_graph(args.graph)
@@ -200,8 +204,10 @@ def run_node(factory: Callable[[argparse.Namespace], Node], argv: list[str] | No
         node = factory(args)
         if isinstance(node, DpNode):
             node.warn_priority_refused(priority_refused)
-        # rclpy's own executor on request (DP_EXECUTOR=rclpy), e.g. to compare; see stand_executor
-        executor = SingleThreadedExecutor() if os.environ.get("DP_EXECUTOR") == "rclpy" else StandExecutor()
+        # rclpy's own executor on request (DP_EXECUTOR=rclpy), e.g. to compare, and for a node with
+        # service clients (the panel), which StandExecutor does not serve; see stand_executor
+        rclpy_executor = os.environ.get("DP_EXECUTOR") == "rclpy" or getattr(node, "rclpy_executor", False)
+        executor = SingleThreadedExecutor() if rclpy_executor else StandExecutor()
         executor.add_node(node)
         profile_dir = os.environ.get("DP_PROFILE_DIR")  # developer aid: a cProfile dump per node
         if profile_dir:

@@ -9,6 +9,10 @@ leaves a file readable up to then (``./dp bag repair`` writes its summary). In l
 answers tick k only when every topic has delivered all its messages up to t_k, so the plant can
 never outrun it. The run metadata goes into the MCAP metadata record ``dp_run``; rosbag2's
 ``metadata.yaml`` is written beside the file at a clean stop.
+
+The operator may pause the recording (service ``set_recording``, ``std_srvs/SetBool``: the panel's
+start/stop): while paused nothing is written, the lockstep answers go on, and at the stop the MCAP
+metadata record ``dp_recording`` lists each pause as [from, to] in the messages' stamps [ns].
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from ..bags.files import TopicCount, qos_yaml, rosbag2_metadata
 from ..bags.schema import schema_text
 from ..loop.lockstep import NS, all_present
 from ..loop.run_metadata import run_metadata
-from .node_common import DRAIN_IDLE_S, DpNode, qos_profile, run_node
+from .node_common import DRAIN_IDLE_S, DpNode, message_class, qos_profile, run_node
 
 LIBRARY = "dp-stand recorder"
 RECORDER_NICENESS = 10
@@ -58,7 +62,11 @@ class RecorderNode(DpNode):
         self.stream = open(self.path, "wb")
         self.writer = Writer(self.stream, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
         self.writer.start(profile="ros2", library=LIBRARY)
-        self.counts: dict[str, int] = {}
+        self.counts: dict[str, int] = {}  # written to the file
+        self.seen: dict[str, int] = {}    # received, written or not (the lockstep answers)
+        self.recording = True
+        self.pauses: list[list[int | None]] = []  # [from, to] stamps [ns] of each pause (to None: still paused)
+        self.latest_ns = 0
         self.first_ns: dict[str, int] = {}
         self.last_ns: dict[str, int] = {}
         keys = list(self.graph.topics) if args.record is None else list(args.record)
@@ -81,6 +89,9 @@ class RecorderNode(DpNode):
             self.track_reader(self.sub_topic(t.name, t.type, lambda data, info, key=key: self.on_message(key, data, info),
                                              qos, raw=True), key)
         self.writer.add_metadata("dp_run", run_metadata(self.scenario, args))
+        srv = self.graph.services.get("set_recording")
+        if srv is not None:
+            self.create_service(message_class(srv.type), srv.name, self.on_set_recording)
         self.closed = False
         # A clean stop (SIGINT) drains first: in real time (a --rate replay) the last messages can
         # still be in flight when the runner, after the others have exited, stops the recorder.
@@ -107,15 +118,30 @@ class RecorderNode(DpNode):
                 or now - self.stop_requested >= RECORDER_DRAIN_MAX_S:
             raise SystemExit(0)  # run_node then calls close()
 
+    def on_set_recording(self, request, response):
+        if bool(request.data) != self.recording:
+            self.recording = bool(request.data)
+            if self.recording:
+                self.pauses[-1][1] = self.latest_ns
+            else:
+                self.pauses.append([self.latest_ns, None])
+        response.success = True
+        response.message = "recording" if self.recording else f"paused at {self.latest_ns / NS:.2f} s (stamps)"
+        self.get_logger().info(f"set_recording: {response.message}")
+        return response
+
     def on_message(self, key: str, data: bytes, info: dict) -> None:
         sec, nsec = _TIME.unpack_from(data, 4)
         t = sec * NS + nsec
-        self.writer.add_message(self.channels[key], log_time=t, data=data,
-                                publish_time=int(info.get("source_timestamp", t)), sequence=0)
+        self.latest_ns = max(self.latest_ns, t)
+        if self.recording:
+            self.writer.add_message(self.channels[key], log_time=t, data=data,
+                                    publish_time=int(info.get("source_timestamp", t)), sequence=0)
+            self.counts[key] = self.counts.get(key, 0) + 1
+            self.first_ns.setdefault(key, t)
+            self.last_ns[key] = t
         self.last_msg = time.monotonic()
-        self.counts[key] = self.counts.get(key, 0) + 1
-        self.first_ns.setdefault(key, t)
-        self.last_ns[key] = t
+        self.seen[key] = self.seen.get(key, 0) + 1
         if self.lockstep and t % self.step_ns == 0:
             self.pending.add(t)
         if key == "clock" and t - self.last_flush_ns >= FLUSH_EVERY_NS:
@@ -126,7 +152,7 @@ class RecorderNode(DpNode):
 
     def try_answer(self) -> None:
         for t in sorted(self.pending):
-            if not all_present(self.counts, self.rates, 0, t):
+            if not all_present(self.seen, self.rates, 0, t):
                 break
             self.pending.discard(t)
             self.answer(t)
@@ -135,6 +161,9 @@ class RecorderNode(DpNode):
         if self.closed:
             return
         self.closed = True
+        if self.pauses:
+            self.writer.add_metadata("dp_recording", {"paused_ns": json.dumps(
+                [[a, self.latest_ns if b is None else b] for a, b in self.pauses])})
         self.writer.finish()
         self.stream.close()
         summary = {k: {"count": self.counts.get(k, 0), "first_s": self.first_ns.get(k, 0) / NS,

@@ -1,0 +1,177 @@
+"""The operator panel in a real headless browser (Playwright driving the system's Chromium) against
+the emulated stand: each control changes what it should, seen on the page and, after the run, in
+the bag (the drives' feedback is what the emulated ACS's registers say they do)."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import REPO, runner_env, wait_for_line
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from dp_nodes.config.scenario import load_scenario
+from dp_nodes.loop.runners import ControllerRunner
+
+pytestmark = pytest.mark.slow
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+# as the machine's notes say: headless, and nothing that would reach beyond the machine
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+WAIT_MS = 20_000
+
+
+def _messages(bag: Path) -> dict[str, list]:
+    out: dict[str, list] = {}
+    with open(bag, "rb") as fh:
+        for _, channel, _, msg in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            out.setdefault(channel.topic, []).append(msg)
+    return out
+
+
+def _stamp(m) -> int:
+    return m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+
+
+def test_every_panel_control_acts_on_the_emulated_stand(tmp_path):
+    from playwright.sync_api import expect, sync_playwright
+
+    expect.set_options(timeout=WAIT_MS)
+
+    assert Path(CHROMIUM).exists(), f"{CHROMIUM} missing: ./dp setup installs Debian's chromium for this test"
+    out = tmp_path / "run"
+    runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
+                               "--duration", "400", "--panel", "--set", "qualisys.outages_s=[[4.0, 7.0]]",
+                               "--out", str(out), "--no-cpu-latency-request"],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
+    try:
+        wait_for_line(out / "logs" / "qualisys.log", "streaming", runner, 120.0)
+        url = next(line.split("panel on ")[1].strip() for line in (out / "logs" / "panel.log").read_text().splitlines()
+                   if line.startswith("panel on "))
+        assert url.startswith("http://127.0.0.1:")
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            page = browser.new_page()
+            page.set_default_timeout(WAIT_MS)
+            page.goto(url)
+            answer = page.locator("#answer")
+
+            # live values: the pose, the camera's frame counter moving, the mocap statistics
+            expect(page.locator("#mode")).to_have_text("dp")
+            expect(page.locator("#pose-x")).not_to_have_text("—")
+            frame = int(page.locator("#mocap-frame").inner_text())
+            page.wait_for_function(f"+document.getElementById('mocap-frame').textContent > {frame}")
+            assert float(page.locator("#mocap-rate").inner_text()) > 0.0
+
+            # the marker loss: the controller's alarm listed among the faults, then gone
+            expect(page.locator("#faults")).to_contain_text("position lost")
+            expect(page.locator("#faults")).not_to_contain_text("position lost")
+
+            # gains: applied as the controller's parameters and read back; a negative one refused
+            page.fill("#kp-0", "120")
+            page.click("#btn-gains-set")
+            expect(answer).to_contain_text("✓ gains")
+            expect(page.locator("#gains-now")).to_contain_text("kp [120, 80, 80]")
+            page.fill("#kd-1", "-1")
+            page.click("#btn-gains-set")
+            expect(answer).to_contain_text("✗ pid.kd")
+            expect(page.locator("#gains-now")).to_contain_text("kd [70, 100, 100]")
+            page.fill("#kd-1", "100")
+
+            # reference: a nudge of +5 cm in x, in the controller's DP status
+            page.click("[data-nudge='x_m,0.05']")
+            expect(page.locator("#ref-now-x")).to_have_text("0.050")
+
+            # spectrum of the estimated x
+            page.select_option("#fft-signal", "observer.x")
+            page.click("#btn-fft")
+            expect(page.locator("#fft-peak")).to_contain_text("peak")
+
+            # recording paused, then resumed
+            page.click("#btn-rec")
+            expect(page.locator("#rec-state")).to_have_text("recording paused")
+            page.wait_for_timeout(1500)
+            page.click("#btn-rec")
+            expect(page.locator("#rec-state")).to_have_text("recording")
+
+            # manual rpm/azimuth: Thr1 (an azimuth) at 400 rpm pointing aft; the emulated drive follows
+            page.click("#btn-manual")
+            expect(page.locator("#mode")).to_have_text("manual")
+            page.fill("#man-rpm-0", "400")
+            page.fill("#man-az-0", "180")
+            page.click("#btn-man-engage")
+            expect(page.locator("#man-state")).to_have_text("engaged")
+            page.wait_for_function("+document.getElementById('fb-rpm-0').textContent > 350")
+            expect(page.locator("#fb-az-0")).to_have_text("180.0")
+            page.click("#btn-man-release")
+            expect(page.locator("#man-state")).to_have_text("released")
+
+            # joystick: half surge ahead becomes the controller's force
+            page.eval_on_selector("#joy-surge", "e => { e.value = 0.5; }")
+            page.wait_for_function("+document.getElementById('force-x').textContent > 0")
+            page.click("#btn-joy-zero")
+            page.wait_for_function("+document.getElementById('force-x').textContent === 0")
+
+            # DP again, then the emergency stop: zero rpm, latched until mode off
+            page.click("#btn-dp")
+            expect(page.locator("#mode")).to_have_text("dp")
+            page.click("#btn-estop")
+            expect(page.locator("#mode")).to_have_text("emergency_stop")
+            for i in range(4):
+                expect(page.locator(f"#sp-rpm-{i}")).to_have_text("0")
+            page.click("#btn-dp")
+            expect(answer).to_contain_text("latched")
+            expect(page.locator("#mode")).to_have_text("emergency_stop")
+            page.click("#btn-off")
+            expect(page.locator("#mode")).to_have_text("off")
+            browser.close()
+        runner.send_signal(signal.SIGINT)  # the operator ends the run: bag and summary kept
+        text, _ = runner.communicate(timeout=120)
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+            runner.wait()
+    assert runner.returncode in (0, 1), text
+    assert "ended by SIGINT" in text
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["ended_by"].startswith("SIGINT")
+
+    msgs = _messages(out / "bag" / "bag_0.mcap")
+    status, force, setpoints, feedback = (msgs[t] for t in ("/control/status", "/control/force", "/acs/setpoints",
+                                                             "/acs/feedback"))
+    modes = [m.mode for m in status]
+    # the mode sequence the operator gave: DP, manual, DP, emergency stop, off (in that order, each once)
+    seq = [modes[0]] + [b for a, b in zip(modes, modes[1:]) if b != a]
+    assert seq == [1, 2, 1, 3, 0], seq
+    assert any(abs(m.eta_reference[0] - 0.05) < 1e-12 for m in status)
+    # the manual set-points reached the drives: Thr1's feedback from the emulated ACS near 400 rpm at 180°
+    thr1 = [(m.thrusters[0].rpm, m.thrusters[0].azimuth_rad) for m in feedback]
+    assert any(r > 390.0 and abs(math.remainder(a - math.pi, 2 * math.pi)) < 1e-3 for r, a in thr1)
+    assert any(m.thrusters[0].rpm == 400.0 for m in setpoints)
+    # the joystick's force: half of the full scale in surge, exactly, in manual mode
+    full = ControllerRunner(load_scenario(out / "scenario.yaml"), 0.1).joystick_full_scale
+    manual_t = {_stamp(m) for m in status if m.mode == 2}
+    surges = [m.wrench.force.x for m in force if _stamp(m) in manual_t]
+    assert any(abs(x - 0.5 * full[0]) < 1e-9 for x in surges)
+    # the emergency stop: zero rpm set-points from the first tick that says so
+    first_stop = next(_stamp(m) for m in status if m.mode == 3)
+    after = [m for m in setpoints if _stamp(m) >= first_stop + 100_000_000]
+    assert after and all(c.rpm == 0.0 for m in after for c in m.thrusters)
+    # the pause: in the bag's metadata, and no pose stamped inside it
+    with open(out / "bag" / "bag_0.mcap", "rb") as fh:
+        meta = {m.name: m.metadata for m in make_reader(fh).iter_metadata()}
+    pauses = json.loads(meta["dp_recording"]["paused_ns"])
+    assert len(pauses) == 1 and pauses[0][1] - pauses[0][0] > 1e9
+    stamps = np.array([_stamp(m) for m in msgs["/qualisys/pose"]])
+    assert not np.any((stamps > pauses[0][0]) & (stamps < pauses[0][1]))
+    # the marker loss's alarm is in the bag too
+    assert any(a.startswith("position lost") for m in status for a in m.alarms)
