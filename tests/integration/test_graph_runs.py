@@ -275,3 +275,23 @@ def test_a_marker_loss_gives_the_same_fail_safe_in_the_graph_as_in_one_process(r
     t = rec["t"]
     alarmed = np.array([any(a.startswith("position lost") for a in m.alarms) for m in got["/control/status"]])
     assert np.array_equal(alarmed, (t > 4.45) & (t < 7.0 - 1e-9))  # last frame 3.9 s: lost from 4.5 s to the first new one
+
+
+def test_a_drive_fault_is_dropped_by_the_allocator_one_tick_later_in_the_graph_as_in_one_process(run_graph):
+    """Thr1's drive faults at 5 s (scenario drive_faults): the bridge's feedback says FAULT_DRIVE
+    from that tick, the allocator gives Thr1 nothing from the next one on, the other units taking
+    the demand (the QP), the method saying why -- to the bit as in the in-process loop."""
+    over = ["drive_faults=[{thruster: Thr1, at_s: 5.0}]", "allocation.method=qp"]
+    proc, out = run_graph("test21", "--duration", "8", *(a for o in over for a in ("--set", o)))
+    assert proc.returncode in (0, 1), proc.stderr
+    got = _decoded(out / "bag" / "bag_0.mcap", ["/allocation/result", "/acs/feedback"])
+    rec = run_inprocess(load_scenario("test21", duration_s=8.0, overrides=over)).arrays()
+    t = rec["t"]
+    faulted = np.array([bool(m.thrusters[0].status & 256) for m in got["/acs/feedback"]])
+    assert np.array_equal(faulted, t > 5.0 - 1e-9)
+    without = np.array(["without Thr1 (drive fault)" in m.method for m in got["/allocation/result"]])
+    assert np.array_equal(without, t > 5.05)  # the tick after the fault's report
+    thrust = np.hypot(np.array([[a.tx_n for a in m.thrusters] for m in got["/allocation/result"]]),
+                      np.array([[a.ty_n for a in m.thrusters] for m in got["/allocation/result"]]))
+    assert np.array_equal(thrust, rec["thrust_n"])
+    assert np.all(thrust[without, 0] == 0.0) and thrust[t < 5.0 - 1e-9, 0].max() > 0.0

@@ -43,10 +43,13 @@ def _listening(pid: int) -> list[str]:
 
 def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_only(tmp_path):
     """... and a 3-s marker loss on the emulated QTM gives the controller's fail-safe, its alarm in
-    the bag, and DP again when the markers are back."""
+    the bag, and DP again when the markers are back; a drive fault on the emulated ACS (Thr3 at
+    8 s) is reported in the feedback, and every allocation from one cycle later on leaves that
+    unit out, saying so."""
     out = tmp_path / "run"
     runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
-                               "--duration", "10", "--set", "qualisys.outages_s=[[3.0, 6.0]]", "--out", str(out),
+                               "--duration", "10", "--set", "qualisys.outages_s=[[3.0, 6.0]]",
+                               "--set", "drive_faults=[{thruster: Thr3, at_s: 8.0}]", "--out", str(out),
                                "--no-cpu-latency-request"],
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
     listening: dict[str, list[str]] = {}
@@ -89,6 +92,14 @@ def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_o
     assert any(lost) and not lost[-1] and not any(lost[:first]) and sum(lost) >= 20  # alarm, then DP again
     assert any("thrust ramping to zero" in a for m in statuses for a in m.alarms)
     assert abs(run.feedback.rpm).max() > 0.0  # the drives turned: set-points reached the emulated ACS
+    with open(out / "bag" / "bag_0.mcap", "rb") as f:
+        decoded = [(ch.topic, m) for _, ch, _, m in make_reader(f, decoder_factories=[DecoderFactory()])
+                   .iter_decoded_messages(topics=["/acs/feedback", "/allocation/result"])]
+    stamp = lambda m: m.header.stamp.sec + m.header.stamp.nanosec * 1e-9  # noqa: E731
+    reported = min(stamp(m) for t, m in decoded if t == "/acs/feedback" and m.thrusters[2].status & 256)
+    later = [m for t, m in decoded if t == "/allocation/result" and stamp(m) >= reported + 0.1]
+    assert later and all("without Thr3 (drive fault)" in m.method and m.thrusters[2].thrust_n == 0.0 for m in later)
+    assert not any("without" in m.method for t, m in decoded if t == "/allocation/result" and stamp(m) < reported)
     assert not any("missing" in n for n in run.notes), run.notes  # every 10th camera frame is the stream's step
     stand = (out / "stand.yaml").read_text()
     assert "host: 127.0.0.1" in stand and "transport: tcp" in stand

@@ -35,7 +35,7 @@ from .excitation import read_excitation
 Array = NDArray[np.float64]
 SCENARIO_DIR = Path(__file__).with_name("scenarios")
 _TOP = {"name", "description", "vessel", "duration_s", "seed", "initial", "reference", "environment", "qualisys",
-        "observer", "controller", "allocation", "failed_thrusters", "evaluation", "excitation", "failsafe"}
+        "observer", "controller", "allocation", "failed_thrusters", "drive_faults", "evaluation", "excitation", "failsafe"}
 
 
 @dataclass(frozen=True)
@@ -51,6 +51,17 @@ class QualisysParams:
     latency_s: float = 0.0
     dropout_probability: float = 0.0
     outages_s: tuple[tuple[float, float], ...] = ()  # [start, end) windows of lost markers [s of run time]
+
+
+@dataclass(frozen=True)
+class DriveFault:
+    """A drive that faults during the run (``drive_faults: [{thruster: Thr1, at_s: 30}]``): from
+    ``at_s`` [s of run time] it reports ``FAULT_DRIVE`` and its rpm runs down to zero (the
+    simulator's drive, the emulated ACS's), whatever it is told -- the fail-safe test of the
+    allocator dropping the unit."""
+
+    thruster: str
+    at_s: float
 
 
 @dataclass(frozen=True)
@@ -73,6 +84,7 @@ class Scenario:
     raw: dict[str, Any]   # the scenario as run (scenario_from_mapping): overrides applied, vessel path absolute
     excitation: Excitation = Excitation()  # reference steps, azimuth schedule, manual thrust (config.excitation)
     failsafe: FailSafeParams = FailSafeParams()  # the controller's reaction to a lost position (core.failsafe)
+    drive_faults: tuple[DriveFault, ...] = ()  # drives that fault mid-run (the allocator drops them)
 
     @property
     def thruster_names(self) -> tuple[str, ...]:
@@ -215,6 +227,15 @@ def scenario_from_mapping(raw0: object, source: str, base_dir: Path, *, override
     for i, n in enumerate(failed):
         if n not in names:
             raise r.fail(f"failed_thrusters[{i}]", n, f"no thruster of that name in {vessel_path.name} (have {', '.join(names)})")
+    faults = []
+    for i, raw_f in enumerate(r.items(top, "drive_faults", "", required=False)):
+        where = f"drive_faults[{i}]"
+        f = r.mapping(raw_f, where)
+        r.check_keys(f, where, {"thruster", "at_s"})
+        name = r.text(f, "thruster", where)
+        if name not in names:
+            raise r.fail(f"{where}.thruster", name, f"no thruster of that name in {vessel_path.name} (have {', '.join(names)})")
+        faults.append(DriveFault(name, r.number(f, "at_s", where, minimum=0.0)))
     seed = r.number(top, "seed", "", default=0.0, minimum=0.0)
     if seed != int(seed):
         raise r.fail("seed", seed, "must be a whole number")
@@ -245,6 +266,7 @@ def scenario_from_mapping(raw0: object, source: str, base_dir: Path, *, override
         raw=top,
         excitation=excitation,
         failsafe=_failsafe(r, top.get("failsafe")),
+        drive_faults=tuple(faults),
     )
 
 

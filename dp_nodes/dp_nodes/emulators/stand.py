@@ -6,7 +6,8 @@ mode) is moved, in real time at the plant's step, by the emulated drives' actual
 (:mod:`.acs_server`, their first-order dynamics from the vessel file); the QTM emulator
 (:mod:`.qtm_server`) reports its pose through the stand file's transform with the scenario's
 mocap noise (seeded) and its marker losses (``qualisys.outages_s``, timed from the first frame
-streamed). Both serve on 127.0.0.1 on free ports; the stand file the nodes are given
+streamed), and its drive faults (``drive_faults``, the same clock: the ACS's drive faults).
+Both serve on 127.0.0.1 on free ports; the stand file the nodes are given
 (``--out``) is the template's with those ports, the ACS on Modbus TCP. It runs until SIGINT or
 SIGTERM, and then writes beside that file ``emulated_stand.json``: the wall-clock time of every
 frame QTM sent and of every set-point write the ACS took (bench/live_loop.py's latencies).
@@ -64,6 +65,7 @@ class EmulatedStand:
         self._lock = threading.Lock()
         self._eta = tuple(float(v) for v in self.plant.pose())
         self._first_s: float | None = None
+        self._faults = sorted(scenario.drive_faults, key=lambda f: f.at_s)
         self.qtm = QtmEmulator(self._pose, bodies=(stand.qualisys.body,), camera_hz=CAMERA_HZ)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._physics, name="stand-physics", daemon=True)
@@ -72,6 +74,8 @@ class EmulatedStand:
         if self._first_s is None:
             self._first_s = camera_s  # the first frame streamed: the run's start, near enough
         run_s = camera_s - self._first_s
+        while self._faults and self._faults[0].at_s <= run_s:  # the scenario's drive faults, on the ACS
+            self.acs.fault(self._faults.pop(0).thruster)
         if any(a <= run_s < b for a, b in self.scenario.qualisys.outages_s):  # the scenario's marker losses
             return [BodyPose((math.nan,) * 3, (math.nan,) * 3, math.nan)]
         with self._lock:

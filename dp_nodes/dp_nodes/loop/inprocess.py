@@ -1,8 +1,8 @@
 """The closed loop of the node graph in one process, without DDS: the same runners, in the same
 order and with the same data dependencies as the lockstep graph (the observer reads the previous
-tick's allocation, the bridge the plant's actuator state of this tick, the plant integrates the
-next tick with this tick's set-points). Used by the speed benchmark and to check the graph
-against an independent execution of the same models.
+tick's allocation and the allocator the previous tick's drive feedback, the bridge the plant's
+actuator state of this tick, the plant integrates the next tick with this tick's set-points). Used
+by the speed benchmark and to check the graph against an independent execution of the same models.
 """
 
 from __future__ import annotations
@@ -57,6 +57,7 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
     rec = LoopRecord()
     n_ticks = int(round(scenario.duration_s / tick_s)) + 1
     tau_prev = None
+    dropped_prev = None  # the drives' feedback of the previous tick: faulted units (the allocator node's side input)
     k_plant = 0
     for k in range(n_ticks):
         t = k * tick_ns / NS
@@ -69,8 +70,9 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
         else:
             tau = ctrl.dp_step(t, frame.valid, eta_hat_tank, nu_hat_body)
         ctrl.indicators(t, eta_hat_tank)
-        a = alloc.step(tau, t)
+        a = alloc.step(tau, t, dropped_prev)
         rpm, az = bridge.setpoints(a.tx_n, a.ty_n, t)
+        dropped_prev = plant.faulted() if scenario.drive_faults else None
         tau_prev = a.tau_allocated
         if record:
             rec.t.append(t)

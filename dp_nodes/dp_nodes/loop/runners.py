@@ -26,10 +26,37 @@ from ..core import pid
 from ..core.dynamic_allocation import AllocatorState, DynamicAllocator, capacities_n
 from ..core.excitation import Excitation, ManualSegment
 from ..core.fixed_angle import FixedAngleAllocator
+from .lockstep import NS
 
 Array = NDArray[np.float64]
 #: ThrusterFeedback status bits (dp_msgs/ThrusterFeedback)
-STATUS_READY, STATUS_RUNNING, FAULT_DEAD = 1, 2, 2048
+STATUS_READY, STATUS_RUNNING, FAULT_DRIVE, FAULT_DEAD = 1, 2, 256, 2048
+#: The feedback bits that take a unit out of the allocation: its drive faulted, or it is dead.
+DROP_BITS = FAULT_DRIVE | FAULT_DEAD
+
+
+class DriveFaults:
+    """The scenario's mid-run drive faults as a mask at a time [ns of run time]."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        names = list(scenario.thruster_names)
+        self.n = len(names)
+        self._at = [(round(f.at_s * NS), names.index(f.thruster)) for f in scenario.drive_faults]
+
+    def at(self, t_ns: int) -> NDArray[np.bool_]:
+        mask = np.zeros(self.n, dtype=bool)
+        for at, i in self._at:
+            if t_ns >= at:
+                mask[i] = True
+        return mask
+
+
+def dropped_by_feedback(status: list[int] | None) -> NDArray[np.bool_] | None:
+    """Which units the drives' feedback status words (dp_msgs/ThrusterFeedback) take out of the
+    allocation (:data:`DROP_BITS`); None without feedback."""
+    if status is None:
+        return None
+    return np.array([bool(s & DROP_BITS) for s in status], dtype=bool)
 #: Thrust below this share of capacity keeps the azimuth where it is [-] (no slewing for nothing)
 HOLD_AZIMUTH_BELOW = 1e-4
 
@@ -41,13 +68,25 @@ class PlantRunner:
         self.model = plant_model(scenario.vessel_path)
         self.plant = Plant(self.model, scenario.environment, dt_s=dt_s, eta0=scenario.initial_eta, mode=mode,
                            failed=scenario.failed_thrusters)
+        self.dt_ns = round(dt_s * NS)
+        self.k = 0  # plant steps taken
+        # mid-run drive faults act on commanded drives; imposed ones are what a drive did (the
+        # emulated stand's ACS, a replayed feedback), fault and all
+        self.faults = DriveFaults(scenario if mode == "commanded" else replace(scenario, drive_faults=()))
+
+    def faulted(self) -> NDArray[np.bool_]:
+        """Which drives have faulted (scenario ``drive_faults``) by the time now."""
+        return self.faults.at(self.k * self.dt_ns)
 
     def initial_command(self) -> tuple[Array, Array]:
         out = self.plant.output()
         return np.asarray(out.rpm, dtype=float).copy(), np.asarray(out.azimuth_rad, dtype=float).copy()
 
     def step(self, rpm: Array, azimuth_rad: Array) -> None:
-        self.plant.advance(rpm, azimuth_rad)
+        """One plant step; a faulted drive is told zero rpm (it runs down through its dynamics)."""
+        off = self.faulted()
+        self.plant.advance(np.where(off, 0.0, rpm) if off.any() else rpm, azimuth_rad)
+        self.k += 1
 
     def pose(self) -> tuple[float, float, float]:
         """The pose now, x [m], y [m], ψ [rad] in the tank frame, without building the full output."""
@@ -56,11 +95,11 @@ class PlantRunner:
     def output(self) -> PlantOutput:
         return self.plant.output()
 
-    @staticmethod
-    def status(out: PlantOutput) -> list[int]:
-        """dp_msgs/ThrusterFeedback status bits of each drive."""
-        return [FAULT_DEAD if f else (STATUS_READY | (STATUS_RUNNING if abs(n) > 0.0 else 0))
-                for f, n in zip(out.failed, out.rpm)]
+    def status(self, out: PlantOutput) -> list[int]:
+        """dp_msgs/ThrusterFeedback status bits of each drive (a faulted one: FAULT_DRIVE, not ready)."""
+        return [FAULT_DEAD if f else (FAULT_DRIVE | (STATUS_RUNNING if abs(n) > 0.0 else 0)) if d
+                else (STATUS_READY | (STATUS_RUNNING if abs(n) > 0.0 else 0))
+                for f, d, n in zip(out.failed, self.faulted().tolist(), out.rpm)]
 
 
     def step_imposed(self, start: tuple[Array, Array], end: tuple[Array, Array], fraction: float) -> None:
@@ -68,6 +107,7 @@ class PlantRunner:
         feedback ``start`` = (rpm, azimuth) to ``end``: like the commanded mode, each step holds the
         state its start has."""
         self.plant.advance(*actuator_state_between(*start, *end, fraction))
+        self.k += 1
 
 
 def make_plant(scenario: Scenario, dt_s: float, *, imposed: bool = False) -> PlantRunner:
@@ -204,13 +244,18 @@ class AllocatorRunner:
         self.vessel: Vessel = self.settings.vessel
         self.dt = dt_s
         names = [t.name for t in self.vessel.thrusters]
+        self._names = names
         self.failed = [n in scenario.failed_thrusters for n in names]
+        self._failed0 = list(self.failed)  # the scenario's failure case; a faulted drive adds to it per tick
         self.capacity = capacities_n(self.vessel)
         self._rotates = np.array([t.rotates for t in self.vessel.thrusters])
         self.brake_kw = np.array([t.brake_power_kw for t in self.vessel.thrusters])
         if self.settings.method == "qp":
             self.qp = DynamicAllocator(self.vessel, self.settings.qp)
             self.qp.warm_up(self.failed)
+            for i in range(len(names)):  # a drive may fault mid-run: its case ready before it does
+                if not self.failed[i]:
+                    self.qp.warm_up([f or j == i for j, f in enumerate(self.failed)])
             self.state = AllocatorState.zero(len(names))
         else:
             fa = self.settings.fixed_angle
@@ -238,10 +283,21 @@ class AllocatorRunner:
         return TickAllocation("manual thrust (excitation schedule)", tx, ty, 1000.0 * power_kw(self.brake_kw, util),
                               util, np.asarray(tau, dtype=float), allocated, True, 0.0, 0.0)
 
-    def step(self, tau: Array, t_s: float | None = None) -> TickAllocation:
+    def step(self, tau: Array, t_s: float | None = None, dropped: NDArray[np.bool_] | None = None) -> TickAllocation:
         """One tick's allocation of ``tau`` (body frame); ``t_s`` [s], the run time, for the
         excitation schedule (manual thrust, the fixed angles in force). A demand that is not
-        finite is rejected: no thrust this tick, said in the method."""
+        finite is rejected: no thrust this tick, said in the method. ``dropped``: units the
+        drives' feedback reports faulted (:func:`dropped_by_feedback`): allocated without them
+        this tick, said in the method."""
+        drop = [] if dropped is None else [bool(d) and not f for d, f in zip(dropped.tolist(), self._failed0)]
+        self.failed = [f or d for f, d in zip(self._failed0, drop)] if any(drop) else list(self._failed0)
+        a = self._step(tau, t_s)
+        if any(drop):
+            a = replace(a, method=f"{a.method}; without {', '.join(n for n, d in zip(self._names, drop) if d)} "
+                                  "(drive fault)")
+        return a
+
+    def _step(self, tau: Array, t_s: float | None) -> TickAllocation:
         if not all(math.isfinite(v) for v in np.asarray(tau, dtype=float).tolist()):
             zero = np.zeros(len(self.failed))
             return TickAllocation(f"rejected: demand {np.asarray(tau).tolist()} not finite", zero, zero.copy(),
