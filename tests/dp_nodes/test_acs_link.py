@@ -31,7 +31,12 @@ class Fed:
     def __init__(self) -> None:
         self.rows: list[tuple[list[float], list[float], list[int], bool]] = []
         self.events: list[str] = []
+        self.cleared: dict[str, bool] = {}  # each event's text: did it clear an alarm?
         self.lock = threading.Lock()
+
+    def event(self, text: str, cleared: bool) -> None:
+        self.events.append(text)
+        self.cleared[text] = cleared
 
     def __call__(self, rpm, az, status, answered) -> None:
         with self.lock:
@@ -62,7 +67,7 @@ def acs(request) -> Iterator[tuple[AcsEmulator, AcsLink]]:
 
 def _feeding(link: AcsLink, fed: Fed, rpm=RPM, az=AZ) -> tuple[AcsLinkThread, threading.Event]:
     """A link, and a thread that gives it the same set-points at 10 Hz until the event is set."""
-    t = AcsLinkThread(link, fed, fed.events.append).start()
+    t = AcsLinkThread(link, fed, fed.event).start()
     stop = threading.Event()
 
     def chain() -> None:
@@ -125,6 +130,7 @@ def test_an_acs_that_does_not_answer_gives_comm_faults_then_the_link_recovers(ac
     said = [e for e in fed.events if e.startswith("ACS")]
     episodes = sum(e.startswith("ACS:") for e in said)  # each said once, and its end once: not per cycle
     assert episodes >= 1 and sum("answering again" in e for e in said) == episodes
+    assert all(fed.cleared[e] == ("answering again" in e) for e in said)  # raised, then cleared
     assert not em.watchdog_tripped()
 
 

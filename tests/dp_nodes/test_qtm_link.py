@@ -32,7 +32,12 @@ class Received:
     def __init__(self) -> None:
         self.frames: list[StandFrame] = []
         self.events: list[str] = []
+        self.cleared: dict[str, bool] = {}  # each event's text: did it clear an alarm?
         self.lock = threading.Lock()
+
+    def event(self, text: str, cleared: bool) -> None:
+        self.events.append(text)
+        self.cleared[text] = cleared
 
     def frame(self, f: StandFrame) -> None:
         with self.lock:
@@ -54,7 +59,7 @@ def stand() -> Iterator[tuple[QtmEmulator, QtmStream, Received, QtmLink]]:
     em = QtmEmulator(moving).start()
     link = replace(load_stand().qualisys, port=em.port, reconnect_s=0.2, timeout_s=2.0)
     got = Received()
-    stream = QtmStream(link, got.frame, got.events.append).start()
+    stream = QtmStream(link, got.frame, got.event).start()
     try:
         yield em, stream, got, link
     finally:
@@ -106,6 +111,7 @@ def test_after_a_disconnect_the_client_connects_again_and_frames_resume(stand):
     n0 = len(got.frames)
     frames = got.wait(lambda fs: len(fs) >= n0 + 3 and stream.sessions >= 2)
     assert em.connections >= 2 and any("connection lost" in e for e in got.events)
+    assert all(got.cleared[e] == ("streaming" in e) for e in got.events)  # raised on loss, cleared on streaming
     numbers = [f.frame_number for f in frames]
     assert numbers == sorted(numbers) and len(set(numbers)) == len(numbers)  # in order, once each
 
@@ -134,7 +140,7 @@ def test_a_rigid_body_missing_from_the_qtm_project_is_named_and_nothing_streams(
     with QtmEmulator(moving, bodies=("Carriage",)) as em:
         link = replace(load_stand().qualisys, port=em.port, reconnect_s=0.2)
         got = Received()
-        stream = QtmStream(link, got.frame, got.events.append).start()
+        stream = QtmStream(link, got.frame, got.event).start()
         try:
             deadline = time.monotonic() + WAIT_S
             while not any("no rigid body named 'MSV'" in e for e in got.events):

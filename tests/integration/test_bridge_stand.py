@@ -2,7 +2,8 @@
 emulated ACS over Modbus TCP on 127.0.0.1: an allocation becomes the set-points the in-process
 BridgeRunner computes (an exact reference), in the ACS's registers with the stand file's scaling;
 the feedback is published in the vessel's thruster order with wall-clock stamps; when the
-allocations stop (a chain node died) the bridge writes zero rpm; when the bridge is killed the
+allocations stop (a chain node died) the bridge writes zero rpm; a Modbus timeout gives FAULT_COMM
+feedback; each raises its alarm on /stand/alarms and clears it; when the bridge is killed the
 ACS's watchdog trips. Assertions are about what happened, not how fast."""
 
 from __future__ import annotations
@@ -60,6 +61,7 @@ def test_the_bridge_drives_the_emulated_acs_and_fails_safe(tmp_path, graph_env, 
     graph = load_graph()
     feedback: list = []
     setpoints: list = []
+    alarms: list = []
     try:
         n = rclpy.create_node("acs_test", context=ctx, start_parameter_services=False, enable_rosout=False)
         ex = SingleThreadedExecutor(context=ctx)
@@ -69,6 +71,8 @@ def test_the_bridge_drives_the_emulated_acs_and_fails_safe(tmp_path, graph_env, 
         for key, sink in (("feedback", feedback), ("setpoints", setpoints)):
             t = graph.topic(key)
             n.create_subscription(message_class(t.type), t.name, sink.append, qos_profile(t.qos))
+        ev = graph.events["stand_alarms"]
+        n.create_subscription(message_class(ev.type), ev.name, lambda m: alarms.extend(m.status), qos_profile(ev.qos))
         names = scenario.thruster_names
         zeros = np.zeros(4)
 
@@ -103,6 +107,21 @@ def test_the_bridge_drives_the_emulated_acs_and_fails_safe(tmp_path, graph_env, 
 
         until("zero rpm after the allocations stop", lambda: registers_hold([0.0] * 4, np.degrees(want_az)), sending=False)
         assert not em.watchdog_tripped() and "no set-points from the chain" in log.read_text()
+        until("the alarm", lambda: any("no set-points from the chain" in a.message for a in alarms), sending=False)
+        raised = next(a for a in alarms if "no set-points from the chain" in a.message)
+        assert raised.level == raised.ERROR and raised.name == "acs" and raised.hardware_id == f"127.0.0.1:{em.port}"
+        until("the chain again", lambda: any(a.message == "set-points from the chain again" and a.level == a.OK
+                                             for a in alarms), sending=True)
+
+        # the ACS stops answering (a Modbus timeout): FAULT_COMM on every drive, the alarm raised and cleared
+        n_fb = len(feedback)
+        em.silence(0.5)
+        until("the ACS again", lambda: any("answering again" in a.message for a in alarms), sending=True)
+        assert any(all(f.status & 512 and math.isnan(f.rpm) for f in m.thrusters) for m in feedback[n_fb:])
+        timeout = [a for a in alarms if a.message.startswith("ACS:")]
+        assert timeout and all(a.level == a.ERROR for a in timeout)
+        assert next(a for a in alarms if "answering again" in a.message).level == raised.OK
+        until("zero rpm again", lambda: registers_hold([0.0] * 4, np.degrees(want_az)), sending=False)
 
         node.send_signal(signal.SIGKILL)
         node.wait(30)

@@ -49,6 +49,10 @@ def test_the_qualisys_node_streams_the_stand_and_publishes_each_fault_as_invalid
         ex.add_node(listener)
         spec = load_graph().topic("pose")
         listener.create_subscription(message_class(spec.type), spec.name, got.append, qos_profile(spec.qos))
+        alarms: list = []
+        ev = load_graph().events["stand_alarms"]
+        listener.create_subscription(message_class(ev.type), ev.name, lambda m: alarms.extend(m.status),
+                                     qos_profile(ev.qos))
 
         def until(what: str, cond) -> None:
             deadline = time.monotonic() + WAIT_S
@@ -83,6 +87,16 @@ def test_the_qualisys_node_streams_the_stand_and_publishes_each_fault_as_invalid
         n = len(got)
         em.disconnect()
         until("frames after the reconnect", lambda: em.connections >= 2 and sum(x.valid for x in got[n:]) >= 3)
+        # each link fault on /stand/alarms, raised (ERROR) and cleared (OK): the stall, the disconnect
+        until("the alarms", lambda: sum("streaming" in a.message for a in alarms) >= 2)
+        said = [(a.level, a.message) for a in alarms]
+        assert all(a.name == "qualisys" and a.hardware_id == f"127.0.0.1:{em.port}" for a in alarms)
+        print(said)
+        stopped = next(i for i, (_, m) in enumerate(said) if m.startswith("QTM frames stopped"))
+        assert said[stopped][0] == alarms[0].ERROR and any(lv == alarms[0].OK and m.startswith("QTM frames came back")
+                                                           for lv, m in said[stopped:])
+        lost = next(i for i, (_, m) in enumerate(said) if "connection lost" in m)
+        assert said[lost][0] == alarms[0].ERROR and any(lv == alarms[0].OK and "streaming" in m for lv, m in said[lost:])
         numbers = [x.frame_number for x in got if x.valid]
         assert numbers == sorted(numbers)
 

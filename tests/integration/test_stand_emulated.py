@@ -100,6 +100,10 @@ def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_o
     later = [m for t, m in decoded if t == "/allocation/result" and stamp(m) >= reported + 0.1]
     assert later and all("without Thr3 (drive fault)" in m.method and m.thrusters[2].thrust_n == 0.0 for m in later)
     assert not any("without" in m.method for t, m in decoded if t == "/allocation/result" and stamp(m) < reported)
+    with open(out / "bag" / "bag_0.mcap", "rb") as f:  # the stand links' events are in the bag
+        events = [s for _, _, _, m in make_reader(f, decoder_factories=[DecoderFactory()])
+                  .iter_decoded_messages(topics=["/stand/alarms"]) for s in m.status]
+    assert any(s.name == "qualisys" and "streaming" in s.message and s.level == s.OK for s in events)
     assert not any("missing" in n for n in run.notes), run.notes  # every 10th camera frame is the stream's step
     stand = (out / "stand.yaml").read_text()
     assert "host: 127.0.0.1" in stand and "transport: tcp" in stand

@@ -69,6 +69,18 @@ class OperatorSpec:
 
 
 @dataclass(frozen=True)
+class EventSpec:
+    """A topic of events, not of samples: published when something happens (an alarm raised or
+    cleared), so outside the lockstep's counts; recorded in the bag like the graph's topics."""
+
+    key: str
+    name: str
+    type: str
+    publishers: tuple[str, ...]
+    qos: QosSpec
+
+
+@dataclass(frozen=True)
 class GraphConfig:
     """Everything about the graph's wiring. Times in s (sim time)."""
 
@@ -84,6 +96,7 @@ class GraphConfig:
     nodes: tuple[str, ...]
     source: str
     operator: OperatorSpec | None = None
+    events: dict[str, EventSpec] | None = None
 
     @property
     def substeps(self) -> int:
@@ -119,7 +132,7 @@ def load_graph(path: str | Path = GRAPH_FILE) -> GraphConfig:
     raw, source = read_yaml(path)
     r = FieldReader(source)
     top = r.mapping(raw, "<top>")
-    r.check_keys(top, "", {"plant", "lockstep", "qos", "topics", "services", "nodes", "operator"})
+    r.check_keys(top, "", {"plant", "lockstep", "qos", "topics", "services", "nodes", "operator", "events"})
     nodes = r.items(top, "nodes", "", required=True)
     for i, n in enumerate(nodes):
         if n not in NODE_NAMES:
@@ -172,6 +185,19 @@ def load_graph(path: str | Path = GRAPH_FILE) -> GraphConfig:
             r.check_keys(e, f"operator.{key}", {"name", "type"})
             ends[key] = ServiceSpec(key, r.text(e, "name", f"operator.{key}"), r.text(e, "type", f"operator.{key}"), "panel")
         operator = OperatorSpec(ends["joy"], ends["manual"], r.number(op, "timeout_s", "operator", positive=True))
+    events = {}
+    for key, raw_e in r.mapping(top.get("events", {}), "events").items():
+        path = f"events.{key}"
+        e = r.mapping(raw_e, path)
+        r.check_keys(e, path, {"name", "type", "publishers", "qos"})
+        pubs = r.items(e, "publishers", path, required=True)
+        for i, n in enumerate(pubs):
+            if n not in NODE_NAMES:
+                raise r.fail(f"{path}.publishers[{i}]", n, f"unknown node (have {', '.join(NODE_NAMES)})")
+        qname = r.text(e, "qos", path, default="ack")
+        if qname not in qos:
+            raise r.fail(f"{path}.qos", qname, f"no such QoS profile (have {', '.join(qos)})")
+        events[key] = EventSpec(key, r.text(e, "name", path), r.text(e, "type", path), tuple(pubs), qos[qname])
     answer_from = r.items(ls, "answer_from", "lockstep", required=True)
     for i, n in enumerate(answer_from):
         if n not in nodes or n == "plant":
@@ -181,4 +207,4 @@ def load_graph(path: str | Path = GRAPH_FILE) -> GraphConfig:
         raise r.fail("lockstep.answer_lag_steps", lag, "must be a whole number")
     return GraphConfig(dt, step, r.text(ls, "ack_topic", "lockstep"), tuple(answer_from), int(lag),
                        r.number(ls, "answer_timeout_s", "lockstep", positive=True), qos["ack"], topics, services,
-                       tuple(nodes), source, operator)
+                       tuple(nodes), source, operator, events)

@@ -43,6 +43,12 @@ services:
   set_mode:      {name: /control/set_mode,      type: dp_msgs/srv/SetMode,      server: controller}
   run_summary:   {name: /control/run_summary,   type: dp_msgs/srv/RunSummary,   server: controller}
   set_recording: {name: /recorder/set_recording, type: std_srvs/srv/SetBool,      server: recorder}
+# Events, not samples: published when an alarm is raised or cleared, recorded in the bag beside the
+# topics (outside the lockstep's message counts). The stand's links (QTM connection, ACS Modbus
+# line): one DiagnosticStatus per event, level ERROR when raised and OK when cleared, name the link
+# ("qualisys", "acs"), hardware_id its address. Kept for a late reader (the recorder, the panel).
+events:
+  stand_alarms: {name: /stand/alarms, type: diagnostic_msgs/msg/DiagnosticArray, publishers: [qualisys, actuator_bridge], qos: ack}
 # The operator panel's inputs (./dp panel, ./dp run --panel): published only while an operator
 # drives, so not topics of the graph's lockstep or of the bag (what they cause is: the mode, the
 # force, the set-points). In manual mode the controller turns the joystick's axes (surge, sway,

@@ -124,7 +124,8 @@ class ActuatorBridgeNode(DpNode):
                              f"{list(self.names)}")
         self.to_map = [self.names.index(n) for n in link.map.thrusters]     # map slot → vessel index
         self.from_map = [link.map.thrusters.index(n) for n in self.names]   # vessel index → map slot
-        self.link = AcsLinkThread(link, self.on_stand_feedback, lambda text: self.get_logger().warning(text),
+        where = f"{link.host}:{link.port}" if link.transport == "tcp" else link.serial.device
+        self.link = AcsLinkThread(link, self.on_stand_feedback, self.stand_alarms("acs", where),
                                   initial_azimuth_rad=[float(self.core.azimuth[i]) for i in self.to_map]).start()
 
     def on_stand_status(self, msg) -> None:

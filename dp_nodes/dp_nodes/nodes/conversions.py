@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from numpy.typing import NDArray
 from rosgraph_msgs.msg import Clock
@@ -230,4 +231,14 @@ def status_msg(t_ns: int, mode: int, alarms: Sequence[str], eta_reference: Array
     m.rms_radius_m, m.rms_heading_error_rad = float(rms_radius_m), float(rms_heading_error_rad)
     m.elapsed_s = float(elapsed_s)
     m.within_limits = bool(within_limits)
+    return m
+
+
+def alarm_msg(t_ns: int, link: str, hardware_id: str, text: str, cleared: bool) -> DiagnosticArray:
+    """A stand link's event as a ``diagnostic_msgs/DiagnosticArray`` of one status: level ERROR
+    (raised) or OK (cleared), name the link, message the text."""
+    m = DiagnosticArray()
+    m.header.stamp = time_msg(t_ns)
+    m.status = [DiagnosticStatus(level=DiagnosticStatus.OK if cleared else DiagnosticStatus.ERROR, name=link,
+                                 message=text, hardware_id=hardware_id)]
     return m

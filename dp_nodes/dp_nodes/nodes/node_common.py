@@ -8,6 +8,7 @@ import importlib
 import os
 import resource
 import sys
+import time
 import traceback
 from collections.abc import Callable
 from pathlib import Path
@@ -24,6 +25,7 @@ from ..config.graph import GRAPH_FILE, GraphConfig, QosSpec, load_graph
 from ..config.scenario import Scenario, load_scenario
 from ..loop.lockstep import NS, READY_STEP
 from .conversions import ack_msg
+from .conversions import alarm_msg as cv_alarm
 from .stand_executor import StandExecutor
 
 #: The nodes between a measurement and the actuator set-points it leads to.
@@ -135,6 +137,24 @@ class DpNode(Node):
         return self.track_writer(self.create_publisher(message_class(t.type), t.name, qos_profile(t.qos),
                                                        event_callbacks=PublisherEventCallbacks(use_default_callbacks=False)),
                                  key)
+
+    def stand_alarms(self, link: str, hardware_id: str) -> Callable[[str, bool], None]:
+        """A sink for the events of this node's stand link ``link`` (text, cleared?): each is
+        logged and published on graph.yaml's ``events.stand_alarms`` (ERROR when raised, OK when
+        cleared), stamped with the wall clock, so that the bag has it."""
+        spec = (self.graph.events or {}).get("stand_alarms")
+        pub = None if spec is None else self.create_publisher(message_class(spec.type), spec.name, qos_profile(spec.qos))
+        log = self.get_logger()
+
+        def say(text: str, cleared: bool = False) -> None:
+            # one call site per severity: rclpy's logger refuses a site whose severity changes
+            if cleared:
+                log.info(text)
+            else:
+                log.warning(text)
+            if pub is not None:
+                pub.publish(cv_alarm(time.time_ns(), link, hardware_id, text, cleared))
+        return say
 
     def readers_of(self, key: str) -> int:
         """How many nodes of this run read graph topic ``key``."""

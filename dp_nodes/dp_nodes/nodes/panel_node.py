@@ -62,6 +62,8 @@ class PanelNode(DpNode):
         self.sub("allocation", self.on_allocation)
         self.sub("setpoints", self.on_setpoints)
         self.sub("feedback", self.on_feedback)
+        for e in (self.graph.events or {}).values():
+            self.sub_topic(e.name, e.type, self.on_link_event, qos_profile(e.qos))
         s = self.graph.services
         self.clients_ = {k: self.create_client(message_class(s[k].type), s[k].name)
                          for k in ("set_mode", "set_reference", "set_recording") if k in s}
@@ -115,6 +117,10 @@ class PanelNode(DpNode):
     def on_feedback(self, m) -> None:
         rpm, az, status = cv.arrays_of_feedback(m, self.names)
         self.view.feedback(self._t(m), rpm.tolist(), az.tolist(), status)
+
+    def on_link_event(self, m) -> None:
+        for st in m.status:
+            self.view.link_event(cv.stamp_ns(m) / 1e9, st.name, st.level != 0, st.message)
 
     # --- the page's requests (HTTP threads) -------------------------------------------------------
     def state(self) -> dict:

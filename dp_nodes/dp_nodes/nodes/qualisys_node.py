@@ -74,7 +74,8 @@ class QualisysNode(DpNode):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / link.rate_hz, self.check_stale, clock=steady)
         self.start_timer = self.create_timer(0.02, self.start_when_ready, clock=steady)
-        self.stream = QtmStream(link, self.on_stand_frame, lambda text: self.get_logger().info(text))
+        self.alarm = self.stand_alarms("qualisys", f"{link.host}:{link.port}")
+        self.stream = QtmStream(link, self.on_stand_frame, self.alarm)
 
     def on_ack(self, msg) -> None:
         if int(msg.step) == READY_STEP:
@@ -101,12 +102,11 @@ class QualisysNode(DpNode):
         stale = self.watch.stale(time.monotonic())
         if stale != self.was_stale:
             self.was_stale = stale
-            # one call site per severity: rclpy's logger refuses a site whose severity changes
             last = f"last frame {self.last.frame_number}, stale after {self.link.stale_s:g} s"
             if stale:
-                self.get_logger().warning(f"QTM frames stopped: publishing invalid frames ({last})")
+                self.alarm(f"QTM frames stopped: publishing invalid frames ({last})", False)
             else:
-                self.get_logger().info(f"QTM frames came back ({last})")
+                self.alarm(f"QTM frames came back ({last})", True)
         if stale:
             self.pose_pub.publish(cv.stand_pose_msg(
                 time.time_ns(), invalid_frame(self.last.frame_number, self.last.camera_time_s, "stale")))

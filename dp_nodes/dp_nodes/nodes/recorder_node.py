@@ -88,6 +88,16 @@ class RecorderNode(DpNode):
             qos.depth = max(qos.depth, READER_DEPTH)
             self.track_reader(self.sub_topic(t.name, t.type, lambda data, info, key=key: self.on_message(key, data, info),
                                              qos, raw=True), key)
+        # the event topics (graph.yaml events: the stand's alarms) beside them, outside the counts of the lockstep
+        self.events = {} if args.record is not None else dict(self.graph.events or {})
+        for key, e in self.events.items():
+            if e.type not in schemas:
+                schemas[e.type] = self.writer.register_schema(e.type, "ros2msg", schema_text(e.type).encode())
+            self.channels[key] = self.writer.register_channel(
+                e.name, "cdr", schemas[e.type], metadata={"offered_qos_profiles": qos_yaml(e.qos)})
+            qos = qos_profile(e.qos)
+            qos.depth = max(qos.depth, READER_DEPTH)
+            self.sub_topic(e.name, e.type, lambda data, info, key=key: self.on_event(key, data, info), qos, raw=True)
         self.writer.add_metadata("dp_run", run_metadata(self.scenario, args))
         srv = self.graph.services.get("set_recording")
         if srv is not None:
@@ -150,6 +160,17 @@ class RecorderNode(DpNode):
             self.last_flush_ns = t
         self.try_answer()
 
+    def on_event(self, key: str, data: bytes, info: dict) -> None:
+        sec, nsec = _TIME.unpack_from(data, 4)
+        t = sec * NS + nsec
+        if self.recording:
+            self.writer.add_message(self.channels[key], log_time=t, data=data,
+                                    publish_time=int(info.get("source_timestamp", t)), sequence=0)
+            self.counts[key] = self.counts.get(key, 0) + 1
+            self.first_ns.setdefault(key, t)
+            self.last_ns[key] = t
+        self.last_msg = time.monotonic()
+
     def try_answer(self) -> None:
         for t in sorted(self.pending):
             if not all_present(self.seen, self.rates, 0, t):
@@ -169,7 +190,8 @@ class RecorderNode(DpNode):
         summary = {k: {"count": self.counts.get(k, 0), "first_s": self.first_ns.get(k, 0) / NS,
                        "last_s": self.last_ns.get(k, 0) / NS} for k in self.topics}
         (self.bag_dir.parent / "recorder.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
-        topics = [TopicCount(t.name, t.type, qos_yaml(t.qos), self.counts.get(k, 0)) for k, t in self.topics.items()]
+        topics = [TopicCount(t.name, t.type, qos_yaml(t.qos), self.counts.get(k, 0))
+                  for k, t in (*self.topics.items(), *self.events.items())]
         (self.bag_dir / "metadata.yaml").write_text(
             rosbag2_metadata(self.path.name, topics, min(self.first_ns.values(), default=0),
                              max(self.last_ns.values(), default=0)), encoding="utf-8")

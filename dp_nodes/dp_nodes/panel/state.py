@@ -191,14 +191,21 @@ class PanelState:
                                        "status": [status_names(s) for s in status],
                                        "faults": [bool(s & FAULT_MASK) for s in status]}
 
+    def link_event(self, wall_s: float, link: str, raised: bool, text: str) -> None:
+        """A stand link's alarm raised or cleared (graph.yaml ``events.stand_alarms``)."""
+        with self.lock:
+            self.values.setdefault("links", {})[link] = {"wall_s": wall_s, "raised": raised, "message": text}
+
     def note(self, what: str, accepted: bool, message: str, wall_s: float) -> None:
         with self.lock:
             self.log.appendleft({"what": what, "accepted": accepted, "message": message, "wall_s": wall_s})
 
     def faults(self) -> list[str]:
-        """Every fault and alarm in force: the DP status's alarms, drives with fault bits, invalid
-        motion capture, an allocation that is infeasible or rejected its demand."""
+        """Every fault and alarm in force: the DP status's alarms, the stand links' raised alarms,
+        drives with fault bits, invalid motion capture, an allocation that is infeasible or
+        rejected its demand."""
         out = list(self.values.get("status", {}).get("alarms", []))
+        out += [f"{link}: {e['message']}" for link, e in self.values.get("links", {}).items() if e["raised"]]
         fb = self.values.get("feedback")
         if fb:
             out += [f"{n}: {', '.join(s for s in st if s not in ('ready', 'running'))}"

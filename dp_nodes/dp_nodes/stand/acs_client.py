@@ -7,7 +7,8 @@ latency is the chain's, not a timer's phase), and at the latest :data:`FALLBACK_
 of ``rate_hz`` after the last one, so that the heartbeat and the feedback go on when the chain
 is quiet. The set-points it writes are the last given to :meth:`AcsLinkThread.set`,
 unless they are older than ``setpoint_timeout_s`` -- the chain above stopped (a node died) -- or
-not finite: then zero rpm (azimuths held), and ``on_event`` says why, once per episode. A cycle
+not finite: then zero rpm (azimuths held), and ``on_event(text, cleared)`` says why, once per
+episode (cleared True when it ends). A cycle
 whose request is not answered within ``timeout_s``, or is refused, reports every drive with
 ``FAULT_COMM`` (said once per episode, and again when the ACS answers) and the link is re-opened
 on the next cycle; the heartbeat then moves on, so the
@@ -56,7 +57,7 @@ def make_client(link: AcsLink) -> Any:
 class AcsLinkThread:
     """The exchange (module docstring)."""
 
-    def __init__(self, link: AcsLink, on_feedback: FeedbackSink, on_event: Callable[[str], None] = lambda _t: None,
+    def __init__(self, link: AcsLink, on_feedback: FeedbackSink, on_event: Callable[[str, bool], None] = lambda _t, _c: None,
                  *, initial_azimuth_rad: Sequence[float] | None = None) -> None:
         self.link = link
         self.map = link.map
@@ -134,12 +135,12 @@ class AcsLinkThread:
                 raise ModbusException(f"ACS refused the request: {read if read.isError() else replies}")
         except (ModbusException, OSError) as exc:
             if not self._failing:  # once per episode, not ten lines a second
-                self.on_event(f"ACS: {type(exc).__name__}: {exc}; FAULT_COMM on every drive until it answers")
+                self.on_event(f"ACS: {type(exc).__name__}: {exc}; FAULT_COMM on every drive until it answers", False)
             self._failing += 1
             self._client.close()
             return None
         if self._failing:
-            self.on_event(f"ACS answering again after {self._failing} failed cycles")
+            self.on_event(f"ACS answering again after {self._failing} failed cycles", True)
             self._failing = 0
         return decode_feedback(m, read.registers)
 
@@ -147,7 +148,7 @@ class AcsLinkThread:
         rpm, az, why = self._setpoints(time.monotonic())
         if why != self._why_zero and self._given_at > -math.inf:  # before the first set-points: zero, quietly
             self._why_zero = why
-            self.on_event(why or "set-points from the chain again")
+            self.on_event(why or "set-points from the chain again", not why)
         got = self._exchange(rpm, az)
         self.cycles += 1
         n = len(self.map.thrusters)

@@ -5,7 +5,8 @@ the 6-DOF parameters to find the rigid body's index by name, and streams
 ``frequency:<rate_hz> 6deulerres`` over TCP; each frame becomes a :class:`StandFrame`
 (:func:`~.qtm_frames.frame_of_qtm`: pose in the DP's frames, or invalid with the reason). When
 the connection is lost, refused, or a command is not answered within ``timeout_s``, the session
-ends, ``on_event`` says why, and a new one starts ``reconnect_s`` later, until :meth:`stop`.
+ends, ``on_event(text, False)`` says why, and a new one starts ``reconnect_s`` later, until
+:meth:`stop`; ``on_event(text, True)`` when frames stream again (the alarm cleared).
 
 The stand's 2016 software took the frames over UDP; qtm-rt streams over the TCP connection it
 opened, which also tells a lost link from a quiet one.
@@ -55,7 +56,7 @@ class QtmStream:
     """Sessions with QTM in a background thread (module docstring)."""
 
     def __init__(self, link: QtmLink, on_frame: Callable[[StandFrame], None],
-                 on_event: Callable[[str], None] = lambda _text: None) -> None:
+                 on_event: Callable[[str, bool], None] = lambda _text, _cleared: None) -> None:
         self.link = link
         self.on_frame = on_frame
         self.on_event = on_event
@@ -95,7 +96,7 @@ class QtmStream:
             why = await self._session()
             if self._stopping.is_set():
                 break
-            self.on_event(f"QTM {self.link.host}:{self.link.port}: {why}; reconnecting in {self.link.reconnect_s:g} s")
+            self.on_event(f"QTM {self.link.host}:{self.link.port}: {why}; reconnecting in {self.link.reconnect_s:g} s", False)
             try:
                 await asyncio.wait_for(self._stopping.wait(), self.link.reconnect_s)
             except asyncio.TimeoutError:
@@ -119,7 +120,7 @@ class QtmStream:
             index = body_index(await conn.get_parameters(["6d"]), link.body)
             if index is None:
                 return f"no rigid body named {link.body!r} in the QTM project"
-            self.on_event(f"QTM {link.host}:{link.port}: streaming {link.body!r} at {link.rate_hz:g} Hz")
+            self.on_event(f"QTM {link.host}:{link.port}: streaming {link.body!r} at {link.rate_hz:g} Hz", True)
             await conn.stream_frames(frames=f"frequency:{link.rate_hz:g}", components=[COMPONENT],
                                      on_packet=lambda p: self.on_frame(frame_of_packet(p, index, link)))
             stop_task = asyncio.ensure_future(self._stopping.wait())
