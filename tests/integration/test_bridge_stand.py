@@ -96,14 +96,15 @@ def test_the_bridge_drives_the_emulated_acs_and_fails_safe(tmp_path, graph_env, 
             return all(s[k]["set_rpm"] == round(r) and abs(math.remainder(s[k]["set_azimuth_deg"] - a, 360.0)) <= 0.05
                        for k, r, a in zip(names, rpm, az_deg))
 
-        until("set-points in the registers", lambda: registers_hold(want_rpm, np.degrees(want_az)), sending=True)
+        until("set-points in the registers and on the topic",
+              lambda: registers_hold(want_rpm, np.degrees(want_az)) and bool(setpoints), sending=True)
         m = setpoints[-1]
         assert [c.name for c in m.thrusters] == list(names)
         assert [c.rpm for c in m.thrusters] == pytest.approx(want_rpm.tolist(), abs=1e-9)
-        until("feedback", lambda: len(feedback) >= 3, sending=True)
+        # Thr1 turning the way it was set, read back in its own slot (the drive lags its set-point)
+        until("Thr1 turning", lambda: feedback and feedback[-1].thrusters[0].rpm * want_rpm[0] > 0.0, sending=True)
         fb = feedback[-1]
         assert [f.name for f in fb.thrusters] == list(names) and fb.header.stamp.sec > 1_600_000_000
-        assert fb.thrusters[0].rpm * want_rpm[0] > 0.0  # Thr1 turning the way it was set, read back in its own slot
 
         until("zero rpm after the allocations stop", lambda: registers_hold([0.0] * 4, np.degrees(want_az)), sending=False)
         assert not em.watchdog_tripped() and "no set-points from the chain" in log.read_text()

@@ -35,7 +35,8 @@ from .excitation import read_excitation
 Array = NDArray[np.float64]
 SCENARIO_DIR = Path(__file__).with_name("scenarios")
 _TOP = {"name", "description", "vessel", "duration_s", "seed", "initial", "reference", "environment", "qualisys",
-        "observer", "controller", "allocation", "failed_thrusters", "drive_faults", "evaluation", "excitation", "failsafe"}
+        "observer", "controller", "allocation", "failed_thrusters", "drive_faults", "evaluation", "excitation", "failsafe",
+        "emulated_stand"}
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,17 @@ class DriveFault:
 
 
 @dataclass(frozen=True)
+class EmulatedStandFaults:
+    """Link faults that only the emulated stand can stage (``emulated_stand:`` section; the
+    simulator has no links to lose), timed like the marker losses from the first frame [s]:
+    ``qtm_disconnects_s`` -- QTM drops every client at these times; ``acs_silences_s`` --
+    [start, seconds]: the ACS answers nothing for that long (a Modbus timeout)."""
+
+    qtm_disconnects_s: tuple[float, ...] = ()
+    acs_silences_s: tuple[tuple[float, float], ...] = ()
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     source: str
@@ -85,6 +97,7 @@ class Scenario:
     excitation: Excitation = Excitation()  # reference steps, azimuth schedule, manual thrust (config.excitation)
     failsafe: FailSafeParams = FailSafeParams()  # the controller's reaction to a lost position (core.failsafe)
     drive_faults: tuple[DriveFault, ...] = ()  # drives that fault mid-run (the allocator drops them)
+    emulated_stand: EmulatedStandFaults = EmulatedStandFaults()  # link faults on the emulated stand
 
     @property
     def thruster_names(self) -> tuple[str, ...]:
@@ -187,6 +200,19 @@ def _outages(r: FieldReader, m: dict[str, Any]) -> tuple[tuple[float, float], ..
     return tuple(out)
 
 
+def _emulated_stand(r: FieldReader, raw: object) -> EmulatedStandFaults:
+    m = r.section(raw, "emulated_stand", {"qtm_disconnects_s", "acs_silences_s"})
+    disconnects = tuple(r.check_number(v, f"emulated_stand.qtm_disconnects_s[{k}]", minimum=0.0)
+                        for k, v in enumerate(r.items(m, "qtm_disconnects_s", "emulated_stand", required=False)))
+    silences = []
+    for k, w in enumerate(r.items(m, "acs_silences_s", "emulated_stand", required=False)):
+        where = f"emulated_stand.acs_silences_s[{k}]"
+        if not isinstance(w, list) or len(w) != 2:
+            raise r.fail(where, w, "expected [start, seconds]")
+        silences.append((r.check_number(w[0], where, minimum=0.0), r.check_number(w[1], where, positive=True)))
+    return EmulatedStandFaults(disconnects, tuple(silences))
+
+
 def _failsafe(r: FieldReader, raw: object) -> FailSafeParams:
     m = r.section(raw, "failsafe", {"position_timeout_s", "hold_s", "ramp_s"})
     d = FailSafeParams()
@@ -267,6 +293,7 @@ def scenario_from_mapping(raw0: object, source: str, base_dir: Path, *, override
         excitation=excitation,
         failsafe=_failsafe(r, top.get("failsafe")),
         drive_faults=tuple(faults),
+        emulated_stand=_emulated_stand(r, top.get("emulated_stand")),
     )
 
 

@@ -6,7 +6,8 @@ mode) is moved, in real time at the plant's step, by the emulated drives' actual
 (:mod:`.acs_server`, their first-order dynamics from the vessel file); the QTM emulator
 (:mod:`.qtm_server`) reports its pose through the stand file's transform with the scenario's
 mocap noise (seeded) and its marker losses (``qualisys.outages_s``, timed from the first frame
-streamed), and its drive faults (``drive_faults``, the same clock: the ACS's drive faults).
+streamed), its drive faults (``drive_faults``) and link faults (``emulated_stand``: QTM
+disconnects, ACS silences), on the same clock.
 Both serve on 127.0.0.1 on free ports; the stand file the nodes are given
 (``--out``) is the template's with those ports, the ACS on Modbus TCP. It runs until SIGINT or
 SIGTERM, and then writes beside that file ``emulated_stand.json``: the wall-clock time of every
@@ -24,6 +25,8 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -65,7 +68,12 @@ class EmulatedStand:
         self._lock = threading.Lock()
         self._eta = tuple(float(v) for v in self.plant.pose())
         self._first_s: float | None = None
-        self._faults = sorted(scenario.drive_faults, key=lambda f: f.at_s)
+        ef = scenario.emulated_stand
+        events: list[tuple[float, Callable[[], None]]] = [
+            *((f.at_s, partial(self.acs.fault, f.thruster)) for f in scenario.drive_faults),
+            *((at, self._disconnect) for at in ef.qtm_disconnects_s),
+            *((at, partial(self.acs.silence, seconds)) for at, seconds in ef.acs_silences_s)]
+        self._events = sorted(events, key=lambda e: e[0])
         self.qtm = QtmEmulator(self._pose, bodies=(stand.qualisys.body,), camera_hz=CAMERA_HZ)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._physics, name="stand-physics", daemon=True)
@@ -74,8 +82,8 @@ class EmulatedStand:
         if self._first_s is None:
             self._first_s = camera_s  # the first frame streamed: the run's start, near enough
         run_s = camera_s - self._first_s
-        while self._faults and self._faults[0].at_s <= run_s:  # the scenario's drive faults, on the ACS
-            self.acs.fault(self._faults.pop(0).thruster)
+        while self._events and self._events[0][0] <= run_s:  # the scenario's drive and link faults
+            self._events.pop(0)[1]()
         if any(a <= run_s < b for a, b in self.scenario.qualisys.outages_s):  # the scenario's marker losses
             return [BodyPose((math.nan,) * 3, (math.nan,) * 3, math.nan)]
         with self._lock:
@@ -84,6 +92,9 @@ class EmulatedStand:
                                     y + self.noise[0] * self.rng.standard_normal(),
                                     psi + self.noise[1] * self.rng.standard_normal(), self.stand.qualisys.transform)
         return [BodyPose((xq, yq, 0.0), (0.0, 0.0, yaw), 0.3)]
+
+    def _disconnect(self) -> None:
+        self.qtm.disconnect()
 
     def _physics(self) -> None:
         due = time.monotonic()

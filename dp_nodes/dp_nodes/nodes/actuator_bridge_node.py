@@ -150,7 +150,11 @@ class ActuatorBridgeNode(DpNode):
         self.setpoint_pub.publish(cv.setpoints_msg(t, self.names, rpm, az))
 
     def on_stand_feedback(self, rpm: list[float], az: list[float], status: list[int], _answered: bool) -> None:
-        """The ACS's answer of a cycle (called in the link's thread; rcl's publish is thread-safe)."""
+        """The ACS's answer of a cycle (called in the link's thread; rcl's publish is thread-safe).
+        While the node shuts down (the context gone, the link's last zero-rpm writes still to
+        come) there is nobody to tell."""
+        if not self.context.ok():
+            return
         self.feedback_pub.publish(cv.feedback_msg(time.time_ns(), self.names, np.array([rpm[k] for k in self.from_map]),
                                                   np.array([az[k] for k in self.from_map]),
                                                   [status[k] for k in self.from_map]))

@@ -152,7 +152,7 @@ class DpNode(Node):
                 log.info(text)
             else:
                 log.warning(text)
-            if pub is not None:
+            if pub is not None and self.context.ok():
                 pub.publish(cv_alarm(time.time_ns(), link, hardware_id, text, cleared))
         return say
 

@@ -92,6 +92,8 @@ class QualisysNode(DpNode):
 
     def on_stand_frame(self, f: StandFrame) -> None:
         """A frame from QTM (called in the client's thread; rcl's publish is thread-safe)."""
+        if not self.context.ok():  # shutting down: nobody to tell
+            return
         self.watch.frame(time.monotonic())
         self.last = f
         self.pose_pub.publish(cv.stand_pose_msg(time.time_ns(), f))

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import logging
 import math
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -162,7 +163,10 @@ class AcsLinkThread:
         fallback = FALLBACK_PERIODS / self.link.rate_hz
         while not self._stop.is_set():
             self._wake.clear()
-            self._cycle()
+            try:
+                self._cycle()
+            except Exception as exc:  # a sink that fails (a node shutting down) must not end the link:
+                print(f"acs link: {type(exc).__name__}: {exc}", file=sys.stderr)  # its last write is zero rpm
             self._wake.wait(fallback)
         with self._lock:
             self._given_at = -float("inf")
