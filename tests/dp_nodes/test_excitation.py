@@ -173,8 +173,8 @@ def test_thrust_a_slew_carries_through_a_forbidden_sector_is_charged_the_drives_
     seen = []
     real = AllocatorRunner.step
 
-    def spy(self, tau, t_s=None):
-        a = real(self, tau, t_s)
+    def spy(self, tau, t_s=None, dropped=None):
+        a = real(self, tau, t_s, dropped)
         seen.append((a, self.qp.case(self.failed)))
         return a
 

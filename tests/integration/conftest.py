@@ -56,3 +56,22 @@ def wait_for_line(log: Path, text: str, proc: subprocess.Popen, timeout_s: float
         if time.monotonic() > deadline:
             pytest.fail(f"{log.name} did not say {text!r} within {timeout_s:.0f} s")
         time.sleep(0.05)
+
+
+def listening_on(pid: int) -> list[str]:
+    """Local addresses (hex ip:port of /proc/net/tcp*) of the TCP sockets ``pid`` listens on."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = str(fd.readlink())
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    found = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            f = line.split()
+            if f[3] == "0A" and f[9] in inodes:  # state LISTEN
+                found.append(f[1])
+    return found

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO, runner_env, wait_for_line
+from conftest import REPO, listening_on, runner_env, wait_for_line
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -50,7 +50,7 @@ def test_every_panel_control_acts_on_the_emulated_stand(tmp_path):
     assert Path(CHROMIUM).exists(), f"{CHROMIUM} missing: ./dp setup installs Debian's chromium for this test"
     out = tmp_path / "run"
     runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
-                               "--duration", "400", "--panel", "--set", "qualisys.outages_s=[[4.0, 7.0]]",
+                               "--duration", "400", "--panel", "--set", "qualisys.outages_s=[[15.0, 30.0]]",
                                "--out", str(out), "--no-cpu-latency-request"],
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
     try:
@@ -58,6 +58,9 @@ def test_every_panel_control_acts_on_the_emulated_stand(tmp_path):
         url = next(line.split("panel on ")[1].strip() for line in (out / "logs" / "panel.log").read_text().splitlines()
                    if line.startswith("panel on "))
         assert url.startswith("http://127.0.0.1:")
+        pids = json.loads((out / "pids.json").read_text())
+        served = listening_on(pids["panel"])  # the panel's HTTP server, on loopback only
+        assert served and all(a.startswith("0100007F:") for a in served), served
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
             page = browser.new_page()
@@ -71,10 +74,6 @@ def test_every_panel_control_acts_on_the_emulated_stand(tmp_path):
             frame = int(page.locator("#mocap-frame").inner_text())
             page.wait_for_function(f"+document.getElementById('mocap-frame').textContent > {frame}")
             assert float(page.locator("#mocap-rate").inner_text()) > 0.0
-
-            # the marker loss: the controller's alarm listed among the faults, then gone
-            expect(page.locator("#faults")).to_contain_text("position lost")
-            expect(page.locator("#faults")).not_to_contain_text("position lost")
 
             # gains: applied as the controller's parameters and read back; a negative one refused
             page.fill("#kp-0", "120")
@@ -133,6 +132,14 @@ def test_every_panel_control_acts_on_the_emulated_stand(tmp_path):
             expect(page.locator("#mode")).to_have_text("emergency_stop")
             page.click("#btn-off")
             expect(page.locator("#mode")).to_have_text("off")
+
+            # DP again; the markers lost from 15 s to 30 s of the run: the controller's alarm listed
+            # among the faults, then gone when they are back (a loss the controller sees in DP only)
+            page.click("#btn-dp")
+            expect(page.locator("#mode")).to_have_text("dp")
+            expect(page.locator("#faults")).to_contain_text("position lost", timeout=40_000)
+            expect(page.locator("#faults")).not_to_contain_text("position lost", timeout=40_000)
+            expect(page.locator("#faults")).not_to_contain_text("qualisys:")  # the link's alarms cleared
             browser.close()
         runner.send_signal(signal.SIGINT)  # the operator ends the run: bag and summary kept
         text, _ = runner.communicate(timeout=120)
@@ -149,9 +156,9 @@ def test_every_panel_control_acts_on_the_emulated_stand(tmp_path):
     status, force, setpoints, feedback = (msgs[t] for t in ("/control/status", "/control/force", "/acs/setpoints",
                                                              "/acs/feedback"))
     modes = [m.mode for m in status]
-    # the mode sequence the operator gave: DP, manual, DP, emergency stop, off (in that order, each once)
+    # the mode sequence the operator gave: DP, manual, DP, emergency stop, off, DP (in that order)
     seq = [modes[0]] + [b for a, b in zip(modes, modes[1:]) if b != a]
-    assert seq == [1, 2, 1, 3, 0], seq
+    assert seq == [1, 2, 1, 3, 0, 1], seq
     assert any(abs(m.eta_reference[0] - 0.05) < 1e-12 for m in status)
     # the manual set-points reached the drives: Thr1's feedback from the emulated ACS near 400 rpm at 180°
     thr1 = [(m.thrusters[0].rpm, m.thrusters[0].azimuth_rad) for m in feedback]
@@ -164,7 +171,8 @@ def test_every_panel_control_acts_on_the_emulated_stand(tmp_path):
     assert any(abs(x - 0.5 * full[0]) < 1e-9 for x in surges)
     # the emergency stop: zero rpm set-points from the first tick that says so
     first_stop = next(_stamp(m) for m in status if m.mode == 3)
-    after = [m for m in setpoints if _stamp(m) >= first_stop + 100_000_000]
+    reset = next(_stamp(m) for m in status if _stamp(m) > first_stop and m.mode != 3)
+    after = [m for m in setpoints if first_stop + 100_000_000 <= _stamp(m) < reset]
     assert after and all(c.rpm == 0.0 for m in after for c in m.thrusters)
     # the pause: in the bag's metadata, and no pose stamped inside it
     with open(out / "bag" / "bag_0.mcap", "rb") as fh:
@@ -175,3 +183,55 @@ def test_every_panel_control_acts_on_the_emulated_stand(tmp_path):
     assert not np.any((stamps > pauses[0][0]) & (stamps < pauses[0][1]))
     # the marker loss's alarm is in the bag too
     assert any(a.startswith("position lost") for m in status for a in m.alarms)
+
+
+def test_dp_panel_attaches_to_a_run_going_on_and_its_controls_act(tmp_path):
+    """``./dp panel RUN_DIR`` beside a stand-emulated run started without one: it meets the run's
+    nodes through RUN_DIR/ros.json, shows them, and its commands reach the controller."""
+    import urllib.request
+
+    out = tmp_path / "run"
+    runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
+                               "--duration", "400", "--out", str(out), "--no-cpu-latency-request"],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
+    panel = None
+    try:
+        wait_for_line(out / "logs" / "qualisys.log", "streaming", runner, 120.0)
+        log = tmp_path / "panel.log"
+        with log.open("w") as fh:  # its own environment: nothing of the runner's but what ros.json says
+            env = {k: v for k, v in runner_env().items() if k != "ROS_DOMAIN_ID"}
+            panel = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.panel", str(out)], stdout=fh,
+                                     stderr=subprocess.STDOUT, env=env, cwd=REPO)
+        wait_for_line(log, "panel on ", panel, 60.0)
+        url = next(line.split("panel on ")[1].strip() for line in log.read_text().splitlines() if line.startswith("panel on "))
+
+        def state() -> dict:
+            with urllib.request.urlopen(url + "api/state", timeout=10) as r:
+                return json.loads(r.read())
+
+        def until(what: str, cond) -> dict:
+            import time
+
+            deadline = time.monotonic() + 60.0
+            while True:
+                s = state()
+                if cond(s):
+                    return s
+                assert time.monotonic() < deadline and panel.poll() is None, f"no {what}: {s}"
+                time.sleep(0.1)
+
+        until("live pose", lambda s: s.get("pose", {}).get("valid") and s.get("status", {}).get("mode") == "dp")
+        req = urllib.request.Request(url + "api/mode", data=b'{"mode": "off"}', method="POST")
+        with urllib.request.urlopen(req, timeout=10) as r:
+            assert json.loads(r.read()) == {"accepted": True, "message": "mode off"}
+        until("mode off from the controller", lambda s: s["status"]["mode"] == "off")
+    finally:
+        for p in (panel, runner):
+            if p is not None and p.poll() is None:
+                p.send_signal(signal.SIGINT)
+                try:
+                    p.wait(60)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
+    assert runner.returncode in (0, 1)

@@ -13,32 +13,13 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import REPO, runner_env
+from conftest import REPO, listening_on, runner_env
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from dp_nodes.bags.measured import read_measured_run
 
 pytestmark = pytest.mark.slow
-
-
-def _listening(pid: int) -> list[str]:
-    """Local addresses (hex ip:port of /proc/net/tcp*) of the TCP sockets ``pid`` listens on."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            target = str(fd.readlink())
-        except OSError:
-            continue
-        if target.startswith("socket:["):
-            inodes.add(target[8:-1])
-    found = []
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        for line in Path(table).read_text().splitlines()[1:]:
-            f = line.split()
-            if f[3] == "0A" and f[9] in inodes:  # state LISTEN
-                found.append(f[1])
-    return found
 
 
 def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_only(tmp_path):
@@ -60,7 +41,7 @@ def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_o
             log = out / "logs" / "qualisys.log"
             if (out / "pids.json").exists() and log.exists() and "streaming" in log.read_text(errors="replace"):
                 for name, pid in json.loads((out / "pids.json").read_text()).items():
-                    listening[name] = _listening(pid)
+                    listening[name] = listening_on(pid)
                     cmdlines[name] = Path(f"/proc/{pid}/cmdline").read_bytes().decode().split("\0")
                 break
             time.sleep(0.1)

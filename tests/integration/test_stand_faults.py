@@ -61,3 +61,59 @@ def test_marker_loss_qtm_disconnect_and_modbus_timeout_each_give_their_reaction_
     after = [m for m in feedback if again < _stamp(m) < again + 2.0]  # (the run's end stops the emulator too)
     assert after and not any(t.status & 512 for m in after for t in m.thrusters)
     assert np.isfinite([t.rpm for m in after for t in m.thrusters]).all()
+
+
+def test_a_killed_controller_leaves_the_acs_link_to_zero_the_drives_with_its_alarm_in_the_bag(tmp_path):
+    """SIGKILL to the controller mid-run: the allocations stop, the ACS link zeroes the rpm once the
+    chain has been silent for acs.setpoint_timeout_s (its alarm raised on /stand/alarms), the drives
+    run down; the runner keeps recording through that, then stops cleanly and exits 2."""
+    import json
+    import os
+    import signal
+    import time
+
+    from conftest import wait_for_line
+
+    out = tmp_path / "run"
+    runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
+                               "--duration", "400", "--panel", "--out", str(out),
+                               "--no-cpu-latency-request"],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
+    try:
+        wait_for_line(out / "logs" / "qualisys.log", "streaming", runner, 120.0)
+        url = next(line.split("panel on ")[1].strip() for line in (out / "logs" / "panel.log").read_text().splitlines()
+                   if line.startswith("panel on "))
+        deadline = time.monotonic() + 60.0
+        while not _turning(url):  # the drives under way (the panel shows their feedback), so that running down shows
+            assert time.monotonic() < deadline and runner.poll() is None
+            time.sleep(0.2)
+        os.kill(json.loads((out / "pids.json").read_text())["controller"], signal.SIGKILL)
+        text, _ = runner.communicate(timeout=120)
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+            runner.wait()
+    assert runner.returncode == 2 and "node 'controller'" in text, text
+    assert json.loads((out / "summary.json").read_text())["ended_by"] == "node controller died"
+    with open(out / "bag" / "bag_0.mcap", "rb") as f:
+        msgs: dict[str, list] = {}
+        for _, ch, _, m in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            msgs.setdefault(ch.topic, []).append(m)
+    last_allocation = _stamp(msgs["/allocation/result"][-1])
+    zeroed = [m for m in msgs["/stand/alarms"] for s in m.status
+              if s.name == "acs" and s.level == ERROR and "no set-points from the chain" in s.message]
+    assert zeroed and _stamp(zeroed[0]) > last_allocation
+    rpm = [(_stamp(m), max(abs(t.rpm) for t in m.thrusters)) for m in msgs["/acs/feedback"]
+           if all(math.isfinite(t.rpm) for t in m.thrusters)]
+    at_alarm = max(r for t, r in rpm if t <= _stamp(zeroed[0]))
+    after = [r for t, r in rpm if t > _stamp(zeroed[0])]
+    assert after and after[-1] < at_alarm  # running down from the zero set-points
+
+
+def _turning(panel_url: str) -> bool:
+    import json
+    import urllib.request
+
+    with urllib.request.urlopen(panel_url + "api/state", timeout=10) as r:
+        fb = json.loads(r.read()).get("feedback")
+    return bool(fb) and max(abs(v) for v in fb["rpm"] if v is not None) > 100.0

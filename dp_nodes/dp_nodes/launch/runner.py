@@ -453,7 +453,7 @@ def _supervise_stand(children: list[Child], qualisys: Child, scenario: Scenario,
             if (c := dead()) is not None:
                 print(f"dp run: node '{c.name}' (pid {c.proc.pid}) stopped with exit code {c.proc.returncode} during "
                       f"the run; its log {c.log}:\n{tail(c.log)}", file=sys.stderr)
-                return 2
+                return _after_a_death(children, c, out, scenario, graph, args)
             time.sleep(POLL_S)
     except Interrupted as exc:  # on the stand, Ctrl-C ends the run as its operator wants: bag and summary kept
         signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -466,6 +466,27 @@ def _supervise_stand(children: list[Child], qualisys: Child, scenario: Scenario,
         return 2
     return _summary(out, scenario, graph, wall_time_s=wall, mode="realtime", profile=args.profile,
                     cpu_latency_request=cpu_latency.status, **({"ended_by": ended_by} if ended_by else {}))
+
+
+def _after_a_death(children: list[Child], died: Child, out: Path, scenario: Scenario, graph,
+                   args: argparse.Namespace) -> int:
+    """A stand run's node died. The drives must not be left to the last set-points: the ACS link
+    zeroes them once the chain has been silent for ``acs.setpoint_timeout_s`` (and the ACS's
+    watchdog, if the bridge itself died). The runner keeps the rest running that long and a second
+    more, so that the bag has the reaction and its alarm, then stops them cleanly (the bridge's
+    last write is zero rpm, the recorder last) and summarises what was recorded: exit 2."""
+    if died.name != "recorder":
+        stand = load_stand(out / "stand.yaml")
+        grace = (stand.acs.setpoint_timeout_s if stand.acs is not None else 0.0) + 1.0
+        print(f"dp run: keeping the other nodes {grace:g} s (the set-points' timeout and a second), then stopping",
+              file=sys.stderr)
+        deadline = time.monotonic() + grace
+        while time.monotonic() < deadline:
+            time.sleep(POLL_S)
+    stop(children)
+    if _recorder_ok(children):
+        _summary(out, scenario, graph, mode="realtime", profile=args.profile, ended_by=f"node {died.name} died")
+    return 2
 
 
 def _announce_panel(panel: Child, t0: float, quiet: bool) -> None:

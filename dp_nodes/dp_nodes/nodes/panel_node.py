@@ -120,7 +120,7 @@ class PanelNode(DpNode):
 
     def on_link_event(self, m) -> None:
         for st in m.status:
-            self.view.link_event(cv.stamp_ns(m) / 1e9, st.name, st.level != 0, st.message)
+            self.view.link_event(cv.stamp_ns(m) / 1e9, st.name, st.level != st.OK, st.message)
 
     # --- the page's requests (HTTP threads) -------------------------------------------------------
     def state(self) -> dict:
