@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -75,3 +76,17 @@ def listening_on(pid: int) -> list[str]:
             if f[3] == "0A" and f[9] in inodes:  # state LISTEN
                 found.append(f[1])
     return found
+
+
+def stop_runner(proc: subprocess.Popen) -> None:
+    """End a runner a test started and left running (a failed assertion): SIGINT first, so that it
+    stops its nodes as on a clean stop, then SIGKILL (its nodes then get SIGTERM from the kernel:
+    the runner's children die with it)."""
+    if proc.poll() is not None:
+        return
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO, listening_on, runner_env, wait_for_line
+from conftest import REPO, listening_on, runner_env, stop_runner, wait_for_line
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -144,9 +144,7 @@ def test_every_panel_control_acts_on_the_emulated_stand(tmp_path):
         runner.send_signal(signal.SIGINT)  # the operator ends the run: bag and summary kept
         text, _ = runner.communicate(timeout=120)
     finally:
-        if runner.poll() is None:
-            runner.kill()
-            runner.wait()
+        stop_runner(runner)
     assert runner.returncode in (0, 1), text
     assert "ended by SIGINT" in text
     summary = json.loads((out / "summary.json").read_text())

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import REPO, listening_on, runner_env
+from conftest import REPO, listening_on, runner_env, stop_runner
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -47,8 +47,7 @@ def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_o
             time.sleep(0.1)
         text, _ = runner.communicate(timeout=120)
     finally:
-        if runner.poll() is None:
-            runner.kill()
+        stop_runner(runner)
     assert runner.returncode in (0, 1), text
     assert listening, text
     tcp = [a for addrs in listening.values() for a in addrs]
@@ -84,7 +83,7 @@ def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_o
     with open(out / "bag" / "bag_0.mcap", "rb") as f:  # the stand links' events are in the bag
         events = [s for _, _, _, m in make_reader(f, decoder_factories=[DecoderFactory()])
                   .iter_decoded_messages(topics=["/stand/alarms"]) for s in m.status]
-    assert any(s.name == "qualisys" and "streaming" in s.message and s.level == s.OK for s in events)
+    assert any(s.name == "qualisys" and "streaming" in s.message and s.level == 0 for s in events)  # OK
     assert not any("missing" in n for n in run.notes), run.notes  # every 10th camera frame is the stream's step
     stand = (out / "stand.yaml").read_text()
     assert "host: 127.0.0.1" in stand and "transport: tcp" in stand

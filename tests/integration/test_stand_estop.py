@@ -11,7 +11,7 @@ import time
 
 import pytest
 import rclpy
-from conftest import REPO, runner_env
+from conftest import REPO, runner_env, stop_runner
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.context import Context
@@ -64,8 +64,7 @@ def test_the_emergency_stop_zeroes_the_set_points_at_once_and_is_latched(tmp_pat
         call(DpStatus.MODE_DP)
         text, _ = runner.communicate(timeout=120)
     finally:
-        if runner.poll() is None:
-            runner.kill()
+        stop_runner(runner)
         rclpy.shutdown(context=ctx)
     assert runner.returncode in (0, 1), text
     assert [a[:2] for a in answers] == [(3, True), (1, False), (0, True), (1, True)], answers

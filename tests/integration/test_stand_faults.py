@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import REPO, runner_env
+from conftest import REPO, runner_env, stop_runner, wait_for_line
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -72,7 +72,7 @@ def test_a_killed_controller_leaves_the_acs_link_to_zero_the_drives_with_its_ala
     import signal
     import time
 
-    from conftest import wait_for_line
+
 
     out = tmp_path / "run"
     runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
@@ -90,9 +90,7 @@ def test_a_killed_controller_leaves_the_acs_link_to_zero_the_drives_with_its_ala
         os.kill(json.loads((out / "pids.json").read_text())["controller"], signal.SIGKILL)
         text, _ = runner.communicate(timeout=120)
     finally:
-        if runner.poll() is None:
-            runner.kill()
-            runner.wait()
+        stop_runner(runner)
     assert runner.returncode == 2 and "node 'controller'" in text, text
     assert json.loads((out / "summary.json").read_text())["ended_by"] == "node controller died"
     with open(out / "bag" / "bag_0.mcap", "rb") as f:
@@ -117,3 +115,38 @@ def _turning(panel_url: str) -> bool:
     with urllib.request.urlopen(panel_url + "api/state", timeout=10) as r:
         fb = json.loads(r.read()).get("feedback")
     return bool(fb) and max(abs(v) for v in fb["rpm"] if v is not None) > 100.0
+
+
+def test_when_the_runner_is_killed_its_nodes_stop_as_on_a_clean_stop(tmp_path):
+    """SIGKILL to the runner itself: the kernel sends each of its nodes SIGTERM (they die with it),
+    so none is left driving the stand; the bridge stops as on SIGTERM (its last write zero rpm, if
+    the ACS still answers; if not, the ACS's own watchdog zeroes the drives)."""
+    import json
+    import time
+
+    out = tmp_path / "run"
+    runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
+                               "--duration", "400", "--out", str(out), "--no-cpu-latency-request"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=runner_env(), cwd=REPO)
+    try:
+        wait_for_line(out / "logs" / "qualisys.log", "streaming", runner, 120.0)
+        pids = json.loads((out / "pids.json").read_text())
+        runner.kill()
+        runner.wait()
+        deadline = time.monotonic() + 60.0
+        while alive := [n for n, pid in pids.items() if _running(pid)]:
+            assert time.monotonic() < deadline, f"still running after the runner died: {alive}"
+            time.sleep(0.1)
+    finally:
+        stop_runner(runner)
+    log = (out / "logs" / "actuator_bridge.log").read_text()
+    assert "cpu user" in log  # it ended as on a clean stop (SIGTERM), not killed
+    assert "Traceback" not in log, log
+
+
+def _running(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/status") as fh:
+            return "zombie" not in fh.read()
+    except FileNotFoundError:
+        return False

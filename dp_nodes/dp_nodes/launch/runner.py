@@ -9,6 +9,7 @@ Every child gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and the run's ``ROS
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import math
 import os
@@ -29,6 +30,7 @@ from .cpu_latency import CpuLatencyRequest
 from .ros_env import child_env
 
 POLL_S = 0.05
+PR_SET_PDEATHSIG = 1  # prctl(2)
 PROFILES = ("sim", "stand", "stand-emulated")
 STAND_EMULATOR = "stand_emulator"
 #: The stand profiles: how long the first QTM frames may take after the start [s, wall time]
@@ -39,6 +41,16 @@ STOP_GRACE_S = 3.0
 #: machine 0.3 s), and a starved one must not be cut off with messages still to file.
 RECORDER_STOP_GRACE_S = 10.0
 FAILED_STOP_GRACE_S = 0.6
+
+
+def _die_with_the_runner() -> None:
+    """In each child before it runs (Linux): SIGTERM when the runner dies, however it dies. The
+    nodes stop as on a clean stop (the bridge's last write zero rpm); no node is left running a
+    stand, or holding a ROS domain, after its runner was killed."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
 
 
 @dataclass
@@ -336,7 +348,8 @@ def run(argv: list[str] | None = None) -> int:
                 with open(log, "wb") as fh:
                     proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.emulators.stand", "--scenario", str(scenario_path),
                                              "--stand", str(template), "--out", str(stand_file)],
-                                            stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+                                            stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                                        preexec_fn=_die_with_the_runner)
                 children.append(Child(STAND_EMULATOR, proc, log))
                 while not stand_file.exists():
                     if proc.poll() is not None or time.monotonic() - t0 > STAND_CONNECT_S:
@@ -352,7 +365,8 @@ def run(argv: list[str] | None = None) -> int:
             log = logs / f"{name}.log"
             with open(log, "wb") as fh:
                 proc = subprocess.Popen([sys.executable, "-m", f"dp_nodes.nodes.{name}_node", *common, *extra.get(name, [])],
-                                        stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+                                        stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                                        preexec_fn=_die_with_the_runner)
             children.append(Child(name, proc, log))
         # who is who, for the operator (and the tests that kill a node on purpose)
         (out / "pids.json").write_text(json.dumps({c.name: c.proc.pid for c in children}), encoding="utf-8")

@@ -88,13 +88,11 @@ class RecorderNode(DpNode):
             qos.depth = max(qos.depth, READER_DEPTH)
             self.track_reader(self.sub_topic(t.name, t.type, lambda data, info, key=key: self.on_message(key, data, info),
                                              qos, raw=True), key)
-        # the event topics (graph.yaml events: the stand's alarms) beside them, outside the counts of the lockstep
+        # the event topics (graph.yaml events: the stand's alarms) beside them, outside the counts of the
+        # lockstep; a channel only once its first event comes, so that a run without any has the graph's topics
         self.events = {} if args.record is not None else dict(self.graph.events or {})
+        self.schemas = schemas
         for key, e in self.events.items():
-            if e.type not in schemas:
-                schemas[e.type] = self.writer.register_schema(e.type, "ros2msg", schema_text(e.type).encode())
-            self.channels[key] = self.writer.register_channel(
-                e.name, "cdr", schemas[e.type], metadata={"offered_qos_profiles": qos_yaml(e.qos)})
             qos = qos_profile(e.qos)
             qos.depth = max(qos.depth, READER_DEPTH)
             self.sub_topic(e.name, e.type, lambda data, info, key=key: self.on_event(key, data, info), qos, raw=True)
@@ -164,6 +162,12 @@ class RecorderNode(DpNode):
         sec, nsec = _TIME.unpack_from(data, 4)
         t = sec * NS + nsec
         if self.recording:
+            if key not in self.channels:
+                e = self.events[key]
+                if e.type not in self.schemas:
+                    self.schemas[e.type] = self.writer.register_schema(e.type, "ros2msg", schema_text(e.type).encode())
+                self.channels[key] = self.writer.register_channel(
+                    e.name, "cdr", self.schemas[e.type], metadata={"offered_qos_profiles": qos_yaml(e.qos)})
             self.writer.add_message(self.channels[key], log_time=t, data=data,
                                     publish_time=int(info.get("source_timestamp", t)), sequence=0)
             self.counts[key] = self.counts.get(key, 0) + 1
@@ -191,7 +195,7 @@ class RecorderNode(DpNode):
                        "last_s": self.last_ns.get(k, 0) / NS} for k in self.topics}
         (self.bag_dir.parent / "recorder.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
         topics = [TopicCount(t.name, t.type, qos_yaml(t.qos), self.counts.get(k, 0))
-                  for k, t in (*self.topics.items(), *self.events.items())]
+                  for k, t in (*self.topics.items(), *((k, e) for k, e in self.events.items() if k in self.channels))]
         (self.bag_dir / "metadata.yaml").write_text(
             rosbag2_metadata(self.path.name, topics, min(self.first_ns.values(), default=0),
                              max(self.last_ns.values(), default=0)), encoding="utf-8")
