@@ -143,11 +143,7 @@ class RecorderNode(DpNode):
         t = sec * NS + nsec
         self.latest_ns = max(self.latest_ns, t)
         if self.recording:
-            self.writer.add_message(self.channels[key], log_time=t, data=data,
-                                    publish_time=int(info.get("source_timestamp", t)), sequence=0)
-            self.counts[key] = self.counts.get(key, 0) + 1
-            self.first_ns.setdefault(key, t)
-            self.last_ns[key] = t
+            self._file(key, t, data, info)
         self.last_msg = time.monotonic()
         self.seen[key] = self.seen.get(key, 0) + 1
         if self.lockstep and t % self.step_ns == 0:
@@ -168,12 +164,15 @@ class RecorderNode(DpNode):
                     self.schemas[e.type] = self.writer.register_schema(e.type, "ros2msg", schema_text(e.type).encode())
                 self.channels[key] = self.writer.register_channel(
                     e.name, "cdr", self.schemas[e.type], metadata={"offered_qos_profiles": qos_yaml(e.qos)})
-            self.writer.add_message(self.channels[key], log_time=t, data=data,
-                                    publish_time=int(info.get("source_timestamp", t)), sequence=0)
-            self.counts[key] = self.counts.get(key, 0) + 1
-            self.first_ns.setdefault(key, t)
-            self.last_ns[key] = t
+            self._file(key, t, data, info)
         self.last_msg = time.monotonic()
+
+    def _file(self, key: str, t: int, data: bytes, info: dict) -> None:
+        self.writer.add_message(self.channels[key], log_time=t, data=data,
+                                publish_time=int(info.get("source_timestamp", t)), sequence=0)
+        self.counts[key] = self.counts.get(key, 0) + 1
+        self.first_ns.setdefault(key, t)
+        self.last_ns[key] = t
 
     def try_answer(self) -> None:
         for t in sorted(self.pending):

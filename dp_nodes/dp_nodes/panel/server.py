@@ -15,13 +15,14 @@ machine, and nothing else is served.
 from __future__ import annotations
 
 import json
-import math
 import threading
 from collections.abc import Callable
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from typing import Any, Protocol
 from urllib.parse import parse_qs, urlparse
+
+from ..config.jsonable import finite
 
 PAGE = Path(__file__).with_name("page.html")
 HOST = "127.0.0.1"
@@ -35,17 +36,6 @@ class Commands(Protocol):
     def spectrum(self, signal: str, max_hz: float | None) -> dict: ...
 
     def command(self, name: str, body: dict) -> tuple[bool, str]: ...
-
-
-def _clean(v: Any) -> Any:
-    """JSON has no NaN: non-finite floats become null, recursively."""
-    if isinstance(v, float):
-        return v if math.isfinite(v) else None
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    return v
 
 
 def _handler(target: Commands, page: bytes) -> type[BaseHTTPRequestHandler]:
@@ -64,7 +54,7 @@ def _handler(target: Commands, page: bytes) -> type[BaseHTTPRequestHandler]:
             self.wfile.write(body)
 
         def _json(self, code: int, obj: Any) -> None:
-            self._send(code, json.dumps(_clean(obj), allow_nan=False).encode(), "application/json")
+            self._send(code, json.dumps(finite(obj), allow_nan=False).encode(), "application/json")
 
         def do_GET(self) -> None:  # noqa: N802 - http.server's name
             url = urlparse(self.path)

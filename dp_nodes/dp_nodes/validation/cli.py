@@ -21,6 +21,7 @@ from sim_plant.validation.compare import DOFS, FORCE_DOFS, CompareResult, Compar
 from static_tool.errors import InputError
 
 from ..bags.read import BagError
+from ..config.jsonable import finite
 from .runs import load_case
 
 
@@ -157,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
             except (BagError, InputError, ValueError) as exc:
                 print(f"./dp compare: {exc}", file=sys.stderr)
                 return 2
-            summary = _finite(dict(result.summary(), model_from=case.model_from,
+            summary = finite(dict(result.summary(), model_from=case.model_from,
                                    environment_from=case.environment_from))
             label = Path(case.model_from.split(" (")[0]).stem
             print(_table(summary, label))
@@ -178,17 +179,6 @@ def main(argv: list[str] | None = None) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"runs": results}, indent=1, allow_nan=False))
     return 0
-
-
-def _finite(obj: Any) -> Any:
-    """``obj`` with every NaN or infinite float as None (JSON has neither)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    return obj
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ from static_tool.errors import InputError
 from static_tool.fields import dump_yaml
 
 from ..bags.read import BagError
-from .cli import _finite
+from ..config.jsonable import finite
 from .runs import load_case
 
 
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     except (BagError, InputError, ValueError) as exc:
         print(f"./dp diagnose: {exc}", file=sys.stderr)
         return 2
-    result = _finite(result)
+    result = finite(result)
     null = result["null"]
     print(f"diagnose: {len(cases)} runs ({', '.join(result['runs'])}), N_eff {result['n_eff']:.0f}, "
           f"threshold dBIC > {result['threshold_delta_bic']:.1f} (the larger of {null['floor_delta_bic']:g} and the "
@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {c.run.name}: {REFIT_HORIZON_S:g}-s NRMSE x/y/psi "
                   + " / ".join(f"{b[d]:.3g}->{a[d]:.3g}" for d in ("x", "y", "psi")))
         target = apply_finding(args.model, {**f, "parameters": fit.parameters}, args.out)
-        (args.out / "refit.json").write_text(json.dumps(_finite(fit.summary()), indent=1, allow_nan=False), encoding="utf-8")
+        (args.out / "refit.json").write_text(json.dumps(finite(fit.summary()), indent=1, allow_nan=False), encoding="utf-8")
         print(f"diagnose: {target} (compare: ./dp compare RUN --model {args.model} --model {target})")
     return 0
 

@@ -1,0 +1,18 @@
+"""Values as JSON can hold them: what the project writes as JSON (summaries, the panel's state)
+goes through :func:`finite` first, since JSON has no NaN or infinity."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+
+def finite(obj: Any) -> Any:
+    """``obj`` with every NaN or infinite float as None, in dicts, lists and tuples (recursively)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite(v) for v in obj]
+    return obj
