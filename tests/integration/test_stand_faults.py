@@ -6,9 +6,14 @@ the alarm raised and cleared). Every reaction is read from the bag, where its al
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import signal
 import subprocess
 import sys
+import time
+import urllib.request
 
 import numpy as np
 import pytest
@@ -67,11 +72,6 @@ def test_a_killed_controller_leaves_the_acs_link_to_zero_the_drives_with_its_ala
     """SIGKILL to the controller mid-run: the allocations stop, the ACS link zeroes the rpm once the
     chain has been silent for acs.setpoint_timeout_s (its alarm raised on /stand/alarms), the drives
     run down; the runner keeps recording through that, then stops cleanly and exits 2."""
-    import json
-    import os
-    import signal
-    import time
-
 
 
     out = tmp_path / "run"
@@ -109,8 +109,6 @@ def test_a_killed_controller_leaves_the_acs_link_to_zero_the_drives_with_its_ala
 
 
 def _turning(panel_url: str) -> bool:
-    import json
-    import urllib.request
 
     with urllib.request.urlopen(panel_url + "api/state", timeout=10) as r:
         fb = json.loads(r.read()).get("feedback")
@@ -121,9 +119,6 @@ def test_when_the_runner_is_killed_its_nodes_stop_as_on_a_clean_stop(tmp_path):
     """SIGKILL to the runner itself: the kernel sends each of its nodes SIGTERM (they die with it),
     so none is left driving the stand; the bridge stops as on SIGTERM (its last write zero rpm, if
     the ACS still answers; if not, the ACS's own watchdog zeroes the drives)."""
-    import json
-    import time
-
     out = tmp_path / "run"
     runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
                                "--duration", "400", "--out", str(out), "--no-cpu-latency-request"],
@@ -150,3 +145,28 @@ def _running(pid: int) -> bool:
             return "zombie" not in fh.read()
     except FileNotFoundError:
         return False
+
+
+def test_a_killed_bridge_leaves_the_drives_to_the_acs_watchdog(tmp_path):
+    """SIGKILL to the actuator bridge mid-run: its heartbeat stops, and the emulated ACS's watchdog
+    trips (after its second) and runs the drives down -- while the runner keeps the run going for
+    the set-points' timeout and a second, then stops it and exits 2 naming the node."""
+    out = tmp_path / "run"
+    runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
+                               "--duration", "400", "--out", str(out), "--no-cpu-latency-request"],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
+    try:
+        wait_for_line(out / "logs" / "qualisys.log", "streaming", runner, 120.0)
+        killed_ns = time.time_ns()
+        os.kill(json.loads((out / "pids.json").read_text())["actuator_bridge"], signal.SIGKILL)
+        text, _ = runner.communicate(timeout=120)
+    finally:
+        stop_runner(runner)
+    assert runner.returncode == 2 and "node 'actuator_bridge'" in text, text
+    assert json.loads((out / "summary.json").read_text())["ended_by"] == "node actuator_bridge died"
+    # (a trip at the start, before the bridge's first heartbeat, is the ACS waiting for it)
+    trips = [t for t in json.loads((out / "emulated_stand.json").read_text())["acs_watchdog_trips_ns"] if t > killed_ns]
+    with open(out / "bag" / "bag_0.mcap", "rb") as f:
+        last_frame = max(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for _, _, _, m in
+                         make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/qualisys/pose"]))
+    assert trips and trips[0] < last_frame  # tripped while the run went on, not at its stop

@@ -94,6 +94,8 @@ class AcsEmulator(ServerThread):
         self._heartbeat: int | None = None
         self._heartbeat_at = time.monotonic()
         self._t = time.monotonic()
+        self._was_tripped = False
+        self.trips_ns: list[int] = []  # wall-clock time [ns] each time the watchdog tripped
         self._silent_until = 0.0
         self.writes = 0
         self.write_ns: list[int] = []  # wall clock [ns] of each set-point write
@@ -137,6 +139,9 @@ class AcsEmulator(ServerThread):
     def _advance(self, now: float) -> None:
         dt, self._t = now - self._t, now
         tripped = self._tripped(now)
+        if tripped and not self._was_tripped:
+            self.trips_ns.append(time.time_ns())
+        self._was_tripped = tripped
         for d, model in zip(self._drives, self.drives):
             d.advance(dt, model, 0.0 if (d.fault or tripped) else d.set_rpm)
 

@@ -11,7 +11,8 @@ disconnects, ACS silences), on the same clock.
 Both serve on 127.0.0.1 on free ports; the stand file the nodes are given
 (``--out``) is the template's with those ports, the ACS on Modbus TCP. It runs until SIGINT or
 SIGTERM, and then writes beside that file ``emulated_stand.json``: the wall-clock time of every
-frame QTM sent and of every set-point write the ACS took (bench/live_loop.py's latencies).
+frame QTM sent and of every set-point write the ACS took (bench/live_loop.py's latencies), and of
+each trip of the ACS's watchdog.
 
 The nodes then run exactly as on the real stand: the same ``--stand`` backends, wall-clock time.
 """
@@ -155,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         stopping.wait()
     finally:
         em.stop()
-    timing = {"frames_sent": em.qtm.sent_ns, "acs_writes_ns": em.acs.write_ns,
+    timing = {"frames_sent": em.qtm.sent_ns, "acs_writes_ns": em.acs.write_ns, "acs_watchdog_trips_ns": em.acs.trips_ns,
               "qtm": f"127.0.0.1:{em.qtm.port}", "acs": f"127.0.0.1:{em.acs.port}"}
     args.out.with_name(TIMING_FILE).write_text(json.dumps(timing), encoding="utf-8")
     return 0
