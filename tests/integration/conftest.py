@@ -90,3 +90,23 @@ def stop_runner(proc: subprocess.Popen) -> None:
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()
+
+
+def bag_messages(bag: Path, topics: list[str] | None = None) -> dict[str, list]:
+    """Every message of an MCAP bag, decoded, by topic (in the file's order)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out: dict[str, list] = {}
+    with open(bag, "rb") as fh:
+        for _, channel, _, msg in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=topics):
+            out.setdefault(channel.topic, []).append(msg)
+    return out
+
+
+def stand_run(out: Path, *args: str) -> subprocess.Popen:
+    """``./dp run test21 --profile stand-emulated`` for as long as a test needs it (400 s: the test
+    ends it), into ``out``, output piped."""
+    return subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
+                             "--duration", "400", *args, "--out", str(out), "--no-cpu-latency-request"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)

@@ -14,9 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO, listening_on, runner_env, stop_runner, wait_for_line
+from conftest import REPO, bag_messages, listening_on, runner_env, stop_runner, wait_for_line
 from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
 
 from dp_nodes.config.scenario import load_scenario
 from dp_nodes.loop.runners import ControllerRunner
@@ -28,14 +27,6 @@ CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 WAIT_MS = 20_000
-
-
-def _messages(bag: Path) -> dict[str, list]:
-    out: dict[str, list] = {}
-    with open(bag, "rb") as fh:
-        for _, channel, _, msg in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
-            out.setdefault(channel.topic, []).append(msg)
-    return out
 
 
 def _stamp(m) -> int:
@@ -150,7 +141,7 @@ def test_every_panel_control_acts_on_the_emulated_stand(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["ended_by"].startswith("SIGINT")
 
-    msgs = _messages(out / "bag" / "bag_0.mcap")
+    msgs = bag_messages(out / "bag" / "bag_0.mcap")
     status, force, setpoints, feedback = (msgs[t] for t in ("/control/status", "/control/force", "/acs/setpoints",
                                                              "/acs/feedback"))
     modes = [m.mode for m in status]

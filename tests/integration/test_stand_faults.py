@@ -17,9 +17,7 @@ import urllib.request
 
 import numpy as np
 import pytest
-from conftest import REPO, runner_env, stop_runner, wait_for_line
-from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
+from conftest import REPO, bag_messages, runner_env, stand_run, stop_runner, wait_for_line
 
 pytestmark = pytest.mark.slow
 OK, ERROR = 0, 2  # diagnostic_msgs/DiagnosticStatus levels, as the bag decoder gives them
@@ -37,10 +35,7 @@ def test_marker_loss_qtm_disconnect_and_modbus_timeout_each_give_their_reaction_
                            "--out", str(out), "--no-cpu-latency-request"],
                           capture_output=True, text=True, env=runner_env(), cwd=REPO, timeout=300)
     assert proc.returncode in (0, 1), proc.stderr
-    with open(out / "bag" / "bag_0.mcap", "rb") as f:
-        msgs: dict[str, list] = {}
-        for _, ch, _, m in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
-            msgs.setdefault(ch.topic, []).append(m)
+    msgs = bag_messages(out / "bag" / "bag_0.mcap")
     pose, force, feedback = msgs["/qualisys/pose"], msgs["/control/force"], msgs["/acs/feedback"]
     alarms = [(s.name, s.level, s.message) for m in msgs["/stand/alarms"] for s in m.status]
 
@@ -75,10 +70,7 @@ def test_a_killed_controller_leaves_the_acs_link_to_zero_the_drives_with_its_ala
 
 
     out = tmp_path / "run"
-    runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
-                               "--duration", "400", "--panel", "--out", str(out),
-                               "--no-cpu-latency-request"],
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
+    runner = stand_run(out, "--panel")
     try:
         wait_for_line(out / "logs" / "qualisys.log", "streaming", runner, 120.0)
         url = next(line.split("panel on ")[1].strip() for line in (out / "logs" / "panel.log").read_text().splitlines()
@@ -93,10 +85,7 @@ def test_a_killed_controller_leaves_the_acs_link_to_zero_the_drives_with_its_ala
         stop_runner(runner)
     assert runner.returncode == 2 and "node 'controller'" in text, text
     assert json.loads((out / "summary.json").read_text())["ended_by"] == "node controller died"
-    with open(out / "bag" / "bag_0.mcap", "rb") as f:
-        msgs: dict[str, list] = {}
-        for _, ch, _, m in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
-            msgs.setdefault(ch.topic, []).append(m)
+    msgs = bag_messages(out / "bag" / "bag_0.mcap")
     last_allocation = _stamp(msgs["/allocation/result"][-1])
     zeroed = [m for m in msgs["/stand/alarms"] for s in m.status
               if s.name == "acs" and s.level == ERROR and "no set-points from the chain" in s.message]
@@ -152,9 +141,7 @@ def test_a_killed_bridge_leaves_the_drives_to_the_acs_watchdog(tmp_path):
     trips (after its second) and runs the drives down -- while the runner keeps the run going for
     the set-points' timeout and a second, then stops it and exits 2 naming the node."""
     out = tmp_path / "run"
-    runner = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
-                               "--duration", "400", "--out", str(out), "--no-cpu-latency-request"],
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
+    runner = stand_run(out)
     try:
         wait_for_line(out / "logs" / "qualisys.log", "streaming", runner, 120.0)
         killed_ns = time.time_ns()
@@ -166,7 +153,6 @@ def test_a_killed_bridge_leaves_the_drives_to_the_acs_watchdog(tmp_path):
     assert json.loads((out / "summary.json").read_text())["ended_by"] == "node actuator_bridge died"
     # (a trip at the start, before the bridge's first heartbeat, is the ACS waiting for it)
     trips = [t for t in json.loads((out / "emulated_stand.json").read_text())["acs_watchdog_trips_ns"] if t > killed_ns]
-    with open(out / "bag" / "bag_0.mcap", "rb") as f:
-        last_frame = max(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for _, _, _, m in
-                         make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/qualisys/pose"]))
+    last_frame = max(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+                     for m in bag_messages(out / "bag" / "bag_0.mcap", ["/qualisys/pose"])["/qualisys/pose"])
     assert trips and trips[0] < last_frame  # tripped while the run went on, not at its stop
