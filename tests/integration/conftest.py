@@ -110,3 +110,9 @@ def stand_run(out: Path, *args: str) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.runner", "test21", "--profile", "stand-emulated",
                              "--duration", "400", *args, "--out", str(out), "--no-cpu-latency-request"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
+
+
+def panel_url(log: Path) -> str:
+    """The address the panel node printed in its log ("panel on http://127.0.0.1:PORT/")."""
+    return next(line.split("panel on ")[1].strip() for line in log.read_text().splitlines()
+                if line.startswith("panel on "))

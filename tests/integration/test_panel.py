@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO, bag_messages, listening_on, runner_env, stop_runner, wait_for_line
+from conftest import REPO, bag_messages, listening_on, panel_url, runner_env, stop_runner, wait_for_line
 from mcap.reader import make_reader
 
 from dp_nodes.config.scenario import load_scenario
@@ -46,8 +46,7 @@ def test_every_panel_control_acts_on_the_emulated_stand(tmp_path):
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=runner_env(), cwd=REPO)
     try:
         wait_for_line(out / "logs" / "qualisys.log", "streaming", runner, 120.0)
-        url = next(line.split("panel on ")[1].strip() for line in (out / "logs" / "panel.log").read_text().splitlines()
-                   if line.startswith("panel on "))
+        url = panel_url(out / "logs" / "panel.log")
         assert url.startswith("http://127.0.0.1:")
         pids = json.loads((out / "pids.json").read_text())
         served = listening_on(pids["panel"])  # the panel's HTTP server, on loopback only
@@ -192,7 +191,7 @@ def test_dp_panel_attaches_to_a_run_going_on_and_its_controls_act(tmp_path):
             panel = subprocess.Popen([sys.executable, "-m", "dp_nodes.launch.panel", str(out)], stdout=fh,
                                      stderr=subprocess.STDOUT, env=env, cwd=REPO)
         wait_for_line(log, "panel on ", panel, 60.0)
-        url = next(line.split("panel on ")[1].strip() for line in log.read_text().splitlines() if line.startswith("panel on "))
+        url = panel_url(log)
 
         def state() -> dict:
             with urllib.request.urlopen(url + "api/state", timeout=10) as r:

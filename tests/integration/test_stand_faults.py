@@ -17,7 +17,7 @@ import urllib.request
 
 import numpy as np
 import pytest
-from conftest import REPO, bag_messages, runner_env, stand_run, stop_runner, wait_for_line
+from conftest import REPO, bag_messages, panel_url, runner_env, stand_run, stop_runner, wait_for_line
 
 pytestmark = pytest.mark.slow
 OK, ERROR = 0, 2  # diagnostic_msgs/DiagnosticStatus levels, as the bag decoder gives them
@@ -73,18 +73,14 @@ def test_a_killed_controller_leaves_the_acs_link_to_zero_the_drives_with_its_ala
     runner = stand_run(out, "--panel")
     try:
         wait_for_line(out / "logs" / "qualisys.log", "streaming", runner, 120.0)
-        url = next(line.split("panel on ")[1].strip() for line in (out / "logs" / "panel.log").read_text().splitlines()
-                   if line.startswith("panel on "))
+        url = panel_url(out / "logs" / "panel.log")
         deadline = time.monotonic() + 60.0
         while not _turning(url):  # the drives under way (the panel shows their feedback), so that running down shows
             assert time.monotonic() < deadline and runner.poll() is None
             time.sleep(0.2)
-        os.kill(json.loads((out / "pids.json").read_text())["controller"], signal.SIGKILL)
-        text, _ = runner.communicate(timeout=120)
+        _kill_and_see_the_run_end(runner, out, "controller")
     finally:
         stop_runner(runner)
-    assert runner.returncode == 2 and "node 'controller'" in text, text
-    assert json.loads((out / "summary.json").read_text())["ended_by"] == "node controller died"
     msgs = bag_messages(out / "bag" / "bag_0.mcap")
     last_allocation = _stamp(msgs["/allocation/result"][-1])
     zeroed = [m for m in msgs["/stand/alarms"] for s in m.status
@@ -97,9 +93,17 @@ def test_a_killed_controller_leaves_the_acs_link_to_zero_the_drives_with_its_ala
     assert after and after[-1] < at_alarm  # running down from the zero set-points
 
 
-def _turning(panel_url: str) -> bool:
+def _kill_and_see_the_run_end(runner: subprocess.Popen, out, node: str) -> None:
+    """SIGKILL to ``node`` of the run: the runner names it, exits 2 and writes the summary with why."""
+    os.kill(json.loads((out / "pids.json").read_text())[node], signal.SIGKILL)
+    text, _ = runner.communicate(timeout=120)
+    assert runner.returncode == 2 and f"node '{node}'" in text, text
+    assert json.loads((out / "summary.json").read_text())["ended_by"] == f"node {node} died"
 
-    with urllib.request.urlopen(panel_url + "api/state", timeout=10) as r:
+
+def _turning(url: str) -> bool:
+
+    with urllib.request.urlopen(url + "api/state", timeout=10) as r:
         fb = json.loads(r.read()).get("feedback")
     return bool(fb) and max(abs(v) for v in fb["rpm"] if v is not None) > 100.0
 
@@ -145,12 +149,9 @@ def test_a_killed_bridge_leaves_the_drives_to_the_acs_watchdog(tmp_path):
     try:
         wait_for_line(out / "logs" / "qualisys.log", "streaming", runner, 120.0)
         killed_ns = time.time_ns()
-        os.kill(json.loads((out / "pids.json").read_text())["actuator_bridge"], signal.SIGKILL)
-        text, _ = runner.communicate(timeout=120)
+        _kill_and_see_the_run_end(runner, out, "actuator_bridge")
     finally:
         stop_runner(runner)
-    assert runner.returncode == 2 and "node 'actuator_bridge'" in text, text
-    assert json.loads((out / "summary.json").read_text())["ended_by"] == "node actuator_bridge died"
     # (a trip at the start, before the bridge's first heartbeat, is the ACS waiting for it)
     trips = [t for t in json.loads((out / "emulated_stand.json").read_text())["acs_watchdog_trips_ns"] if t > killed_ns]
     last_frame = max(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
