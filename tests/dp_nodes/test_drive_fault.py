@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from dp_nodes.config.scenario import load_scenario
-from dp_nodes.loop.runners import FAULT_DRIVE, AllocatorRunner, PlantRunner, dropped_by_feedback
+from dp_nodes.loop.runners import AllocatorRunner, PlantRunner, dropped_by_feedback
+from dp_nodes.stand.acs_map import FAULT_DRIVE
 from static_tool.errors import InputError
 
 FAULT = ["drive_faults=[{thruster: Thr2, at_s: 1.0}]"]

@@ -26,11 +26,11 @@ from ..core import pid
 from ..core.dynamic_allocation import AllocatorState, DynamicAllocator, capacities_n
 from ..core.excitation import Excitation, ManualSegment
 from ..core.fixed_angle import FixedAngleAllocator
+from ..stand.acs_map import FAULT_DEAD, FAULT_DRIVE, STATUS_READY, STATUS_RUNNING
 from .lockstep import NS
 
 Array = NDArray[np.float64]
 #: ThrusterFeedback status bits (dp_msgs/ThrusterFeedback)
-STATUS_READY, STATUS_RUNNING, FAULT_DRIVE, FAULT_DEAD = 1, 2, 256, 2048
 #: The feedback bits that take a unit out of the allocation: its drive faulted, or it is dead.
 DROP_BITS = FAULT_DRIVE | FAULT_DEAD
 
@@ -97,9 +97,11 @@ class PlantRunner:
 
     def status(self, out: PlantOutput) -> list[int]:
         """dp_msgs/ThrusterFeedback status bits of each drive (a faulted one: FAULT_DRIVE, not ready)."""
-        return [FAULT_DEAD if f else (FAULT_DRIVE | (STATUS_RUNNING if abs(n) > 0.0 else 0)) if d
-                else (STATUS_READY | (STATUS_RUNNING if abs(n) > 0.0 else 0))
-                for f, d, n in zip(out.failed, self.faulted().tolist(), out.rpm)]
+        words = []
+        for dead, faulted, rpm in zip(out.failed, self.faulted().tolist(), out.rpm):
+            running = STATUS_RUNNING if abs(rpm) > 0.0 else 0
+            words.append(FAULT_DEAD if dead else FAULT_DRIVE | running if faulted else STATUS_READY | running)
+        return words
 
 
     def step_imposed(self, start: tuple[Array, Array], end: tuple[Array, Array], fraction: float) -> None:

@@ -20,11 +20,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ..stand.acs_map import FAULT_COMM, FAULT_DEAD, FAULT_DRIVE, FAULT_OVERLOAD, STATUS_READY, STATUS_RUNNING
+
 Array = NDArray[np.float64]
 
 #: ThrusterFeedback's status bits (dp_msgs/msg/ThrusterFeedback.msg), by the names the panel shows.
-STATUS_BITS = {1: "ready", 2: "running", 256: "drive fault", 512: "comm fault", 1024: "overload", 2048: "dead"}
-FAULT_MASK = 256 | 512 | 1024 | 2048
+STATUS_BITS = {STATUS_READY: "ready", STATUS_RUNNING: "running", FAULT_DRIVE: "drive fault", FAULT_COMM: "comm fault",
+               FAULT_OVERLOAD: "overload", FAULT_DEAD: "dead"}
+FAULT_MASK = FAULT_DRIVE | FAULT_COMM | FAULT_OVERLOAD | FAULT_DEAD
 MODES = {0: "off", 1: "dp", 2: "manual", 3: "emergency_stop"}
 #: The signals the spectrum can be taken of: (topic, field) → a label with its unit.
 SIGNALS = {
