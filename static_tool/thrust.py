@@ -28,7 +28,7 @@ from .dnv_tables import (
     TP_OVER_TZ,
 )
 from .kinematics import wrap_neg_pi
-from .vessel import Hull, Thruster
+from .vessel import Hull, Thruster, Vessel
 
 Array = NDArray[np.float64]
 
@@ -114,3 +114,20 @@ def power_kw(brake_power_kw: ArrayLike, utilisation: ArrayLike) -> Array:
 
 #: Loss factor of §3.9.3 that applies to every actuator.
 MISC_LOSS = BETA_MISC
+
+
+def rated_thrust_n(vessel: Vessel, i: int, *, reverse: bool = False) -> float:
+    """The thrust the static tool credits unit ``i`` of ``vessel`` with before losses, at the
+    vessel's own scale [N]: its measured bollard pull (``thrust_n`` / ``thrust_reverse_n``, Level 2)
+    where the vessel file gives one, else the §3.9.2 nominal thrust of the Froude-scaled full-scale
+    unit divided by the force scale. 0 astern for a unit that does not reverse.
+
+    The simulator rates a power-limited drive at this thrust (sim_plant.config), so the two agree
+    on each unit's maximum thrust.
+    """
+    t = vessel.thrusters[i]
+    measured = t.thrust_reverse_n if reverse else t.thrust_n
+    if measured is not None:
+        return measured
+    full = vessel.full_scale().thrusters[i]
+    return nominal_thrust_n(full, reverse=reverse) / vessel.force_scale

@@ -43,6 +43,9 @@ cases:
     effect: none
     seed: 37
 defaults:
+  # the model the cases were built on: the MSV with the prototype simulator's thrust reading (the
+  # cases test the diagnosis, not the thrusters; docs/thrust_model.md)
+  vessel: ../../static_tool/vessels/msv_1to36_prototype.yaml
   # short, hard runs: 30 s of PRBS at up to 90 % of each drive's rpm keeps the model within about
   # 1 m of its start (the tank is 7 m wide), and lifts a small effect's signature above the
   # mocap noise's floor of the 5-s prediction error (bench/hidden_floor.py: 90 s at 60 % moved

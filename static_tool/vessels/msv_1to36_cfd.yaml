@@ -65,10 +65,18 @@ actuators:
   # The dissertation did not put the CFD thruster-hull losses (App. B) in its simulator;
   # DNV-ST-0111 skeg/flushing losses can be switched on here (off = as the prototype).
   interaction_losses: false
+  # THE THRUST MODEL (docs/thrust_model.md has the whole argument). Every rpm in dp-stand is the
+  # PROPELLER's: the stand's ACS map, the drives' feedback, the allocation and this file. The
+  # azimuths have 3000 rpm motors behind a 2:1 gear (1500 propeller rpm); the tunnels are read as
+  # direct drives. T = a n|n| (Eq. 3.9).
   defaults:
-    # The prototype simulator's limits (msv_1to36.md): 1200 rpm (the propellers reach 1500 rpm:
-    # 3000 rpm motors, 2:1 gearing), 6 rev/s per s = 360 rpm/s, azimuth slew 90 deg/s.
-    max_rpm: 1200.0
+    max_rpm: 1500.0             # the drives' limit (3000 rpm motors, 2:1), as the stand's ACS map
+    # Each unit is rated at its Froude-scaled brake power: its rpm limit is where a n^2 reaches the
+    # static tool's DNV-ST-0111 nominal thrust (5.53 N azimuth, 4.85 N tunnel), at most max_rpm.
+    # So the simulator and the static tool agree on each unit's maximum thrust (Thr4's drive binds
+    # first: 4.77 N, 1.6 % short). The prototype's 1200 rpm limit is not adopted.
+    power_limited: true
+    # The prototype simulator's rates (msv_1to36.md): 6 rev/s per s = 360 rpm/s, azimuth slew 90 deg/s.
     rpm_rate_rpm_s: 360.0
     azimuth_rate_deg_s: 90.0
     # ASSUMPTION: the time constants of Eqs. (3.10)-(3.11) are not printed ("chosen to match the
@@ -76,15 +84,18 @@ actuators:
     rpm_time_constant_s: 0.2
     azimuth_time_constant_s: 0.2
   thrusters:
-    # ASSUMPTION: a of T = a n|n| from the prototype's input script (units not stated there),
-    # read as N per rpm^2 with n the propeller rpm: 1.24 N per azimuth and 3.17 / 3.05 N per
-    # tunnel at 1200 rpm. (The DNV-ST-0111 nominal thrust of the Froude-scaled units would be
-    # 5.5 N and 4.9 N; the bollard pull of Fig. 3.17 is "< 20 N" for 500-1500 rpm.)
+    # Azimuths: the prototype's a = 8.632e-7 is per MOTOR rpm squared (its units were not stated),
+    # i.e. 4 x 8.632e-7 = 3.4528e-6 N per propeller rpm squared: K_T0 = T/(rho n^2 D^4) = 0.30, an
+    # ordinary open propeller at bollard pull, and the pair's pull at 1500 rpm 15.5 N ("less than
+    # 20 N", Fig. 3.17). Read per propeller rpm it would give K_T0 = 0.076 and 1.24 N at 1200 rpm,
+    # and the units could not reach their nominal thrust below 2530 rpm.
     - name: Thr1
-      thrust_coefficient_n_per_rpm2: 8.632e-7
+      thrust_coefficient_n_per_rpm2: 3.4528e-6
     - name: Thr2
-      thrust_coefficient_n_per_rpm2: 8.632e-7
-    # ASSUMPTION: the tunnels push equally both ways (no separate astern coefficient printed).
+      thrust_coefficient_n_per_rpm2: 3.4528e-6
+    # Tunnels: the prototype's coefficients per propeller rpm: K_T0 0.23 / 0.22 (broken inlets) and
+    # the nominal thrust at 1483 / 1512 rpm; a 2:1 reading would give K_T0 0.93, no tunnel does.
+    # ASSUMPTION: they push equally both ways (no separate astern coefficient printed).
     - name: Thr3
       thrust_coefficient_n_per_rpm2: 2.204e-6
     - name: Thr4

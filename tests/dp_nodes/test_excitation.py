@@ -102,11 +102,11 @@ def test_manual_thrust_turns_dp_off_and_gives_the_set_thrust_and_its_force():
     after = int(np.argmax(rec["t"] >= 103.0 - 1e-9))
     assert np.any(rec["tau_control"][after] != 0.0) and np.any(rec["tau_control"][_ticks(rec, 90.0, 100.0)] != 0.0)
     # the push moves the vessel as its force points (body +y is tank −x at heading 90°; the tunnels
-    # ahead of the origin turn it CCW): against the same run without that segment, 3 s after it
+    # ahead of the origin turn it CCW): against the same run without that segment, 1 s after it (DP, back on, undoes the turn)
     without = run_inprocess(load_scenario("excite_manual", duration_s=110.0, overrides=[
         "excitation.manual_thrust=[{t_s: 20, duration_s: 2, thrust_n: {Thr1: 0.3, Thr2: 0.3}, azimuth_deg: {Thr1: 0, Thr2: 0}},"
         " {t_s: 60, duration_s: 2, thrust_n: {Thr1: 0.3, Thr2: 0.3}, azimuth_deg: {Thr1: 180, Thr2: 180}}]"])).arrays()
-    k = int(np.searchsorted(rec["t_truth"], 106.0))
+    k = int(np.searchsorted(rec["t_truth"], 104.0))
     dx, dy, dpsi = rec["eta_truth"][k] - without["eta_truth"][k]
     assert dx < -0.005 and abs(dy) < abs(dx) / 2 and dpsi > 0.01
     # and DP holds the vessel near the start between the pushes
@@ -131,7 +131,7 @@ def test_a_wrong_excitation_is_refused_naming_file_field_and_value(override, fie
 
 
 @pytest.mark.parametrize("segment, field, says", [
-    ("{t_s: 20, duration_s: 2, thrust_n: {Thr1: 5.0}}", "thrust_n.Thr1", "within [0, 1.24"),
+    ("{t_s: 20, duration_s: 2, thrust_n: {Thr1: 6.0}}", "thrust_n.Thr1", "within [0, 5.53"),
     ("{t_s: 20, duration_s: 2, thrust_n: {Thr1: -0.2}}", "thrust_n.Thr1", "turns instead of reversing"),
     ("{t_s: 20, duration_s: 2, azimuth_deg: {Thr3: 10}}", "azimuth_deg.Thr3", "along its axis"),
     ("{t_s: 215, duration_s: 10}", "duration_s", "ends past the run's end"),

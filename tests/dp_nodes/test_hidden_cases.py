@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from dp_nodes.validation.hidden import DEFAULT_VESSEL, NONE, load_cases, write_case
+from dp_nodes.validation.hidden import NONE, load_cases, write_case
 from dp_nodes.validation.runs import load_case
 from sim_plant.config import load_plant_model
 from sim_plant.effects import REGISTRY, apply_effects
@@ -46,12 +46,13 @@ def test_a_shipped_case_is_what_make_hidden_writes_from_its_line(tmp_path):
         if rel.parts[0] == "runs":
             assert a.read_bytes() == b.read_bytes(), rel
         else:  # the model files and hidden.json name the vessel relative to where they are
-            assert a.read_text().replace(_vessel(a), "VESSEL") == b.read_text().replace(_vessel(b), "VESSEL"), rel
+            assert (a.read_text().replace(_vessel(case.vessel, a), "VESSEL")
+                    == b.read_text().replace(_vessel(case.vessel, b), "VESSEL")), rel
 
 
-def _vessel(path: Path) -> str:
+def _vessel(vessel: Path, path: Path) -> str:
     """The vessel path as written in ``path``'s directory (relative to it)."""
-    return os.path.relpath(DEFAULT_VESSEL.resolve(), path.parent.resolve())
+    return os.path.relpath(vessel.resolve(), path.parent.resolve())
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])

@@ -13,12 +13,12 @@ from sim_plant.environment import EnvironmentSpec
 from sim_plant.validation.diagnose import diagnose
 from sim_plant.validation.refit import refit
 from sim_plant.validation.synthetic import excitation_runs
-from tests.msv_model import MSV_CFD_PATH
+from tests.msv_model import MSV_PROTOTYPE_PATH
 
 
 @pytest.fixture(scope="module")
 def model():
-    return load_plant_model(MSV_CFD_PATH)
+    return load_plant_model(MSV_PROTOTYPE_PATH)
 
 
 def _diagnose(model, truth, seed):

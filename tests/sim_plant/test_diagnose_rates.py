@@ -16,7 +16,7 @@ from sim_plant.effects import REGISTRY, apply_effects
 from sim_plant.environment import EnvironmentSpec
 from sim_plant.validation.diagnose import diagnose
 from sim_plant.validation.synthetic import DETECTION_CASES, DETECTION_RUN_S, DETECTION_RUNS, STAND_DISTURBANCE, excitation_runs
-from tests.msv_model import MSV_CFD_PATH
+from tests.msv_model import MSV_PROTOTYPE_PATH
 
 TRIALS = 10
 NULLS = 20
@@ -25,7 +25,7 @@ CASES = DETECTION_CASES
 
 @pytest.fixture(scope="module")
 def model():
-    return load_plant_model(MSV_CFD_PATH)
+    return load_plant_model(MSV_PROTOTYPE_PATH)
 
 
 def _runs(truth, seed):

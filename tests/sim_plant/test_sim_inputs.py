@@ -70,9 +70,12 @@ def test_shipped_files_and_the_base_chain(cfd_path, test_path, cfd_model, test_m
         assert [e.name for e in m.effects] == [n for n in EFFECTS if m.enabled(n)]
     assert test_model.waves.table is not cfd_model.waves.table
     assert (test_model.added_mass.a66_kg_m2, cfd_model.added_mass.a66_kg_m2) == (24.0, 72.0)
-    assert test_model.thrusters.rpm_max.tolist() == cfd_model.thrusters.rpm_max.tolist() == [1200.0] * 4
+    # power-limited units (docs/thrust_model.md): the rpm of the nominal thrust, Thr4 at its drive's 1500
+    n_max = cfd_model.thrusters.rpm_max
+    assert test_model.thrusters.rpm_max.tolist() == n_max.tolist()
+    assert n_max.tolist() == pytest.approx([1266.052, 1266.052, 1483.431, 1500.0], abs=1e-3)
     assert cfd_model.thrusters.azimuthing.tolist() == [True, True, False, False]
-    assert cfd_model.thrusters.rpm_min.tolist() == [0.0, 0.0, -1200.0, -1200.0]
+    assert cfd_model.thrusters.rpm_min.tolist() == [0.0, 0.0, -n_max[2], -1500.0]
 
 
 @pytest.mark.parametrize("edit, field, value", [

@@ -1,1 +1,1 @@
-base: ../../../static_tool/vessels/msv_1to36_cfd.yaml
+base: ../../../static_tool/vessels/msv_1to36_prototype.yaml

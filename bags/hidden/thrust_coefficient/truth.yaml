@@ -1,4 +1,4 @@
-base: ../../../static_tool/vessels/msv_1to36_cfd.yaml
+base: ../../../static_tool/vessels/msv_1to36_prototype.yaml
 effects:
 - name: thrust_coefficient
   thruster: Thr1

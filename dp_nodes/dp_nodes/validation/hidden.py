@@ -71,6 +71,8 @@ class HiddenCase:
     rpm_fraction: float = DEFAULT_RPM_FRACTION
     #: the last ``held_out`` runs are not diagnosed: the refit's prediction error is judged on them
     held_out: int = 1
+    #: the baseline model the case's truth adds its effect to
+    vessel: Path = DEFAULT_VESSEL
 
     @property
     def directory(self) -> Path:
@@ -83,7 +85,12 @@ def load_cases(path: Path = CASES_FILE) -> tuple[HiddenCase, ...]:
     r = FieldReader(source)
     top = r.mapping(raw, "")
     r.check_keys(top, "", {"cases", "defaults"})
-    defaults = r.section(top.get("defaults"), "defaults", {"runs", "duration_s", "rpm_fraction", "held_out"})
+    defaults = r.section(top.get("defaults"), "defaults", {"runs", "duration_s", "rpm_fraction", "held_out", "vessel"})
+    vessel = DEFAULT_VESSEL
+    if "vessel" in defaults:
+        vessel = (path.parent / r.text(defaults, "vessel", "defaults")).resolve()
+        if not vessel.is_file():
+            raise r.fail("defaults.vessel", defaults["vessel"], f"file not found ({vessel})")
     held = int(r.number(defaults, "held_out", "defaults", default=1.0, positive=True))
     runs = int(r.number(defaults, "runs", "defaults", default=4.0, positive=True))
     duration = r.number(defaults, "duration_s", "defaults", default=90.0, positive=True)
@@ -108,7 +115,7 @@ def load_cases(path: Path = CASES_FILE) -> tuple[HiddenCase, ...]:
             raise r.fail(f"{where}.held_out", h, f"must leave runs to diagnose (runs: {n})")
         out.append(HiddenCase(str(name), effect, thruster, params, int(r.number(c, "seed", where)), n,
                               r.number(c, "duration_s", where, default=duration, positive=True), pairs, answer,
-                              _fraction(r, c, where, fraction), h))
+                              _fraction(r, c, where, fraction), h, vessel))
     return tuple(out)
 
 
@@ -127,8 +134,8 @@ def _read_pair(r: FieldReader, where: str, value: object) -> tuple[float, float]
 
 def write_case(case: HiddenCase, out: Path | None = None) -> dict[str, object]:
     """make-hidden of one case, into ``out`` (default: its directory beside cases.yaml)."""
-    return make_hidden(case.effect, case.thruster, case.params, case.seed, out or case.directory, runs=case.runs,
-                       duration_s=case.duration_s, pairs=case.pairs, rpm_fraction=case.rpm_fraction)
+    return make_hidden(case.effect, case.thruster, case.params, case.seed, out or case.directory, vessel=case.vessel,
+                       runs=case.runs, duration_s=case.duration_s, pairs=case.pairs, rpm_fraction=case.rpm_fraction)
 
 
 def _pair(text: str) -> tuple[float, float]:
