@@ -32,14 +32,13 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import osqp
-import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
 from .errors import AllocationError
 from .kinematics import angle_offset, wrap_2pi
 from .power_bound import PowerBound
+from .qp import Osqp, QpBuilder
 from .regions import ThrustRegion, Zone
 from .thrust import power_kw
 
@@ -121,7 +120,8 @@ class AllocationResult:
 
 
 class _SubProblem:
-    """One zone combination as a persistent OSQP problem in scaled variables x = u / s.
+    """One zone combination as a persistent OSQP problem in scaled variables x = u / s, built by
+    the shared :class:`~static_tool.qp.QpBuilder`.
 
     Rows: balance (3), then per actuator its zone's rays and chords (G t ≤ h) and equalities
     (E t = 0).
@@ -131,26 +131,20 @@ class _SubProblem:
                  settings: Mapping[str, object]) -> None:
         self.combo = combo
         n = len(regions)
-        blocks = [bal_scaled * scale[None, :]]
+        qp = QpBuilder()
+        qp.variables("x", 2 * n)
+        balance_rows(qp, "x", bal_scaled * scale[None, :])
         self.zone_rows: list[tuple[int, int, Zone]] = []  # (thruster, first row, zone)
         g_rows, h_rows, owners, e_rows = [], [], [], []
         row = 3
         for i, z in enumerate(rg.zones[k] for rg, k in zip(regions, combo)):
-            g = np.vstack([z.G, z.E])
-            blk = np.zeros((len(g), 2 * n))
-            blk[:, 2 * i: 2 * i + 2] = g  # G t ≤ h with t = s x  ⇔  G x ≤ h / s
-            blocks.append(blk)
+            blk = zone_rows(qp, "x", 2 * n, i, z, f"zone {i}")  # G t ≤ h with t = s x  ⇔  G x ≤ h / s
             self.zone_rows.append((i, row, z))
-            row += len(g)
+            row += len(blk)
             g_rows.append(blk[: len(z.G)])
             h_rows.append(z.h_unit)
             owners += [i] * len(z.G)
             e_rows.append(blk[len(z.G):])
-        a = np.vstack(blocks)
-        self.lower = np.full(a.shape[0], -np.inf)
-        self.upper = np.zeros(a.shape[0])
-        for _, first, z in self.zone_rows:
-            self.lower[first + len(z.G): first + len(z.G) + len(z.E)] = 0.0
         self.g_all = np.vstack(g_rows)
         self.h_all = np.concatenate(h_rows)
         self.row_owner = np.array(owners, dtype=int)
@@ -158,26 +152,46 @@ class _SubProblem:
         weights = np.array([power_weight(r, r.zones[k]) for r, k in zip(regions, combo)])
         w = np.repeat(weights, 2) * scale**2
         self.p_nominal = w / np.max(w)
-        self.solver = osqp.OSQP()
-        self.solver.setup(sp.diags(self.p_nominal).tocsc(), np.zeros(2 * n), sp.csc_matrix(a), self.lower,
-                          self.upper, **settings)
+        qp.diagonal_cost("x", self.p_nominal)
+        data = qp.build()
+        self.lower, self.upper = data.lower, data.upper
+        self.solver = Osqp(data, **settings)
 
     def set_bounds(self, b_scaled: Array, ventilation: Array, scale: Array) -> None:
         lo, up = self.lower, self.upper
         lo[:3] = up[:3] = b_scaled
         for i, first, z in self.zone_rows:
             up[first: first + len(z.G)] = z.h(float(ventilation[i])) / scale[2 * i]
-        self.solver.update(l=lo, u=up)
+        self.solver.update(lower=lo, upper=up)
 
     def solve(self) -> tuple[int, Array | None, Array | None]:
         """(OSQP status value, x if solved, separating direction in scaled τ-space if infeasible)."""
-        res = self.solver.solve(raise_error=False)
-        status = int(res.info.status_val)
-        if status in (1, 2):  # solved, solved inaccurate
-            return status, np.asarray(res.x, dtype=float), None
-        if status in (3, 4):  # primal infeasible (inaccurate): y certifies it, −y_balance separates
-            return status, None, -np.asarray(res.prim_inf_cert[:3], dtype=float)
-        return status, None, None
+        sol = self.solver.solve()
+        if sol.solved:
+            return sol.status, sol.x, None
+        if sol.prim_inf_cert is not None:  # primal infeasible (inaccurate): y certifies it, −y_balance separates
+            return sol.status, None, -sol.prim_inf_cert[:3]
+        return sol.status, None, None
+
+
+def balance_rows(qp: QpBuilder, block: str, b: Array, slack: str | None = None) -> None:
+    """The force balance B x (+ s) = τ as QP rows named "balance" (τ set per solve through the
+    bounds, zero at set-up), over the variable block ``block`` and, if given, a free slack block
+    ``slack`` (least squares: its cost then says how much the miss costs). Eq. (4.8)."""
+    coeffs = {block: b} if slack is None else {block: b, slack: np.eye(len(b))}
+    qp.rows("balance", coeffs, np.zeros(len(b)), np.zeros(len(b)))
+
+
+def zone_rows(qp: QpBuilder, block: str, width: int, i: int, zone: Zone, name: str) -> Array:
+    """Thruster ``i``'s convex zone as QP rows over ``block`` (``width`` variables, two per
+    thruster): G t ≤ 0 and E t = 0 at set-up (the caller puts h in the upper bounds per solve).
+    Returns the rows as a dense block (for the callers' checks)."""
+    g = np.vstack([zone.G, zone.E])
+    blk = np.zeros((len(g), width))
+    blk[:, 2 * i: 2 * i + 2] = g
+    qp.rows(name, {block: blk}, np.concatenate([np.full(len(zone.G), -np.inf), np.zeros(len(zone.E))]),
+            np.zeros(len(g)))
+    return blk
 
 
 class _Bounds:
@@ -508,7 +522,7 @@ class QpAllocator:
                 # unsettled: again from a cold start (a warm start from a distant demand can
                 # stall ADMM near the feasibility boundary) with strict tolerances
                 sub.solver.update_settings(**self.strict)
-                sub.solver.warm_start(x=np.zeros(2 * self.n), y=np.zeros(len(sub.lower)))
+                sub.solver.warm_start(np.zeros(2 * self.n), np.zeros(len(sub.lower)))
                 status, x, cert = sub.solve()
                 sub.solver.update_settings(**{key: self.settings[key] for key in self.strict})
                 solves += 1

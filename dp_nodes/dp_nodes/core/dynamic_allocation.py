@@ -40,13 +40,12 @@ Units: the allocator works at the vessel file's own scale (model scale for the 1
 [N], moments [N·m], rates [N/s] and [rad/s], power [W]. static_tool's regions are full scale; the
 conversion is the vessel's Froude scale at this one boundary.
 
-static_tool API gap (worked around here, static_tool untouched): ``QpAllocator`` sets up one OSQP
-problem per zone combination with the balance and zone rows only; it has no hook to add per-call
-constraint rows (the rate limits), a linear cost term (the change penalty of Eq. 5.22), a balance
-slack (least squares) or a subset of combinations to solve. This module therefore builds its own
-OSQP problems from static_tool's public pieces (zones, ``power_weight``, ``balance_matrix``) and
-uses ``QpAllocator`` only for ``power()``. Stage 2 of static_tool (refinement on the true DNV power)
-is not run per tick: this is the dissertation's stage-1 QP.
+The problems are built with static_tool's shared QP pieces (:mod:`static_tool.qp`: the builder and
+the OSQP adapter; :func:`static_tool.allocation.balance_rows` and :func:`~static_tool.allocation.zone_rows`,
+the same terms the static allocator uses), with this module's own terms beside them: the rate
+rows, the change penalty and the balance slack. ``QpAllocator`` itself is used only for ``power()``.
+Stage 2 of static_tool (refinement on the true DNV power) is not run per tick: this is the
+dissertation's stage-1 QP.
 """
 
 from __future__ import annotations
@@ -59,12 +58,11 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-import osqp
-import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
-from static_tool.allocation import QpAllocator, balance_matrix, power_weight
+from static_tool.allocation import QpAllocator, balance_matrix, balance_rows, power_weight, zone_rows
+from static_tool.qp import Osqp, QpBuilder
 from static_tool.regions import ThrustRegion, Zone, build_regions
 from static_tool.vessel import Vessel
 
@@ -302,57 +300,6 @@ def _rotating_rows(win: _Window, arc: tuple[float, float, bool, bool]) -> tuple[
 # The solver adapter and the per-combination problems
 
 
-class _Osqp:
-    """OSQP behind one adapter: update bounds/matrix values, solve, return (status, x).
-
-    osqp is pinned (static_tool/pyproject.toml, 1.1.3); its Python wrapper costs ~17 µs per
-    update+solve in argument checks, a tenth of a tick, so the extension object is called directly
-    when it has the 1.1 interface, and the public API otherwise.
-    """
-
-    INF = 1e30  # OSQP_INFTY
-
-    def __init__(self, P: sp.csc_matrix, A: sp.csc_matrix, lower: Array, upper: Array, **settings: object) -> None:
-        self.public = osqp.OSQP()
-        self.public.setup(P, np.zeros(P.shape[0]), A, lower, upper, **settings)
-        ext = getattr(self.public, "_solver", None)
-        self.ext = ext if all(hasattr(ext, k) for k in ("update_data_vec", "update_data_mat", "solve", "info",
-                                                        "solution")) else None
-
-    def update(self, q: Array | None, lower: Array, upper: Array, ax: Array | None) -> None:
-        """New q (None: unchanged), bounds, and constraint-matrix values (None: unchanged; a new
-        matrix costs a refactorisation)."""
-        lo = np.maximum(lower, -self.INF)
-        up = np.minimum(upper, self.INF)
-        if self.ext is not None:
-            self.ext.update_data_vec(q=q, l=lo, u=up)
-            if ax is not None:
-                self.ext.update_data_mat(P_x=None, P_i=None, A_x=ax, A_i=None)
-            return
-        data: dict[str, Array] = {"l": lo, "u": up}
-        if q is not None:
-            data["q"] = q
-        if ax is not None:
-            data["Ax"] = ax
-        self.public.update(**data)
-
-    def solve_polished(self) -> tuple[int, Array]:
-        """One solve with OSQP's own polishing (warm-started; for the rare answer that our
-        active-set refinement cannot finish)."""
-        self.public.update_settings(polishing=True)
-        try:
-            return self.solve()
-        finally:
-            self.public.update_settings(polishing=False)
-
-    def solve(self) -> tuple[int, Array]:
-        if self.ext is not None:
-            self.ext.solve()
-            return int(self.ext.info.status_val), np.asarray(self.ext.solution.x, dtype=float)
-        res = self.public.solve(raise_error=False)
-        return int(res.info.status_val), np.asarray(res.x, dtype=float)
-
-
 class _Problem:
     """One zone combination as a persistent OSQP problem in x = u / capacity (full scale).
 
@@ -365,25 +312,22 @@ class _Problem:
         self.combo = combo
         self.ls = least_squares
         n2 = 2 * case.n
-        nv = n2 + (3 if least_squares else 0)
-        blocks = [np.hstack([case.bal_scaled * case.scale[None, :], np.eye(3) if least_squares else np.zeros((3, 0))])]
-        lower, upper = [np.zeros(3)], [np.zeros(3)]
+        qp = QpBuilder()
+        qp.variables("x", n2)
+        if least_squares:
+            qp.variables("s", 3)
+        balance_rows(qp, "x", case.bal_scaled * case.scale[None, :], "s" if least_squares else None)
         g_rows, g_h, g_owner, g_full, e_full = [], [], [], [], []
         row = 3
         for i, k in enumerate(combo):
             z = case.zone(i, k)
-            g = np.vstack([z.G, z.E])
-            blk = np.zeros((len(g), nv))
-            blk[:, 2 * i: 2 * i + 2] = g
-            blocks.append(blk)
-            lower.append(np.concatenate([np.full(len(z.G), -np.inf), np.zeros(len(z.E))]))
-            upper.append(np.zeros(len(g)))
+            blk = zone_rows(qp, "x", n2, i, z, f"zone {i}")
             g_rows.append(np.arange(row, row + len(z.G)))
             g_h.append(z.h_unit)
             g_owner += [i] * len(z.G)
-            g_full.append(blk[: len(z.G), :n2])
-            e_full.append(blk[len(z.G):, :n2])
-            row += len(g)
+            g_full.append(blk[: len(z.G)])
+            e_full.append(blk[len(z.G):])
+            row += len(blk)
         self.g_rows = np.concatenate(g_rows).astype(int)
         self.g_h = np.concatenate(g_h)                      # h at unit ventilation [N]
         self.g_owner = np.array(g_owner, dtype=int)
@@ -393,28 +337,15 @@ class _Problem:
         rate_rows, rate_owner = [], []
         for i in case.working:
             count = 3 + CHORDS if case.rotating[i] else 2
-            blk = np.zeros((count, nv))
+            blk = np.zeros((count, n2))
             blk[:, 2 * i: 2 * i + 2] = 1.0  # placeholder, so the entries are in the sparsity pattern
-            blocks.append(blk)
-            lower.append(np.full(count, -np.inf))
-            upper.append(np.full(count, np.inf))
+            qp.rows(f"rate {i}", {"x": blk}, np.full(count, -np.inf), np.full(count, np.inf))
             rate_rows += list(range(row, row + count))
             rate_owner += [i] * count
             row += count
         self.rate_rows = np.array(rate_rows, dtype=int)
         self.rate_owner = np.array(rate_owner, dtype=int)
         self.rate_cap = case.capacity[self.rate_owner]
-        a = sp.csc_matrix(np.vstack(blocks))
-        a.sort_indices()
-        self.ax = a.data.copy()
-        pos = {}
-        for col in range(a.shape[1]):
-            for k in range(a.indptr[col], a.indptr[col + 1]):
-                pos[(int(a.indices[k]), col)] = k
-        self.rate_ax = np.array([[pos[(r, 2 * o)], pos[(r, 2 * o + 1)]] for r, o in zip(rate_rows, rate_owner)],
-                                dtype=int).reshape(-1, 2)
-        self.lower = np.concatenate(lower)
-        self.upper = np.concatenate(upper)
         weights = np.array([case.weight(i, k) for i, k in enumerate(combo)])
         w = np.repeat(weights, 2) * case.scale**2
         self.change = case.change_weight
@@ -422,17 +353,24 @@ class _Problem:
         self.w_u = p_x / case.scale**2                       # the objective's weights over u
         scale_x = LS_POWER_WEIGHT if least_squares else 1.0
         self.q_scale = scale_x
-        p_diag = np.concatenate([scale_x * p_x, np.ones(3)]) if least_squares else p_x
+        qp.diagonal_cost("x", scale_x * p_x)
+        if least_squares:
+            qp.diagonal_cost("s", np.ones(3))
+        data = qp.build()
+        self.ax = data.A.data.copy()
+        self.rate_ax = np.stack([data.a_positions(self.rate_rows, 2 * self.rate_owner),
+                                 data.a_positions(self.rate_rows, 2 * self.rate_owner + 1)], axis=1).reshape(-1, 2)
+        self.lower = data.lower
+        self.upper = data.upper
         eps = LS_EPS if least_squares else case.eps
         # Met-balance problems run unpolished: the answer is projected onto the balance exactly,
         # its zone rows are checked to ROW_TOL and the rate limits clamped, and polishing (which
         # often fails on these small, degenerate vertices) more than doubled the mean iterations.
         # The least-squares problems are polished: there is no projection to fall back on.
-        self.solver = _Osqp(sp.diags(p_diag).tocsc(), a, self.lower, self.upper, verbose=False,
-                            polishing=least_squares, eps_abs=eps, eps_rel=eps, max_iter=case.max_iter,
-                            warm_starting=True, adaptive_rho=True, eps_prim_inf=1e-4,
-                            check_termination=25 if least_squares else 10)
-        self.nv = nv
+        self.solver = Osqp(data, verbose=False, polishing=least_squares, eps_abs=eps, eps_rel=eps,
+                           max_iter=case.max_iter, warm_starting=True, adaptive_rho=True, eps_prim_inf=1e-4,
+                           check_termination=25 if least_squares else 10)
+        self.nv = data.n_variables
         self.n2 = n2
         self.last_rows: Array | None = None
         # the zone rows over u (2N,), each divided by its unit's capacity, for the check
@@ -456,11 +394,11 @@ class _Problem:
         if self.change > 0.0:
             q = np.zeros(self.nv)
             q[: self.n2] = -self.q_scale * self.change * x_prev
-        self.solver.update(q, lo, up, new_matrix)
-        status, x = self.solver.solve()
-        if status not in (1, 2):  # solved, solved inaccurate (the check below decides)
+        self.solver.update(q=q, lower=lo, upper=up, Ax=new_matrix)
+        sol = self.solver.solve()
+        if not sol.solved:  # solved, solved inaccurate (the check below decides)
             return None
-        return x[: self.n2]
+        return sol.x[: self.n2]
 
 
 class _Case:
@@ -629,8 +567,8 @@ class DynamicAllocator:
             solved += 1
             u = None if x is None else self._refine(c, prob, x, tau, vent, rows, rhs, x_prev)
             if u is None and x is not None:
-                status, xp = prob.solver.solve_polished()
-                x = xp[: 2 * self.n] if status in (1, 2) else None
+                sol = prob.solver.solve_polished()
+                x = sol.x[: 2 * self.n] if sol.solved else None
                 u = None if x is None else self._verify(c, combo, x, tau, vent, rows, rhs, project=True)
             if u is not None:
                 met.append(_Candidate(self._clamp(c, u, wins), combo, math.nan))
