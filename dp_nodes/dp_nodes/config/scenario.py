@@ -27,6 +27,7 @@ from static_tool.vessel import Vessel, builtin_vessel_path, load_vessel
 from ..core.excitation import Excitation
 from ..core.failsafe import FailSafeParams
 from ..core.indicators import IndicatorParams
+from ..core.mpc import MpcParams
 from ..core.observer import ObserverParams
 from ..core.pid import PidParams
 from . import sections
@@ -98,6 +99,7 @@ class Scenario:
     failsafe: FailSafeParams = FailSafeParams()  # the controller's reaction to a lost position (core.failsafe)
     drive_faults: tuple[DriveFault, ...] = ()  # drives that fault mid-run (the allocator drops them)
     emulated_stand: EmulatedStandFaults = EmulatedStandFaults()  # link faults on the emulated stand
+    mpc: MpcParams | None = None  # controller.method mpc: the MPC's model and tuning (None: the PID)
 
     @property
     def thruster_names(self) -> tuple[str, ...]:
@@ -286,6 +288,7 @@ def scenario_from_mapping(raw0: object, source: str, base_dir: Path, *, override
         qualisys=_qualisys(r, top.get("qualisys")),
         observer=sections.observer(top.get("observer", {}), source, vessel_path),
         controller=sections.controller(top.get("controller", {}), source),
+        mpc=sections.controller_mpc(top.get("controller", {}), source, vessel_path),
         allocation=alloc,
         failed_thrusters=tuple(failed),
         evaluation=sections.evaluation(top.get("evaluation"), source, vessel, reference),

@@ -22,8 +22,8 @@ from static_tool.fields import FieldReader
 from static_tool.vessel import Vessel, load_vessel
 
 from ..core import indicators as ind
+from ..core import mpc, pid
 from ..core import observer as obs
-from ..core import pid
 from ..core.dynamic_allocation import (
     DEFAULT_FULL_THRUST_RAMP_S,
     DEFAULT_SLEW_DEG_S,
@@ -31,6 +31,7 @@ from ..core.dynamic_allocation import (
     capacities_n,
 )
 from ..core.fixed_angle import FixedAngleParams
+from ..core.mpc import MpcParams
 from .fields import matrix3, per_thruster, scalar, vector
 
 Array = NDArray[np.float64]
@@ -128,6 +129,7 @@ def read_controller(raw: object, source: str, path: str = "controller") -> pid.P
         tau_max: [.inf, .inf, .inf]      # body-frame saturation for the anti-windup [N, N, N·m]
         reference_rate_m_s: .inf         # reference smoothing, x and y
         reference_rate_deg_s: .inf       # reference smoothing, heading
+        method: pid                      # pid | mpc (read_mpc; the PID's gains are kept either way)
 
     Raises
     ------
@@ -135,7 +137,8 @@ def read_controller(raw: object, source: str, path: str = "controller") -> pid.P
         Naming ``source``, the field and the value (negative gain, wrong length, …).
     """
     r = FieldReader(source)
-    obj = r.section(raw, path, {"kp", "ki", "kd", "tau_max", "reference_rate_m_s", "reference_rate_deg_s"})
+    obj = r.section(raw, path, {"kp", "ki", "kd", "tau_max", "reference_rate_m_s", "reference_rate_deg_s", "method",
+                                "mpc"})
     rate_xy = scalar(r, obj, "reference_rate_m_s", path, default=math.inf, positive=True, allow_inf=True)
     rate_psi = scalar(r, obj, "reference_rate_deg_s", path, default=math.inf, positive=True, allow_inf=True)
     return pid.PidParams(
@@ -144,6 +147,60 @@ def read_controller(raw: object, source: str, path: str = "controller") -> pid.P
         Kd=vector(r, obj, "kd", path, 3, default=pid.PROTOTYPE_KD, minimum=0.0),
         tau_max_body=vector(r, obj, "tau_max", path, 3, default=math.inf, positive=True, allow_inf=True),
         reference_rate=np.array([rate_xy, rate_xy, math.radians(rate_psi)]),
+    )
+
+
+#: controller.method: the dissertation's two control laws
+CONTROLLERS = ("pid", "mpc")
+
+
+def read_mpc(raw: object, source: str, path: str = "controller", *, mass: Array, damping: Array) -> MpcParams | None:
+    """The MPC of a ``controller:`` section with ``method: mpc`` (None for the PID)::
+
+        method: mpc
+        mpc:                             # every field optional, defaults = the prototype's
+          horizon: 20                    # steps
+          step_s: 0.5                    # [s]
+          force_max: [40, 70, 70]        # [N, N, N·m], within the allocation's box
+          position_max: [0.2, 0.2]       # [m], soft
+          heading_max_deg: 3             # soft
+          speed_max: [0.3, 0.3]          # [m/s], soft
+          yaw_rate_max_deg_s: 2          # soft
+          delta_weight: [0.1, 0.5, 0.1]  # λ_MPC per axis
+          slack_weight: 1000
+          disturbance_time_s: 20         # .inf: no disturbance estimate
+
+    ``mass``/``damping`` are the prediction model's M and D_L (the plant model's, one source of numbers).
+    """
+    r = FieldReader(source)
+    obj = r.section(raw, path, {"kp", "ki", "kd", "tau_max", "reference_rate_m_s", "reference_rate_deg_s", "method",
+                                "mpc"})
+    method = r.choice(obj, "method", path, CONTROLLERS, default="pid")
+    if method != "mpc":
+        if "mpc" in obj:
+            raise r.fail(f"{path}.mpc", "<section>", f"only with {path}.method mpc (it is {method})")
+        return None
+    where = f"{path}.mpc"
+    m = r.section(obj.get("mpc"), where, {"horizon", "step_s", "force_max", "position_max", "heading_max_deg",
+                                          "speed_max", "yaw_rate_max_deg_s", "delta_weight", "slack_weight",
+                                          "disturbance_time_s"})
+    horizon = r.number(m, "horizon", where, default=float(mpc.PROTOTYPE_HORIZON), positive=True)
+    if horizon != int(horizon):
+        raise r.fail(f"{where}.horizon", horizon, "must be a whole number of steps")
+    pos = vector(r, m, "position_max", where, 2, default=mpc.PROTOTYPE_POSITION_MAX[:2], positive=True)
+    spd = vector(r, m, "speed_max", where, 2, default=mpc.PROTOTYPE_SPEED_MAX[:2], positive=True)
+    psi = scalar(r, m, "heading_max_deg", where, default=math.degrees(mpc.PROTOTYPE_POSITION_MAX[2]), positive=True)
+    rate = scalar(r, m, "yaw_rate_max_deg_s", where, default=math.degrees(mpc.PROTOTYPE_SPEED_MAX[2]), positive=True)
+    return MpcParams(
+        mass=mass, damping=damping, horizon=int(horizon),
+        step_s=scalar(r, m, "step_s", where, default=mpc.PROTOTYPE_STEP_S, positive=True),
+        force_max=vector(r, m, "force_max", where, 3, default=mpc.PROTOTYPE_FORCE_MAX, positive=True),
+        position_max=np.array([*pos, math.radians(psi)]),
+        speed_max=np.array([*spd, math.radians(rate)]),
+        delta_weight=vector(r, m, "delta_weight", where, 3, default=mpc.PROTOTYPE_DELTA_WEIGHT, positive=True),
+        slack_weight=scalar(r, m, "slack_weight", where, default=mpc.DEFAULT_SLACK_WEIGHT, positive=True),
+        disturbance_time_s=scalar(r, m, "disturbance_time_s", where, default=mpc.DEFAULT_DISTURBANCE_TIME_S,
+                                  positive=True, allow_inf=True),
     )
 
 
@@ -281,6 +338,12 @@ def observer(raw: object, source: str, vessel_path: Path) -> obs.ObserverParams:
 
 def controller(raw: object, source: str) -> pid.PidParams:
     return read_controller(raw, source, "controller")
+
+
+def controller_mpc(raw: object, source: str, vessel_path: Path) -> MpcParams | None:
+    """The ``controller:`` section's MPC (None: the PID); M and D_L are the plant model's."""
+    m = plant_model(vessel_path)
+    return read_mpc(raw, source, "controller", mass=m.mass_matrix, damping=m.damping.linear_matrix())
 
 
 @dataclass(frozen=True)

@@ -21,8 +21,8 @@ from ..config.scenario import Scenario
 from ..config.sections import AllocationSettings, plant_model
 from ..core import failsafe as fs
 from ..core import indicators as ind
+from ..core import mpc, pid
 from ..core import observer as obs
-from ..core import pid
 from ..core.dynamic_allocation import AllocatorState, DynamicAllocator, capacities_n
 from ..core.excitation import Excitation, ManualSegment
 from ..core.fixed_angle import FixedAngleAllocator
@@ -132,8 +132,22 @@ class ObserverRunner:
         return out.eta_hat_tank, out.nu_hat_body, out.bias_hat_body, out.eta_w_hat_tank
 
 
+def allocation_force_box(settings: AllocationSettings, failed: tuple[str, ...] | list[str] = ()) -> tuple[Array, Array]:
+    """(lower, upper) body force [N, N, N·m] the scenario's allocation can give along each axis,
+    without the ``failed`` thrusters (:func:`dp_nodes.core.mpc.force_box`): the MPC's force bounds."""
+    vessel = settings.vessel
+    dead = [t.name in failed for t in vessel.thrusters]
+    cap = capacities_n(vessel)
+    fa = settings.fixed_angle
+    if settings.method == "fixed_angle" and fa is not None:
+        return mpc.force_box(vessel, capacity_n=cap, failed=dead, fixed_angles_rad=fa.angles_rad,
+                             min_thrust_n=fa.min_thrust_n, max_thrust_n=fa.max_thrust_n)
+    return mpc.force_box(vessel, capacity_n=cap, failed=dead)
+
+
 class ControllerRunner:
-    """PID at the control tick, the reference, and the live DNV indicators."""
+    """The control law at the control tick (``controller.method``: the PID, or the MPC), the
+    reference, and the live DNV indicators."""
 
     def __init__(self, scenario: Scenario, dt_s: float) -> None:
         self.params: pid.PidParams = scenario.controller
@@ -152,6 +166,10 @@ class ControllerRunner:
         cap = np.asarray(capacities_n(vessel), dtype=float)
         lever = np.abs([t.x_m for t in vessel.thrusters])
         self.joystick_full_scale = 0.5 * np.array([cap.sum(), cap.sum(), float(np.sum(cap * lever))])
+        self.mpc: mpc.MpcController | None = None
+        if scenario.mpc is not None:  # its force bounds: what the allocation gives without the failed units
+            lo, hi = allocation_force_box(scenario.allocation, scenario.failed_thrusters)
+            self.mpc = mpc.MpcController(scenario.mpc, dt_s, lo, hi)
 
     def at(self, t_s: float) -> bool:
         """The excitation schedule at run time ``t_s`` [s]: the reference step in force becomes
@@ -164,6 +182,8 @@ class ControllerRunner:
         return self.excitation.manual_at(t_s) is not None
 
     def step(self, eta_hat: Array, nu_hat: Array) -> Array:
+        if self.mpc is not None:
+            return self.mpc.step(eta_hat, nu_hat, self.reference)
         out, self.state = pid.step(self.state, pid.PidInput(eta_hat, nu_hat, self.reference), self.dt, self.params)
         return np.asarray(out.tau_body, dtype=float)
 
@@ -191,8 +211,11 @@ class ControllerRunner:
         return np.clip(np.asarray(axes, dtype=float), -1.0, 1.0) * self.joystick_full_scale
 
     def hold(self) -> None:
-        """Not in DP: forget the integral so that DP starts again without a kick."""
+        """Not in DP: forget the integral (the MPC its last force and disturbance) so that DP
+        starts again without a kick."""
         self.state = pid.PidState.initial()
+        if self.mpc is not None:
+            self.mpc.reset()
 
     def set_reference(self, ref: Array) -> None:
         self.reference = np.asarray(ref, dtype=float).copy()
