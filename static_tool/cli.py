@@ -66,7 +66,48 @@ def _parser() -> argparse.ArgumentParser:
                    help="force the thrusters must deliver: Fx [N], Fy [N], Mz [N*m], body frame (x fwd, y port)")
     a.add_argument("--failure", default="intact", help="intact, or a thruster or failure-group name that is lost")
     a.add_argument("--json", action="store_true", help="print the allocation as JSON")
+    _dynfactor_parser(sub)
     return p
+
+
+def _dynfactor_parser(sub: argparse._SubParsersAction) -> None:
+    d = sub.add_parser("dynfactor", help="the dynamic-factor database: add, query, correct a static prognosis",
+                       description="f_dyn = T_dyn / T_stat per vessel, condition, direction, DP number and method "
+                                   "(dissertation Eqs. 1.1, 8.8), in one SQLite file.")
+    dsub = d.add_subparsers(dest="action", required=True, parser_class=_Parser)
+    add = dsub.add_parser("add", help="add a row (or --rows FILE.json: a list of rows, all or none)")
+    add.add_argument("--db", required=True, help="the database file (created on first use)")
+    add.add_argument("--rows", help="JSON file: a list of objects with the fields of one row")
+    add.add_argument("--vessel", help="the vessel file the row is for (its particulars are stored)")
+    add.add_argument("--condition", help="a label, e.g. current, short_wave, long_wave, DP6")
+    add.add_argument("--heading", type=float, help="environment direction from, clockwise from the bow [deg]")
+    add.add_argument("--dp-number", type=int, help="DP number (leave out for a site condition)")
+    add.add_argument("--method", choices=["pid", "mpc", "experiment"])
+    add.add_argument("--t-stat", type=float, help="total thrust of the static method [N, vessel scale]")
+    add.add_argument("--t-dyn", type=float, help="total mean thrust of the dynamic run [N, vessel scale]")
+    add.add_argument("--f-dyn", type=float, help="checked against T_dyn / T_stat (default: computed)")
+    kept = add.add_mutually_exclusive_group()
+    kept.add_argument("--kept", dest="kept", action="store_true", default=None, help="the position was kept")
+    kept.add_argument("--not-kept", dest="kept", action="store_false", help="it was not")
+    add.add_argument("--run", help="run reference (a bag, a summary.json, a stand test number)")
+    for name in ("wind", "hs", "tp", "current"):
+        add.add_argument(f"--{name}", type=float, help=f"{name} of the condition (vessel scale)")
+    q = dsub.add_parser("query", help="print the rows matching the filters")
+    q.add_argument("--db", required=True)
+    q.add_argument("--vessel", help="vessel name or file")
+    q.add_argument("--condition")
+    q.add_argument("--method")
+    q.add_argument("--dp-number", type=int)
+    q.add_argument("--json", action="store_true")
+    c = dsub.add_parser("correct", help="a static capability corrected with the database's f_dyn")
+    c.add_argument("vessel", help="vessel YAML file, or a shipped vessel's name")
+    c.add_argument("--db", required=True)
+    c.add_argument("--method", default="pid", help="whose f_dyn: pid, mpc or experiment (default pid)")
+    c.add_argument("--condition", help="only rows of this condition")
+    c.add_argument("--level", choices=["1", "2", "2-site"], default="1")
+    c.add_argument("--site", help="site YAML file (Level 2-site)")
+    c.add_argument("--out", default="out/dynfactor")
+    c.add_argument("--no-plots", action="store_true")
 
 
 def _summary(r: CapabilityResult) -> str:
@@ -146,9 +187,104 @@ def _run_allocate(args: argparse.Namespace) -> int:
     return 0 if res.feasible else 1
 
 
+def _options(args: argparse.Namespace) -> CapabilityOptions:
+    site = None
+    if args.level == "2-site":
+        if not args.site:
+            raise InputError("argument", "--site", None, "--level 2-site needs --site SITE.yaml")
+        site = load_site(args.site)
+    elif args.site:
+        raise InputError("argument", "--site", args.site, "a site file is used with --level 2-site only")
+    return CapabilityOptions(level=args.level, site=site,
+                             directions_deg=site.directions_deg if site else CapabilityOptions().directions_deg)
+
+
+def _run_dynfactor(args: argparse.Namespace) -> int:
+    from . import dynfactor as df
+
+    db = df.FactorDb(args.db)
+    if args.action == "add":
+        if args.rows:
+            raw = json.loads(Path(args.rows).read_text(encoding="utf-8"))
+            if not isinstance(raw, list):
+                raise InputError(args.rows, "<top>", type(raw).__name__, "expected a list of rows")
+            rows = []
+            for k, item in enumerate(raw):
+                try:
+                    rows.append(df.FactorRow(**{key: v for key, v in item.items() if key not in ("id", "added_utc")}))
+                except TypeError as exc:
+                    raise InputError(args.rows, f"[{k}]", item, str(exc)) from None
+            ids = db.add(rows, args.rows)
+        else:
+            missing = [f"--{n}" for n, v in (("vessel", args.vessel), ("condition", args.condition),
+                                             ("heading", args.heading), ("method", args.method),
+                                             ("t-stat", args.t_stat), ("t-dyn", args.t_dyn), ("run", args.run),
+                                             ("kept or --not-kept", args.kept)) if v is None]
+            if missing:
+                raise InputError("argument", missing[0], None, "needed for a row (or give --rows FILE.json)")
+            row = df.FactorRow.of(_vessel(args.vessel), condition=args.condition, heading_deg=args.heading,
+                                  dp_number=args.dp_number, method=args.method, t_stat_n=args.t_stat,
+                                  t_dyn_n=args.t_dyn, kept=args.kept, run_ref=args.run, wind_m_s=args.wind,
+                                  hs_m=args.hs, tp_s=args.tp, current_m_s=args.current)
+            if args.f_dyn is not None:
+                row = df.replace(row, f_dyn=args.f_dyn)
+            ids = db.add([row], "argument")
+        print(f"added {len(ids)} row(s) to {args.db}: id {', '.join(map(str, ids))}")
+        return 0
+    if args.action == "query":
+        name = args.vessel
+        if name is not None and (Path(name).suffix in (".yaml", ".yml") or name in BUILTIN_VESSELS):
+            name = _vessel(name).name
+        rows = db.query(vessel=name, condition=args.condition, method=args.method, dp_number=args.dp_number)
+        if args.json:
+            print(json.dumps([df.row_dict(r) for r in rows], indent=1))
+            return 0
+        print(f"{'id':>4} {'vessel':<34} {'condition':<14}{'dir':>6}{'DP':>4} {'method':<10}{'T_stat':>9}{'T_dyn':>9}"
+              f"{'f_dyn':>7} kept  run")
+        for r in rows:
+            print(f"{r.id:>4} {r.vessel[:34]:<34} {r.condition[:14]:<14}{r.heading_deg:>6g}"
+                  f"{'-' if r.dp_number is None else r.dp_number:>4} {r.method:<10}{r.t_stat_n:>9.4g}{r.t_dyn_n:>9.4g}"
+                  f"{r.f_dyn:>7.3f} {'yes ' if r.kept else 'no  '}  {r.run_ref}")
+        print(f"{len(rows)} row(s)")
+        return 0
+    vessel = _vessel(args.vessel)
+    rows = db.query(vessel=vessel.name, method=args.method, condition=args.condition)
+    if not rows:
+        raise InputError(args.db, "rows", 0, f"no dynamic factor for {vessel.name!r} with method {args.method}"
+                         + (f", condition {args.condition}" if args.condition else ""))
+    result = df.correct(vessel, _options(args), rows)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = [write_json(result.corrected, out / "capability.json")]
+    site = result.static.options.level == "2-site"
+    lines: dict[str, list[dict[str, object]]] = {"directions": []}
+    print(f"{vessel.name}: {result.static.notation_text} static, {result.corrected.notation_text} corrected "
+          f"({len(rows)} rows, method {args.method})")
+    print(f"{'dir [deg]':>9} {'static':>7} {'f_dyn':>6} {'corrected':>9}  rows used")
+    for s_dir, c_dir, f in zip(result.static.cases["intact"].directions, result.corrected.cases["intact"].directions,
+                               result.factors):
+        s_val = f"{s_dir.fraction:.2f}" if site else str(s_dir.dp_number)
+        c_val = f"{c_dir.fraction:.2f}" if site else str(c_dir.dp_number)
+        print(f"{s_dir.direction_deg:>9.0f} {s_val:>7} {f.f_dyn:>6.3f} {c_val:>9}  {list(f.rows)} ({f.how})")
+        lines["directions"].append({"direction_deg": s_dir.direction_deg, "static": s_dir.fraction if site else
+                                    s_dir.dp_number, "f_dyn": f.f_dyn, "corrected": c_dir.fraction if site else
+                                    c_dir.dp_number, "rows": list(f.rows), "interpolation": f.how})
+    path = out / "correction.json"
+    path.write_text(json.dumps(lines, indent=1), encoding="utf-8")
+    files.append(path)
+    if not args.no_plots:
+        from .plots import save_correction
+
+        files.append(save_correction(result.static, result.corrected, out / "corrected_capability"))
+    print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
+        if args.command == "dynfactor":
+            return _run_dynfactor(args)
         return _run_capability(args) if args.command == "capability" else _run_allocate(args)
     except StaticToolError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -199,3 +199,36 @@ def save_report(result: CapabilityResult, path: Path) -> Path:
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def save_correction(static: CapabilityResult, corrected: CapabilityResult, path: Path) -> Path:
+    """The static capability (intact) and the same corrected with the database's f_dyn on one polar:
+    DP numbers (Level 1/2) or the site factor (2-site); ``path`` without suffix gets .png and .svg."""
+    site = static.options.level == "2-site"
+
+    def value(c: CaseResult) -> np.ndarray:
+        return c.fractions if site else c.dp_numbers.astype(float)
+
+    fig = plt.figure(figsize=(6.0, 6.8))
+    ax = _polar(fig, (0.1, 0.17, 0.8, 0.66))
+    for result, colour, label, fill in ((static, "#1f3f7a", "static", True), (corrected, "#c0392b", "corrected with f_dyn",
+                                                                           False)):
+        c = result.cases["intact"]
+        th, v = _closed(c.directions_deg, value(c))
+        if fill:
+            ax.fill(th, np.nan_to_num(v, nan=0.0), color="#4c72b0", alpha=0.25, zorder=2)
+        ax.plot(th, v, color=colour, lw=1.8, label=label, zorder=3, marker="o" if len(th) < 8 else None)
+    if site:
+        vmax = max(1.2, 1.05 * max(float(np.nanmax(value(r.cases["intact"]))) for r in (static, corrected)))
+        _style(ax, vmax, _nice_ticks(vmax), "site environment factor held (1 = the site)")
+    else:
+        _style(ax, 11.5, list(range(0, 12, 2)), "DP capability number")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.05), ncol=2, fontsize=7, frameon=False)
+    fig.text(0.5, 0.98, _header(static), ha="center", va="top", fontsize=9)
+    fig.text(0.5, 0.95, "corrected: the dynamic-factor database's f_dyn on the loads, per direction", ha="center",
+             va="top", fontsize=8)
+    paths = [path.with_suffix(f".{ext}") for ext in ("png", "svg")]
+    for p in paths:
+        fig.savefig(p, dpi=130)
+    plt.close(fig)
+    return paths[0]

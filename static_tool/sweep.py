@@ -331,6 +331,12 @@ def _notation(intact: CaseResult, worst: CaseResult | None) -> tuple[int | None,
     return a, b, c, d
 
 
+def notation_of(intact: CaseResult, worst: CaseResult | None = None) -> tuple[int | None, int | None, int | None,
+                                                                               int | None]:
+    """The DP capability-L1 notation of an intact case (and a worst failure case)."""
+    return _notation(intact, worst)
+
+
 def capability(vessel: Vessel, options: CapabilityOptions = CapabilityOptions()) -> CapabilityResult:
     """Run a capability sweep of ``vessel`` (at its own scale) as ``options`` say."""
     t0 = time.perf_counter()
