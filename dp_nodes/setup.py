@@ -9,7 +9,8 @@ setup(
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
     # the graph config lives beside the nodes; needed by a build without --symlink-install
-    package_data={f"{PACKAGE}.config": ["*.yaml", "scenarios/*.yaml"], f"{PACKAGE}.panel": ["page.html"]},
+    package_data={f"{PACKAGE}.config": ["*.yaml", "scenarios/*.yaml"], f"{PACKAGE}.panel": ["page.html"],
+                  f"{PACKAGE}.thesis": ["*.yaml"]},
     data_files=[
         # ament index marker: lets ament_index_python find the package by name
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
