@@ -1,5 +1,5 @@
 """The pure parts of dp_nodes are pure: ``core``, ``config``, ``loop``, ``bags``, ``validation``,
-``stand`` and ``emulators`` import, from the venv alone (no ROS workspace on the path), without
+``stand``, ``emulators``, ``panel``, ``thesis`` and ``level3`` import, from the venv alone (no ROS workspace on the path), without
 rclpy or any generated message module; the cores also without sim_plant. Each subpackage is
 imported with all its modules in a fresh interpreter, so that nothing another import loaded can
 hide what it pulls in."""
@@ -13,7 +13,7 @@ import sys
 import pytest
 
 PURE = {"core": ("sim_plant",), "config": (), "loop": (), "bags": (), "validation": (), "stand": (), "emulators": (),
-        "panel": ()}
+        "panel": (), "thesis": (), "level3": ()}
 ROS_VARS = ("PYTHONPATH", "LD_LIBRARY_PATH", "AMENT_PREFIX_PATH", "CMAKE_PREFIX_PATH", "COLCON_PREFIX_PATH")
 
 
