@@ -204,6 +204,19 @@ def test_the_graph_computes_exactly_what_the_same_loop_computes_in_one_process(r
     assert np.array_equal(np.array(rpm), rec["rpm_cmd"])
 
 
+def test_the_mpc_runs_in_the_controller_node_exactly_as_in_one_process(run_graph):
+    """controller.method mpc: the controller node's forces and the set-points are, to the bit, the
+    in-process loop's (the MPC is in ControllerRunner, which both use)."""
+    over = ["controller.method=mpc", "allocation.method=qp"]
+    proc, out = run_graph("test29", "--duration", "6", *(a for o in over for a in ("--set", o)))
+    assert proc.returncode in (0, 1), proc.stderr
+    got = _decoded(out / "bag" / "bag_0.mcap", ["/control/force", "/acs/setpoints"])
+    rec = run_inprocess(load_scenario("test29", duration_s=6.0, overrides=over)).arrays()
+    force = np.array([[m.wrench.force.x, m.wrench.force.y, m.wrench.torque.z] for m in got["/control/force"]])
+    assert np.array_equal(force, rec["tau_control"]) and np.abs(force).max() > 1e-4  # early in the build-up: small
+    assert np.array_equal(np.array([[t.rpm for t in m.thrusters] for m in got["/acs/setpoints"]]), rec["rpm_cmd"])
+
+
 #: One short run with every kind of excitation: an azimuth step at 3 s, manual thrust 5-7 s, a reference step at 8 s.
 EXCITE = ["excitation.azimuth_schedule=[{t_s: 3, angles_deg: {Thr1: 315, Thr2: 225}}]",
           "excitation.manual_thrust=[{t_s: 5, duration_s: 2, thrust_n: {Thr1: 0.2, Thr3: 0.3}, azimuth_deg: {Thr1: 60}}]",
