@@ -149,3 +149,19 @@ def test_the_mpc_rides_out_test_29s_build_up_without_losing_control():
     fp = _truth_footprint(sc, rec)
     assert fp.radius_max_m < 0.3 and math.degrees(fp.heading_error_max_rad) < 5.0
     assert np.all(np.isfinite(rec["tau_control"]))
+
+
+def test_a_dropped_drive_takes_its_share_off_the_mpcs_force_box():
+    from dp_nodes.loop.runners import ControllerRunner
+
+    sc = load_scenario("test21", overrides=["controller.method=mpc", "allocation.method=qp"])
+    c = ControllerRunner(sc, 0.1)
+    full = (c.mpc.u_lo.copy(), c.mpc.u_hi.copy())
+    c.drives_dropped(np.array([False, False, False, False]))
+    assert np.array_equal(c.mpc.u_hi, full[1])
+    c.drives_dropped(np.array([True, False, False, False]))
+    lo, hi = allocation_force_box(sc.allocation, ("Thr1",))
+    expected_hi = np.minimum(hi, sc.mpc.force_max)
+    assert np.array_equal(c.mpc.u_hi, expected_hi) and c.mpc.u_hi[0] < full[1][0]
+    c.drives_dropped(np.array([False, False, False, False]))  # the drive back: the whole box again
+    assert np.array_equal(c.mpc.u_hi, full[1])

@@ -207,7 +207,8 @@ def test_the_graph_computes_exactly_what_the_same_loop_computes_in_one_process(r
 def test_the_mpc_runs_in_the_controller_node_exactly_as_in_one_process(run_graph):
     """controller.method mpc: the controller node's forces and the set-points are, to the bit, the
     in-process loop's (the MPC is in ControllerRunner, which both use)."""
-    over = ["controller.method=mpc", "allocation.method=qp"]
+    # a drive fault at 3 s: the allocator drops Thr1 and the MPC's force box loses it, in both
+    over = ["controller.method=mpc", "allocation.method=qp", "drive_faults=[{thruster: Thr1, at_s: 3.0}]"]
     proc, out = run_graph("test29", "--duration", "6", *(a for o in over for a in ("--set", o)))
     assert proc.returncode in (0, 1), proc.stderr
     got = _decoded(out / "bag" / "bag_0.mcap", ["/control/force", "/acs/setpoints"])

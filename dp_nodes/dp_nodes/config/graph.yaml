@@ -37,7 +37,7 @@ topics:
   dp_status:           {name: /control/status,      type: dp_msgs/msg/DpStatus,          publisher: controller, rate_hz: 10, subscribers: [actuator_bridge, recorder, rerun, panel]}
   allocation:          {name: /allocation/result,   type: dp_msgs/msg/AllocationResult,  publisher: allocator, rate_hz: 10, subscribers: [actuator_bridge, observer, recorder, rerun, panel]}
   setpoints:           {name: /acs/setpoints,       type: dp_msgs/msg/ActuatorSetpoints, publisher: actuator_bridge, rate_hz: 10, subscribers: [plant, recorder, rerun, panel]}
-  feedback:            {name: /acs/feedback,        type: dp_msgs/msg/ActuatorFeedback,  publisher: actuator_bridge, rate_hz: 10, subscribers: [allocator, recorder, rerun, panel]}
+  feedback:            {name: /acs/feedback,        type: dp_msgs/msg/ActuatorFeedback,  publisher: actuator_bridge, rate_hz: 10, subscribers: [allocator, controller, recorder, rerun, panel]}
 services:
   set_reference: {name: /control/set_reference, type: dp_msgs/srv/SetReference, server: controller}
   set_mode:      {name: /control/set_mode,      type: dp_msgs/srv/SetMode,      server: controller}

@@ -68,6 +68,7 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
             tau = np.zeros(3)
             ctrl.hold()
         else:
+            ctrl.drives_dropped(dropped_prev)
             tau = ctrl.dp_step(t, frame.valid, eta_hat_tank, nu_hat_body)
         ctrl.indicators(t, eta_hat_tank)
         a = alloc.step(tau, t, dropped_prev)

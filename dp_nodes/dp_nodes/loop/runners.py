@@ -167,9 +167,24 @@ class ControllerRunner:
         lever = np.abs([t.x_m for t in vessel.thrusters])
         self.joystick_full_scale = 0.5 * np.array([cap.sum(), cap.sum(), float(np.sum(cap * lever))])
         self.mpc: mpc.MpcController | None = None
+        self._allocation = scenario.allocation
+        self._failed = tuple(scenario.failed_thrusters)
+        self._lost: tuple[str, ...] = self._failed
         if scenario.mpc is not None:  # its force bounds: what the allocation gives without the failed units
-            lo, hi = allocation_force_box(scenario.allocation, scenario.failed_thrusters)
+            lo, hi = allocation_force_box(scenario.allocation, self._failed)
             self.mpc = mpc.MpcController(scenario.mpc, dt_s, lo, hi)
+
+    def drives_dropped(self, dropped: NDArray[np.bool_] | None) -> None:
+        """The drives the allocator drops this tick (their feedback reports a fault, the allocator's
+        side input): the MPC's force box loses them (the allocator's capacity fed back as its force
+        bounds). The PID needs nothing."""
+        if self.mpc is None or dropped is None:
+            return
+        names = [t.name for t in self._allocation.vessel.thrusters]
+        lost = tuple(sorted({*self._failed, *(n for n, d in zip(names, dropped) if d)}))
+        if lost != self._lost:
+            self._lost = lost
+            self.mpc.set_force_box(*allocation_force_box(self._allocation, lost))
 
     def at(self, t_s: float) -> bool:
         """The excitation schedule at run time ``t_s`` [s]: the reference step in force becomes

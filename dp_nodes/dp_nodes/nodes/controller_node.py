@@ -23,7 +23,7 @@ from rcl_interfaces.msg import SetParametersResult
 from dp_msgs.msg import DpStatus
 
 from ..loop.lockstep import NS, TickInputs
-from ..loop.runners import ControllerRunner
+from ..loop.runners import ControllerRunner, dropped_by_feedback
 from . import conversions as cv
 from .node_common import DpNode, message_class, qos_profile, run_node
 
@@ -42,12 +42,15 @@ class ControllerNode(DpNode):
         super().__init__(args)
         self.core = ControllerRunner(self.scenario, self.graph.step_s)
         self.mode = DpStatus.MODE_DP
-        # the frame of the same tick: whether the position is trusted (core.failsafe)
-        self.inputs = TickInputs(self.step_ns, self.lockstep, {"pose": 0})
+        # the frame of the same tick: whether the position is trusted (core.failsafe); with the MPC also
+        # the drives' feedback of the previous tick, as the allocator takes it (its force box drops a faulted unit)
+        sides = {"pose": 0, **({"feedback": -1} if self.core.mpc is not None else {})}
+        self.inputs = TickInputs(self.step_ns, self.lockstep, sides)
         self.force_pub = self.pub("control_force")
         self.status_pub = self.pub("dp_status")
         self.sub("observer", self.on_observer)
         self.sub("pose", self.on_pose)
+        self.sub("feedback", self.on_feedback)  # always (the graph's wiring); used by the MPC only
         s = self.graph.services
         self.create_service(message_class(s["set_reference"].type), s["set_reference"].name,
                             self.on_set_reference)
@@ -90,6 +93,10 @@ class ControllerNode(DpNode):
     def on_pose(self, msg) -> None:
         self.process(self.inputs.add_side("pose", cv.stamp_ns(msg), msg))
 
+    def on_feedback(self, msg) -> None:
+        if self.core.mpc is not None:
+            self.process(self.inputs.add_side("feedback", cv.stamp_ns(msg), msg))
+
     def on_observer(self, msg) -> None:
         self.process(self.inputs.add_trigger(cv.stamp_ns(msg), msg))
 
@@ -100,6 +107,9 @@ class ControllerNode(DpNode):
             if self.core.at(t / NS) and mode == DpStatus.MODE_DP:
                 mode = DpStatus.MODE_MANUAL   # the excitation's manual thrust: the allocator gives it
             if mode == DpStatus.MODE_DP:
+                fb = sides.get("feedback")
+                if fb is not None:
+                    self.core.drives_dropped(dropped_by_feedback(cv.arrays_of_feedback(fb, self.scenario.thruster_names)[2]))
                 pose = sides["pose"]
                 tau = self.core.dp_step(t / NS, pose is not None and cv.eta_of_pose(pose)[1], eta_hat_tank, nu_hat_body)
             elif mode == DpStatus.MODE_MANUAL and self.mode == DpStatus.MODE_MANUAL:
