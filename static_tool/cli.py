@@ -17,7 +17,7 @@ from typing import NoReturn
 
 import numpy as np
 
-from .environment import load_site
+from .environment import Site, load_site
 from .errors import InputError, StaticToolError
 from .results_io import allocation_dict, write_csv, write_json
 from .sweep import CapabilityOptions, CapabilityResult, allocate_demand, capability, failure_cases
@@ -133,15 +133,21 @@ def _summary(r: CapabilityResult) -> str:
     return "\n".join(lines)
 
 
-def _run_capability(args: argparse.Namespace) -> int:
-    vessel = _vessel(args.vessel)
-    site = None
+def _site(args: argparse.Namespace) -> Site | None:
+    """The site of ``--level 2-site --site FILE`` (None at Level 1/2); a site without its level, or
+    the level without a site, is refused."""
     if args.level == "2-site":
         if not args.site:
             raise InputError("argument", "--site", None, "--level 2-site needs --site SITE.yaml")
-        site = load_site(args.site)
-    elif args.site:
+        return load_site(args.site)
+    if args.site:
         raise InputError("argument", "--site", args.site, "a site file is used with --level 2-site only")
+    return None
+
+
+def _run_capability(args: argparse.Namespace) -> int:
+    vessel = _vessel(args.vessel)
+    site = _site(args)
     opts = CapabilityOptions(level=args.level, site=site, dnv_allowance=not args.no_dnv_allowance, f_dyn=args.f_dyn,
                              failure=args.failure, power_dp_number=args.power_dp,
                              directions_deg=site.directions_deg if site else CapabilityOptions().directions_deg)
@@ -188,13 +194,7 @@ def _run_allocate(args: argparse.Namespace) -> int:
 
 
 def _options(args: argparse.Namespace) -> CapabilityOptions:
-    site = None
-    if args.level == "2-site":
-        if not args.site:
-            raise InputError("argument", "--site", None, "--level 2-site needs --site SITE.yaml")
-        site = load_site(args.site)
-    elif args.site:
-        raise InputError("argument", "--site", args.site, "a site file is used with --level 2-site only")
+    site = _site(args)
     return CapabilityOptions(level=args.level, site=site,
                              directions_deg=site.directions_deg if site else CapabilityOptions().directions_deg)
 
