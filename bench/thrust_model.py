@@ -19,12 +19,10 @@ import argparse
 import math
 from pathlib import Path
 
-import numpy as np
 from machine import machine
 
 from dp_nodes.config.scenario import load_scenario, resolve_scenario
-from dp_nodes.core import indicators as ind
-from dp_nodes.loop.inprocess import run_inprocess
+from dp_nodes.loop.inprocess import record_indicators, run_inprocess
 from sim_plant.config import load_plant_model
 from static_tool.thrust import rated_thrust_n
 
@@ -56,9 +54,8 @@ def footprints(tests: list[int]) -> None:
         for label, path in READINGS.items():
             for method in ("fixed_angle", "qp"):
                 sc = load_scenario(resolve_scenario(f"test{n}"), overrides=[f"vessel={path}", f"allocation.method={method}"])
-                a = run_inprocess(sc).arrays()
-                truth = ind.indicators(a["t_truth"], a["eta_truth"], sc.evaluation)
-                thrust = ind.indicators(a["t"], a["pose"], sc.evaluation, thrust_n=np.abs(a["thrust_n"])).total_thrust_n
+                truth, forces = record_indicators(run_inprocess(sc).arrays(), sc.evaluation)
+                thrust = forces.total_thrust_n
                 r_max, d_max = truth.radius_max_m, math.degrees(truth.heading_error_max_rad)
                 r, d = STAND[n]
                 print(f"{n:<6}{label:<11}{method:<13}{r_max:>10.3f}{d_max:>10.1f}{thrust:>12.3f}"

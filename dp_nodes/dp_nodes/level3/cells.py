@@ -32,8 +32,7 @@ from static_tool.environment import dp_environment, load_site
 from static_tool.fields import read_yaml
 
 from ..config.scenario import Scenario, scenario_from_mapping
-from ..core import indicators as ind
-from ..loop.inprocess import run_inprocess
+from ..loop.inprocess import record_indicators, run_inprocess
 
 #: DNV-ST-0111 Level 3 exposure at full scale [s] (dissertation Table 7.3: 180 min, 30 min at 1:36)
 EXPOSURE_FULL_S = 3.0 * 3600.0
@@ -155,8 +154,7 @@ def run_cell(spec: CellSpec) -> CellResult:
     """Run one cell (any process: a local worker or a Dask worker)."""
     sc, ramp, env = scenario(spec)
     rec = run_inprocess(sc).arrays()
-    truth = ind.indicators(rec["t_truth"], rec["eta_truth"], sc.evaluation)
-    forces = ind.indicators(rec["t"], np.zeros((len(rec["t"]), 3)), sc.evaluation, np.abs(rec["thrust_n"]))
+    truth, forces = record_indicators(rec, sc.evaluation)
     finite = bool(np.all(np.isfinite(rec["eta_truth"])))
     return CellResult(spec.key(), spec.direction_deg, spec.dp_number, spec.failed, truth.within_limits and finite,
                       truth.radius_max_m, math.degrees(truth.heading_error_max_rad), truth.rms_radius_m,

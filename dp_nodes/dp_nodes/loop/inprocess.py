@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config.scenario import Scenario
+from ..core import indicators as ind
 from .lockstep import NS
 from .mocap_model import TruthHistory, sample_frame
 from .runners import AllocatorRunner, BridgeRunner, ControllerRunner, ObserverRunner, PlantRunner
@@ -98,3 +99,12 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
                 rec.t_truth.append(k_plant * dt_ns / NS)
                 rec.eta_truth.append(np.array(pose))
     return rec
+
+
+def record_indicators(rec: dict[str, Array], params: ind.IndicatorParams) -> tuple[ind.Indicators, ind.Indicators]:
+    """(the true footprint, the thrust and power) indicators of a :meth:`LoopRecord.arrays` record
+    over ``params``' evaluation window: Eqs. (8.1)–(8.4) on the plant's pose, (8.5)–(8.7) on the
+    allocated thrust magnitudes and power."""
+    truth = ind.indicators(rec["t_truth"], rec["eta_truth"], params)
+    forces = ind.indicators(rec["t"], np.zeros((len(rec["t"]), 3)), params, np.abs(rec["thrust_n"]), rec["power_w"])
+    return truth, forces

@@ -24,16 +24,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from static_tool.environment import load_site
 from static_tool.fields import read_yaml
 from static_tool.sweep import CapabilityOptions, capability
 from static_tool.vessel import Vessel
 
 from ..config.scenario import Scenario, load_scenario
-from ..core import indicators as ind
-from ..loop.inprocess import run_inprocess
+from ..loop.inprocess import record_indicators, run_inprocess
 
 REFERENCE = Path(__file__).resolve().with_name("dissertation.yaml")
 SITES = Path(__file__).resolve().parents[3] / "static_tool" / "sites"
@@ -63,10 +60,7 @@ class RunResult:
 
 def run_case(scenario: Scenario) -> RunResult:
     """The scenario in-process (the nodes' runners, lockstep), evaluated as the summary does."""
-    rec = run_inprocess(scenario).arrays()
-    truth = ind.indicators(rec["t_truth"], rec["eta_truth"], scenario.evaluation)
-    forces = ind.indicators(rec["t"], np.zeros((len(rec["t"]), 3)), scenario.evaluation,
-                            np.abs(rec["thrust_n"]), rec["power_w"])
+    truth, forces = record_indicators(run_inprocess(scenario).arrays(), scenario.evaluation)
     return RunResult(truth.radius_max_m, math.degrees(truth.heading_error_max_rad), truth.rms_radius_m,
                      math.degrees(truth.rms_heading_error_rad), truth.within_limits, forces.total_thrust_n,
                      forces.mean_thrust_n.tolist(), forces.mean_power_w.tolist(), truth.duration_s)
