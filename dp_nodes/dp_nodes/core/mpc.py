@@ -164,14 +164,15 @@ def force_box(vessel: Vessel, *, capacity_n: ArrayLike, failed: Sequence[bool] =
             lo += ends.min(axis=1)
             hi += ends.max(axis=1)
         return lo, hi
-    regions = build_regions(vessel.full_scale(), frozenset(np.flatnonzero(dead).tolist()), level=2)
+    full = vessel.full_scale()
+    regions = build_regions(full, frozenset(np.flatnonzero(dead).tolist()), level=2)
     scale = np.array(vessel.load_scale)
     for i, r in enumerate(regions):
         if dead[i] or not r.zones:
             continue
         v = np.vstack([z.vertices for z in r.zones])  # (k, 2) full-scale thrust vectors
-        f = np.stack([v[:, 0], v[:, 1], vessel.full_scale().thrusters[i].x_m * v[:, 1]
-                      - vessel.full_scale().thrusters[i].y_m * v[:, 0]]) / scale[:, None]
+        t = full.thrusters[i]
+        f = np.stack([v[:, 0], v[:, 1], t.x_m * v[:, 1] - t.y_m * v[:, 0]]) / scale[:, None]
         lo += f.min(axis=1)
         hi += f.max(axis=1)
     return lo, hi
