@@ -205,11 +205,16 @@ def _run_dynfactor(args: argparse.Namespace) -> int:
     db = df.FactorDb(args.db)
     if args.action == "add":
         if args.rows:
-            raw = json.loads(Path(args.rows).read_text(encoding="utf-8"))
+            try:
+                raw = json.loads(Path(args.rows).read_text(encoding="utf-8"))
+            except (OSError, ValueError) as exc:
+                raise InputError(args.rows, "<file>", args.rows, f"not a readable JSON file ({exc})") from None
             if not isinstance(raw, list):
                 raise InputError(args.rows, "<top>", type(raw).__name__, "expected a list of rows")
             rows = []
             for k, item in enumerate(raw):
+                if not isinstance(item, dict):
+                    raise InputError(args.rows, f"[{k}]", item, "expected an object with the fields of one row")
                 try:
                     rows.append(df.FactorRow(**{key: v for key, v in item.items() if key not in ("id", "added_utc")}))
                 except TypeError as exc:

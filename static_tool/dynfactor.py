@@ -97,6 +97,14 @@ def check_row(row: FactorRow, source: str) -> FactorRow:
     def fail(name: str, value: object, why: str) -> InputError:
         return InputError(source, name, value, why)
 
+    def number(v: object) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+    for name in ("scale", "lpp_m", "breadth_m", "draft_m", "t_stat_n", "t_dyn_n", "f_dyn", "heading_deg"):
+        if not number(getattr(row, name)):
+            raise fail(name, getattr(row, name), "must be a number")
+    if not isinstance(row.kept, bool):
+        raise fail("kept", row.kept, "must be true or false")
     for name in ("scale", "lpp_m", "breadth_m", "draft_m", "t_stat_n"):
         v = getattr(row, name)
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -107,7 +115,7 @@ def check_row(row: FactorRow, source: str) -> FactorRow:
             raise fail(name, v, "must be a finite number >= 0")
     for name in ("wind_m_s", "hs_m", "tp_s", "current_m_s"):
         v = getattr(row, name)
-        if v is not None and not (math.isfinite(v) and v >= 0):
+        if v is not None and not (number(v) and math.isfinite(v) and v >= 0):
             raise fail(name, v, "must be a finite number >= 0 (or absent)")
     if not (math.isfinite(row.heading_deg) and 0.0 <= row.heading_deg < 360.0):
         raise fail("heading_deg", row.heading_deg, "must be in [0, 360)")

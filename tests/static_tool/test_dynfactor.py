@@ -55,6 +55,9 @@ def test_rows_round_trip_with_every_field(tmp_path):
     (dict(method="lqr"), "method", "pid, mpc, experiment"),
     (dict(run_ref=" "), "run_ref", "non-empty"),
     (dict(hs_m=-0.1), "hs_m", ">= 0"),
+    (dict(heading_deg="90"), "heading_deg", "a number"),
+    (dict(kept="yes"), "kept", "true or false"),
+    (dict(tp_s="long"), "tp_s", ">= 0"),
 ])
 def test_an_inconsistent_row_is_refused_naming_field_and_value_and_nothing_is_written(tmp_path, change, field, says):
     db = df.FactorDb(tmp_path / "f.db")
@@ -137,3 +140,16 @@ def test_the_command_line_adds_queries_and_refuses_in_one_line(tmp_path):
     q = subprocess.run(run + ["query", "--db", str(db), "--json"], capture_output=True, text=True)
     rows = json.loads(q.stdout)
     assert [r["run_ref"] for r in rows] == ["t21"] and rows[0]["f_dyn"] == pytest.approx(0.95)
+
+
+@pytest.mark.parametrize("content, field", [("{bad json", "<file>"), ('{"a": 1}', "<top>"), ("[1]", "[0]"),
+                                            ('[{"vessel": "x"}]', "[0]")])
+def test_a_bad_rows_file_is_refused_in_one_line_and_the_database_is_untouched(tmp_path, content, field):
+    rows = tmp_path / "rows.json"
+    rows.write_text(content)
+    db = tmp_path / "f.db"
+    bad = subprocess.run([sys.executable, "-m", "static_tool", "dynfactor", "add", "--db", str(db), "--rows", str(rows)],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
+    assert "rows.json" in bad.stderr and field in bad.stderr
+    assert df.FactorDb(db).query() == []
