@@ -132,7 +132,8 @@ def plot(result: dict[str, Any], directions: list[float], path: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="./dp capability-l3", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="./dp capability-l3", description="DNV-ST-0111 Level 3 (or 3-site with --site) "
+                                "capability by closed-loop simulation, drawn over the static levels (docs/level3.md).")
     p.add_argument("vessel", type=Path, help="a vessel file with the simulator's sections (e.g. msv_1to36_cfd.yaml)")
     p.add_argument("--site", help="site YAML file: Level 3-site (one cell per direction)")
     p.add_argument("--directions", default=None, help="e.g. 0-350:10 (default) or 0,90,180; the site's with --site")

@@ -84,7 +84,8 @@ def _db_rows(result: dict[str, Any], vessel_file: Path, revision: str) -> list[A
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="./dp reproduce-thesis", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="./dp reproduce-thesis", description="The dissertation's Tables 7.4 and 8.2-8.4 "
+                                "reproduced beside its numbers (docs/level3.md).")
     p.add_argument("--out", type=Path, default=ROOT / "out" / "thesis")
     p.add_argument("--db", type=Path, help="add the f_dyn rows (L3 PID, L3 MPC) to this dynamic-factor database")
     p.add_argument("--no-stand-tests", action="store_true", help="skip Table 7.4 (the nine stand tests)")
