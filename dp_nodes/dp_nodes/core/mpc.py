@@ -198,6 +198,7 @@ class MpcController:
         self.dt = dt_s
         n = params.horizon
         self.sx, self.su = prediction_matrices(params)
+        self.sd = self.su @ np.tile(np.eye(3), (n, 1))  # a constant d over the horizon: S_u (1⊗I), 6N×3
         xmax = np.concatenate([params.position_max, params.speed_max])
         self.xmax = np.tile(xmax, n)
         qbar = np.tile(params.state_weight, n)
@@ -260,7 +261,7 @@ class MpcController:
         x0 = self.error_state(eta_tank, nu_body, reference)
         self._update_disturbance(x0[3:])
         st = self.state
-        free = self.sx @ x0 + self.su @ np.tile(st.disturbance, n)  # the states with U = 0
+        free = self.sx @ x0 + self.sd @ st.disturbance  # the states with U = 0
         q = np.zeros(self.data.n_variables)
         q[: 3 * n] = self.h_state @ free
         q[:3] -= 2.0 * self.r0 * st.u_prev * self.params.force_max
