@@ -40,6 +40,7 @@ Vessel file sections, with defaults::
         - name: Thr1
           thrust_coefficient_n_per_rpm2: 8.632e-7      # required
           reverse_thrust_coefficient_n_per_rpm2: ...   # default: the forward one
+          runs_astern: false                           # default: the vessel file's reverse
           max_rpm: 1500                                # the drive's limit [rpm]
           power_limited: false                         # true: rated at the static tool's thrust
           rpm_rate_rpm_s: 360
@@ -75,7 +76,7 @@ import numpy as np
 
 from static_tool.fields import FieldReader
 from static_tool.loads import CoefficientTable
-from static_tool.thrust import rated_thrust_n
+from static_tool.thrust import fixed_angle_astern_thrust_n, rated_thrust_n
 from static_tool.vessel import Vessel, load_vessel
 
 from .environment import SPECTRA, CurrentSpec, EnvironmentSpec, WaveSpec, WindSpec
@@ -276,7 +277,7 @@ def _file(r: FieldReader, m: dict[str, Any], key: str, path: str, base: Path) ->
     return f
 
 
-_THRUSTER_KEYS = {"name", "thrust_coefficient_n_per_rpm2", "reverse_thrust_coefficient_n_per_rpm2", "max_rpm",
+_THRUSTER_KEYS = {"name", "thrust_coefficient_n_per_rpm2", "reverse_thrust_coefficient_n_per_rpm2", "runs_astern", "max_rpm",
                   "power_limited", "rpm_rate_rpm_s", "rpm_time_constant_s", "azimuth_rate_deg_s", "azimuth_time_constant_s"}
 #: Thrust direction of units that do not steer: tunnels push to port at positive rpm.
 _FIXED_AZIMUTH = {"tunnel": math.pi / 2.0, "shaft": 0.0}
@@ -287,9 +288,13 @@ def _power_limited_rpm(vessel: Vessel, i: int, a: float, a_rev: float, drive_max
     its maximum thrust: n = √(T_rated / a) with T_rated the static tool's thrust for the unit
     (static_tool.thrust.rated_thrust_n: the Froude-scaled §3.9.2 nominal thrust, or the measured
     bollard pull), but never above the drive's ``max_rpm``. Where the drive binds, the unit
-    delivers a·max_rpm² < T_rated (docs/thrust_model.md)."""
+    delivers a·max_rpm² < T_rated (docs/thrust_model.md). A steerable unit that runs astern is
+    rated astern by static_tool.thrust.fixed_angle_astern_thrust_n (Table 3-3's reverse η2)."""
     ahead = math.sqrt(rated_thrust_n(vessel, i) / a)
-    astern_thrust = rated_thrust_n(vessel, i, reverse=True)
+    if vessel.thrusters[i].rotates:
+        astern_thrust = fixed_angle_astern_thrust_n(vessel, i)
+    else:
+        astern_thrust = rated_thrust_n(vessel, i, reverse=True)
     astern = math.sqrt(astern_thrust / a_rev) if astern_thrust > 0.0 else drive_max_rpm
     return min(ahead, drive_max_rpm), min(astern, drive_max_rpm)
 
@@ -324,17 +329,23 @@ def _thrusters(r: FieldReader, vessel: Vessel, raw: object) -> ThrusterParams:
         where = f"{p}.thrusters[{i}]"
         a = r.number(v, "thrust_coefficient_n_per_rpm2", where, positive=True)
         a_rev = r.number(v, "reverse_thrust_coefficient_n_per_rpm2", where, default=a, positive=True)
-        if "reverse_thrust_coefficient_n_per_rpm2" in v and not t.reverse:
+        astern = r.flag(v, "runs_astern", where, t.reverse)
+        if t.reverse and not astern:
+            raise r.fail(f"{where}.runs_astern", v["runs_astern"], f"{t.name} reverses (reverse: true in the vessel file)")
+        if "reverse_thrust_coefficient_n_per_rpm2" in v and not astern:
             raise r.fail(f"{where}.reverse_thrust_coefficient_n_per_rpm2", a_rev,
-                         f"{t.name} does not reverse (reverse: false in the vessel file)")
+                         f"{t.name} does not run astern (reverse: false in the vessel file, no runs_astern: true here)")
         n_max = r.number(v, "max_rpm", where, positive=True)
         n_rev = n_max
         if r.flag(v, "power_limited", where, False):
-            n_max, n_rev = _power_limited_rpm(vessel, vessel.thruster_index(t.name), a, a_rev, n_max)
+            try:
+                n_max, n_rev = _power_limited_rpm(vessel, vessel.thruster_index(t.name), a, a_rev, n_max)
+            except ValueError as exc:
+                raise r.fail(f"{where}.power_limited", True, str(exc)) from None
         rows["a"].append(a)
         rows["a_rev"].append(a_rev)
         rows["n_max"].append(n_max)
-        rows["n_min"].append(-n_rev if t.reverse else 0.0)
+        rows["n_min"].append(-n_rev if astern else 0.0)
         rows["rate"].append(r.number(v, "rpm_rate_rpm_s", where, positive=True))
         rows["tc"].append(r.number(v, "rpm_time_constant_s", where, minimum=0.0))
         if t.rotates:

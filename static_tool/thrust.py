@@ -131,3 +131,26 @@ def rated_thrust_n(vessel: Vessel, i: int, *, reverse: bool = False) -> float:
         return measured
     full = vessel.full_scale().thrusters[i]
     return nominal_thrust_n(full, reverse=reverse) / vessel.force_scale
+
+
+def fixed_angle_astern_thrust_n(vessel: Vessel, i: int) -> float:
+    """The astern thrust of steerable unit ``i`` held at a fixed angle with its propeller run
+    astern, at the vessel's own scale [N]: the measured ``thrust_reverse_n`` where given, else
+    the §3.9.2 formula with Table 3-3's reverse η2 for its pitch and propeller (0.9 for an open
+    FPP), i.e. η2 times :func:`rated_thrust_n`.
+
+    DNV-ST-0111 credits a steerable unit ahead thrust only (it turns instead of reversing), so the
+    static capability never uses this. The stand's allocation does (dissertation Eqs. 7.1–7.3:
+    azimuths at fixed angles, the signed thrust of a square system), and the simulator rates a
+    drive that runs astern by it (sim_plant.config).
+    """
+    t = vessel.thrusters[i]
+    if not t.rotates:
+        raise ValueError(f"{t.name} does not steer: its astern thrust is rated_thrust_n(reverse=True)")
+    if t.thrust_reverse_n is not None:
+        return t.thrust_reverse_n
+    eta2 = ETA2_REVERSE.get((t.pitch, t.propeller))
+    if eta2 is None:
+        raise ValueError(f"{t.name}: Table 3-3 has no reverse eta2 for a {t.pitch} {t.propeller} propeller; "
+                         "give its thrust_reverse_n")
+    return eta2 * rated_thrust_n(vessel, i)

@@ -89,10 +89,19 @@ actuators:
     # ordinary open propeller at bollard pull, and the pair's pull at 1500 rpm 15.5 N ("less than
     # 20 N", Fig. 3.17). Read per propeller rpm it would give K_T0 = 0.076 and 1.24 N at 1200 rpm,
     # and the units could not reach their nominal thrust below 2530 rpm.
+    # The azimuths' servo drives (Mitsubishi MR-J3, App. C) run both ways. The stand's allocation
+    # holds the azimuths at fixed angles and solves a square system for signed thrusts (Eqs.
+    # 7.1-7.3), so a propeller is run astern whenever its thrust comes out negative; with forward
+    # thrust only, 40/320 deg cannot give side force without surge and the stand could not have
+    # held the beam seas of tests 25-30 (docs/thrust_model.md). Astern they are rated at Table 3-3's
+    # reverse eta2 of an open FPP (0.9 of ahead: 4.98 N at 1201 rpm); the astern a is not printed,
+    # ASSUMPTION: the ahead one. The static tool (DNV) still credits them ahead thrust only.
     - name: Thr1
       thrust_coefficient_n_per_rpm2: 3.4528e-6
+      runs_astern: true
     - name: Thr2
       thrust_coefficient_n_per_rpm2: 3.4528e-6
+      runs_astern: true
     # Tunnels: the prototype's coefficients per propeller rpm: K_T0 0.23 / 0.22 (broken inlets) and
     # the nominal thrust at 1483 / 1512 rpm; a 2:1 reading would give K_T0 0.93, no tunnel does.
     # ASSUMPTION: they push equally both ways (no separate astern coefficient printed).

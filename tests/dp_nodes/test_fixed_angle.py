@@ -184,3 +184,63 @@ def test_more_unknowns_than_the_exact_solver_takes_give_the_bounded_least_square
                     for v, lo, hi in zip(t.tolist(), params.min_thrust_n.tolist(), params.max_thrust_n.tolist())]
         assert res.bounded == tuple(bool(b) for b in at_bound) or res.feasible
     assert 0 < met < 10  # both the exact and the least-squares case
+
+
+def test_an_azimuth_that_runs_astern_takes_the_square_systems_negative_thrust() -> None:
+    """The demand of the non-reversing case above with astern capacities: T = L⁻¹τ exactly, T2 < 0,
+    down to −astern; beyond it the unit is held there and the rest is least squares."""
+    demand = np.array([2.0, 1.0, 0.5])
+    a = allocator((0.0, 0.0), astern_thrust_n={"Thr1": 4.0, "Thr2": 4.0})
+    res = a.allocate(demand)
+    L, _, _ = a.columns()
+    k = np.linalg.solve(L, demand)
+    assert res.feasible and k[1] < 0.0
+    assert res.thrust_signed_n[:2] == pytest.approx(k[:2], abs=1e-12)
+    assert np.allclose(res.tau_allocated, demand, atol=1e-12)
+    capped = allocator((0.0, 0.0), astern_thrust_n={"Thr2": 0.25}).allocate(demand)
+    assert not capped.feasible and capped.thrust_signed_n[1] == pytest.approx(-0.25) and capped.bounded[1]
+
+
+def test_the_scenario_gives_the_drives_astern_limits_to_the_stand_allocation() -> None:
+    """test29 (40°/320°): the azimuths' astern bound is the drive's astern thrust (a_rev·n_min²), the
+    tunnels' is their ahead one; so the pair makes astern force and the MPC's box reaches −x."""
+    from dp_nodes.config.scenario import load_scenario
+    from dp_nodes.loop.runners import allocation_force_box
+    from sim_plant.config import load_plant_model
+
+    sc = load_scenario("test29")
+    tp = load_plant_model(sc.vessel_path).thrusters
+    fa = sc.allocation.fixed_angle
+    assert fa is not None
+    want = -tp.reverse_thrust_coefficient_n_per_rpm2 * tp.rpm_min**2
+    assert fa.min_thrust_n.tolist() == pytest.approx(want.tolist(), rel=1e-12)
+    assert fa.min_thrust_n[0] < 0.0 and fa.min_thrust_n[2] == -fa.max_thrust_n[2]
+    lo, hi = allocation_force_box(sc.allocation)
+    # the most astern surge: both azimuths astern along 40° and 320° (the tunnels give no x)
+    assert lo[0] == pytest.approx((fa.min_thrust_n[0] + fa.min_thrust_n[1]) * math.cos(math.radians(40.0)), rel=1e-9)
+
+
+def test_the_bridge_keeps_the_fixed_angle_and_reverses_the_propeller() -> None:
+    """Under the stand's allocation a thrust vector against an azimuth's fixed angle is negative rpm
+    at the same angle (−√(|T|/a_rev)), not a 180° turn; the QP's bridge turns the unit instead."""
+    from dp_nodes.config.scenario import load_scenario
+    from dp_nodes.loop.runners import BridgeRunner
+
+    sc = load_scenario("test29")
+    b = BridgeRunner(sc)
+    tp = b.params
+    beta = math.radians(40.0)
+    tx = np.array([-2.0 * math.cos(beta), 1.0 * math.cos(math.radians(320.0)), 0.0, 0.0])
+    ty = np.array([-2.0 * math.sin(beta), 1.0 * math.sin(math.radians(320.0)), -1.0, 0.5])
+    rpm, az = b.setpoints(tx, ty, 10.0)
+    assert [math.remainder(a - w, 2 * math.pi) for a, w in zip(az[:2], (beta, math.radians(320.0)))] == \
+        pytest.approx([0.0, 0.0], abs=1e-12)
+    assert rpm[0] == pytest.approx(-math.sqrt(2.0 / tp.reverse_thrust_coefficient_n_per_rpm2[0]), rel=1e-12)
+    assert rpm[1] == pytest.approx(math.sqrt(1.0 / tp.thrust_coefficient_n_per_rpm2[1]), rel=1e-12)
+    assert rpm[2] < 0.0 < rpm[3]
+    # beyond the drive's astern limit: clipped there
+    rpm, _ = b.setpoints(tx * 10.0, ty * 10.0, 10.0)
+    assert rpm[0] == tp.rpm_min[0]
+    qp = BridgeRunner(load_scenario("test29", overrides=["allocation.method=qp"]))
+    rpm, az = qp.setpoints(tx, ty, 10.0)
+    assert rpm[0] > 0.0 and az[0] == pytest.approx(beta - math.pi, abs=1e-12)

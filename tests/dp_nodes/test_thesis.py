@@ -53,3 +53,15 @@ def test_the_factors_go_into_the_database(result, tmp_path):
     assert len(rows) == 1
     sim = result["conditions"]["long_wave"]["methods"]["mpc"]["simulated"]
     assert rows[0].f_dyn == pytest.approx(sim["f_dyn"], rel=1e-12) and rows[0].heading_deg == 90.0
+
+
+@pytest.mark.parametrize("name, kept", [("test21", True), ("test22", True), ("test23", True), ("test24", True),
+                                        ("test25", False), ("test27", False), ("test28", False), ("test29", False)])
+def test_table_7_4s_kept_column_on_the_stands_allocation(name, kept):
+    """The stand's tests as the stand ran them (PID, fixed angles, the azimuths' propellers run
+    astern when the square system asks): current held at 90° and at 270°, short waves lost (Table 7.4).
+    Test 30 is left out: the stand lost it on heading (5.8°) where the simulator holds it (docs/level3.md)."""
+    from dp_nodes.thesis.reproduce import run_case
+
+    r = run_case(load_scenario(name))
+    assert r.kept is kept, (r.r_max_m, r.dpsi_max_deg)

@@ -25,7 +25,7 @@ from sim_plant.validation.synthetic import SamplingSpec, prbs_setpoints, simulat
 from sim_plant.waves import WaveExcitation, wave_components
 from sim_plant.wind import wind_load
 from static_tool.errors import InputError
-from tests.msv_model import MSV_CFD_PATH
+from tests.msv_model import MSV_CFD_PATH, MSV_PROTOTYPE_PATH
 
 NAMES = {"current", "coriolis", "coupled_damping", "added_mass", "damping", "thrust_coefficient", "reverse_thrust",
          "hull_interaction", "thruster_lag", "azimuth_offset", "mocap_latency", "lever_arm", "heading_bias", "wind",
@@ -71,8 +71,9 @@ def test_reverse_thrust_changes_astern_only_and_only_for_units_that_reverse(mode
         az = np.array([0.0, 0.0, math.pi / 2, math.pi / 2])
         assert thruster_forces(rpm, az, m.thrusters)[0][3] == pytest.approx(
             factor * thruster_forces(rpm, az, model.thrusters)[0][3], rel=1e-15)
+    # the prototype's azimuths run ahead only (the shipped ones run astern: runs_astern)
     with pytest.raises(ValueError, match="does not reverse"):
-        _with(model, "reverse_thrust", "Thr1", kappa=0.2)
+        _with(load_plant_model(MSV_PROTOTYPE_PATH), "reverse_thrust", "Thr1", kappa=0.2)
 
 
 def test_hull_interaction_is_a_bump_of_the_given_depth_centre_and_width(model):
@@ -279,9 +280,9 @@ def test_a_simulated_run_shows_the_pose_d_seconds_late_with_mocap_latency(model)
     np.testing.assert_allclose(late.pose.eta_tank[3:], now.pose.eta_tank[:-3], atol=1e-12)  # 3 frames of 0.1 s
 
 
-def _vessel_file(tmp_path, effects_yaml: str):
+def _vessel_file(tmp_path, effects_yaml: str, base=MSV_CFD_PATH):
     f = tmp_path / "v.yaml"
-    f.write_text(f"base: {MSV_CFD_PATH}\n" + textwrap.dedent(effects_yaml), encoding="utf-8")
+    f.write_text(f"base: {base}\n" + textwrap.dedent(effects_yaml), encoding="utf-8")
     return f
 
 
@@ -309,7 +310,8 @@ def test_the_vessel_files_effects_section_switches_effects_on(tmp_path, model):
     ("{name: reverse_thrust, thruster: Thr1, kappa: 0.1}", "effects[0].thruster", "does not reverse"),
 ])
 def test_a_wrong_effects_entry_is_refused_naming_file_field_and_value(tmp_path, entry, field, message):
-    f = _vessel_file(tmp_path, f"effects:\n  - {entry}\n")
+    # on the prototype's file: its azimuths do not run astern (the reverse_thrust entry's refusal)
+    f = _vessel_file(tmp_path, f"effects:\n  - {entry}\n", base=MSV_PROTOTYPE_PATH)
     with pytest.raises(InputError) as err:
         load_plant_model(f)
     text = str(err.value)

@@ -75,7 +75,9 @@ def test_shipped_files_and_the_base_chain(cfd_path, test_path, cfd_model, test_m
     assert test_model.thrusters.rpm_max.tolist() == n_max.tolist()
     assert n_max.tolist() == pytest.approx([1266.052, 1266.052, 1483.431, 1500.0], abs=1e-3)
     assert cfd_model.thrusters.azimuthing.tolist() == [True, True, False, False]
-    assert cfd_model.thrusters.rpm_min.tolist() == [0.0, 0.0, -n_max[2], -1500.0]
+    # the azimuths run astern at Table 3-3's 0.9 of ahead thrust (a_rev = a): √0.9 of the ahead rpm
+    assert cfd_model.thrusters.rpm_min.tolist() == pytest.approx(
+        [-n_max[0] * 0.9**0.5, -n_max[1] * 0.9**0.5, -n_max[2], -1500.0], rel=1e-12)
 
 
 @pytest.mark.parametrize("edit, field, value", [
@@ -90,8 +92,9 @@ def test_shipped_files_and_the_base_chain(cfd_path, test_path, cfd_model, test_m
     (lambda r: r["actuators"]["thrusters"][0].update(name="Thr9"), "actuators.thrusters[0].name", "Thr9"),
     (lambda r: r["actuators"]["thrusters"][2].update(azimuth_rate_deg_s=30.0),
      "actuators.thrusters[2].azimuth_rate_deg_s", 30.0),
-    (lambda r: r["actuators"]["thrusters"][0].update(reverse_thrust_coefficient_n_per_rpm2=1e-7),
+    (lambda r: r["actuators"]["thrusters"][0].update(runs_astern=False, reverse_thrust_coefficient_n_per_rpm2=1e-7),
      "actuators.thrusters[0].reverse_thrust_coefficient_n_per_rpm2", 1e-7),
+    (lambda r: r["actuators"]["thrusters"][0].update(runs_astern="yes"), "actuators.thrusters[0].runs_astern", "yes"),
     (lambda r: r["actuators"]["defaults"].update(max_rpm=0), "actuators.thrusters[0].max_rpm", 0.0),
     (lambda r: r["hydrodynamics"]["waves"].update(model="wamit"), "hydrodynamics.waves.model", "wamit"),
     (lambda r: r["hydrodynamics"]["waves"].update(aqwa_listing="nope.lis"), "hydrodynamics.waves.aqwa_listing",

@@ -37,7 +37,8 @@ def test_thrust_rpm_round_trip(cfd_model):
     np.testing.assert_allclose(thrust_from_rpm([1200, 1200, -1200, 0], tp),
                                [4 * 8.632e-7 * 1.44e6, 4 * 8.632e-7 * 1.44e6, -2.204e-6 * 1.44e6, 0.0])
     np.testing.assert_allclose(rpm_for_thrust([-1.0, 100.0, -100.0, 0.5], tp, saturate=True),
-                               [0.0, tp.rpm_max[1], tp.rpm_min[2], math.sqrt(0.5 / 2.121e-6)])
+                               [-math.sqrt(1.0 / (4 * 8.632e-7)), tp.rpm_max[1], tp.rpm_min[2], math.sqrt(0.5 / 2.121e-6)])
+    np.testing.assert_allclose(rpm_for_thrust([-100.0, 0.0, 0.0, 0.0], tp, saturate=True)[0], tp.rpm_min[0])
     assert tp.rpm_min[2] == -tp.rpm_max[2] < -1400.0
 
 
@@ -92,8 +93,8 @@ def test_plant_drives_respect_limits(cfd_model):
         az.append(out.azimuth_rad.copy())
     rpm, az = np.array(rpm), np.array(az)
     assert np.all(np.abs(np.diff(rpm, axis=0)) <= 360.0 * 0.05 + 1e-9)
-    np.testing.assert_allclose(rpm[-1], [cfd_model.thrusters.rpm_max[0], 0.0, cfd_model.thrusters.rpm_min[2], 700.0],
-                               atol=1e-6)  # azimuths do not reverse; the commands clipped to each drive's range
+    np.testing.assert_allclose(rpm[-1], [cfd_model.thrusters.rpm_max[0], -500.0, cfd_model.thrusters.rpm_min[2], 700.0],
+                               atol=1e-6)  # the commands clipped to each drive's range (the azimuths run astern)
     daz = np.angle(np.exp(1j * np.diff(az, axis=0)))
     assert np.all(np.abs(daz) <= math.radians(90.0) * 0.05 + 1e-12)
     assert np.all(daz[:, 0] >= 0.0)                     # 170° → −170° through 180°, not back through 0

@@ -10,7 +10,7 @@ import pytest
 from sim_plant.config import load_plant_model, plant_model_from_vessel
 from sim_plant.thrusters import thrust_from_rpm
 from static_tool.errors import InputError
-from static_tool.thrust import rated_thrust_n
+from static_tool.thrust import fixed_angle_astern_thrust_n, rated_thrust_n
 from static_tool.vessel import vessel_from_mapping
 from tests.sim_plant.test_sim_inputs import _raw
 
@@ -38,8 +38,33 @@ def test_the_simulator_and_the_static_tool_agree_on_each_units_maximum_thrust(cf
     assert t_max[2] == pytest.approx(_hand_nominal_model_n(900.0, 0.07639, 1620.0), rel=1e-4)
     assert [round(x) for x in tp.rpm_max] == [1266, 1266, 1483, 1500]
     assert t_max[3] == pytest.approx(2.121e-6 * DRIVE_RPM**2, rel=1e-12)
-    # tunnels reverse with the same rating astern; azimuths do not reverse
-    assert tp.rpm_min.tolist() == [0.0, 0.0, -tp.rpm_max[2], -tp.rpm_max[3]]
+    # tunnels reverse with the same rating astern
+    assert tp.rpm_min[2:].tolist() == [-tp.rpm_max[2], -tp.rpm_max[3]]
+
+
+def test_the_azimuths_run_astern_at_table_3_3s_reverse_rating(cfd_model):
+    """The stand's servo drives run the azimuths astern (runs_astern): rated at η2 = 0.9 (Table 3-3,
+    open FPP) of ahead, a_rev = a, so n_astern = n_ahead·√0.9; DNV still credits them ahead only."""
+    tp, v = cfd_model.thrusters, cfd_model.vessel
+    for i in (0, 1):
+        assert tp.rpm_min[i] == pytest.approx(-tp.rpm_max[i] * math.sqrt(0.9), rel=1e-12)
+        astern = -float(thrust_from_rpm([tp.rpm_min[i] if j == i else 0.0 for j in range(4)], tp)[i])
+        assert astern == pytest.approx(0.9 * rated_thrust_n(v, i), rel=1e-12)
+        assert astern == pytest.approx(fixed_angle_astern_thrust_n(v, i), rel=1e-12)
+        assert rated_thrust_n(v, i, reverse=True) == 0.0
+    with pytest.raises(ValueError, match="does not steer"):
+        fixed_angle_astern_thrust_n(v, 2)
+
+
+def test_runs_astern_is_checked_against_the_vessel_file(cfd_path):
+    raw = _raw(cfd_path)
+    for entry in raw["actuators"]["thrusters"][:2]:
+        entry.pop("runs_astern")
+    m = plant_model_from_vessel(vessel_from_mapping(raw, "v.yaml", cfd_path.parent), cfd_path.parent).thrusters
+    assert m.rpm_min[:2].tolist() == [0.0, 0.0]  # the vessel file's reverse: false
+    with pytest.raises(InputError) as e:  # a tunnel always works both ways
+        _model(cfd_path, actuator_edit={"runs_astern": False})
+    assert e.value.field == "actuators.thrusters[2].runs_astern"
 
 
 def test_the_azimuths_coefficient_is_the_prototypes_per_motor_rpm(cfd_model, cfd_path):

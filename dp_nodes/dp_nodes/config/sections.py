@@ -239,7 +239,8 @@ def read_fixed_angle(raw: object, source: str, path: str, vessel: Vessel) -> Fix
         angles_deg: {Thr1: 315, Thr2: 252}     # every rotating thruster (thrust angle, CCW from +x)
         lumped: [[Thr3, Thr4]]                  # default: all tunnels in one group
         weights: {Thr3: 0.5, Thr4: 0.5}         # split within a group (default equal)
-        max_thrust_n: {Thr1: 5.0, ...}          # optional capacities [N] (default none)
+        max_thrust_n: {Thr1: 5.0, ...}          # optional ahead capacities [N] (default none)
+        astern_thrust_n: {Thr1: 4.5, ...}       # optional astern capacities [N], 0 = not astern
 
     Raises
     ------
@@ -247,7 +248,7 @@ def read_fixed_angle(raw: object, source: str, path: str, vessel: Vessel) -> Fix
         Naming ``source``, the field and the value.
     """
     r = FieldReader(source)
-    obj = r.section(raw, path, {"angles_deg", "lumped", "weights", "max_thrust_n"})
+    obj = r.section(raw, path, {"angles_deg", "lumped", "weights", "max_thrust_n", "astern_thrust_n"})
     names = [t.name for t in vessel.thrusters]
     rot = [t.name for t in vessel.thrusters if t.rotates]
     if rot and "angles_deg" not in obj:
@@ -276,8 +277,13 @@ def read_fixed_angle(raw: object, source: str, path: str, vessel: Vessel) -> Fix
     if "max_thrust_n" in obj:
         c = per_thruster(r, obj, "max_thrust_n", path, names, default=math.inf, positive=True, allow_inf=True)
         caps = dict(zip(names, c.tolist()))
+    astern = None
+    if "astern_thrust_n" in obj:
+        # a name left out keeps the vessel file's reading (NaN marks it here)
+        c = per_thruster(r, obj, "astern_thrust_n", path, names, default=math.nan, minimum=0.0, allow_inf=True)
+        astern = {n: v for n, v in zip(names, c.tolist()) if not math.isnan(v)}
     return FixedAngleParams.for_vessel(vessel, {n: math.radians(a) for n, a in zip(rot, ang)}, lumped=lumped,
-                                       weights=weights, max_thrust_n=caps)
+                                       weights=weights, max_thrust_n=caps, astern_thrust_n=astern)
 
 
 def read_evaluation(raw: object, source: str, path: str, eta_ref_tank: ArrayLike,
@@ -377,8 +383,9 @@ def allocation(raw: object, source: str, vessel_path: Path) -> AllocationSetting
     fixed = None
     if method == "fixed_angle" or "fixed_angle" in m:
         fa = dict(r.mapping(m.get("fixed_angle") or {}, "allocation.fixed_angle"))
-        # the drives' limits unless the scenario gives its own
+        # the drives' limits, ahead and astern, unless the scenario gives its own
         fa.setdefault("max_thrust_n", {t.name: t.thrust_n for t in vessel.thrusters})
+        fa.setdefault("astern_thrust_n", {t.name: t.thrust_reverse_n for t in vessel.thrusters})
         fixed = read_fixed_angle(fa, source, "allocation.fixed_angle", vessel)
     return AllocationSettings(method, read_dynamic_allocation(m.get("qp"), source, "allocation.qp", vessel), fixed, vessel)
 

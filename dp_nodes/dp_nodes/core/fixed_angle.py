@@ -12,10 +12,13 @@ T = L⁺ τ with L⁺ = Lᵀ(L Lᵀ)⁻¹ (Eq. 7.3; for a square L it is L⁻¹)
 Eq. (7.2) as printed has zeros for the tunnels in the Fy row; a tunnel thrusts along +y, so the
 entry is sin 90° = 1 (a misprint: with zeros the tunnels would make a moment without a side force).
 
-Signs: a tunnel's thrust is signed along +y (port). An azimuth that cannot reverse and is asked for
-negative thrust, or any unit asked for more than its ``max_thrust_n``: the dissertation does not
-say what the stand's software did. Here the unknowns are bounded (non-reversing: T ≥ 0; capacity
-if given) and, only when the pseudo-inverse answer violates a bound, the bounded least-squares
+Signs: a tunnel's thrust is signed along +y (port), an azimuth's along its fixed angle β. The
+square system gives signed thrusts; an azimuth whose drive runs astern (the stand's servo drives
+do: ``astern_thrust_n``) takes a negative one with its propeller reversed, at the same angle (the
+stand controlled revolutions only during a run). A unit that cannot run astern and is asked for
+negative thrust, or any unit asked for more than its capacity: the dissertation does not say what
+the stand's software did. Here the unknowns are bounded (−astern ≤ T ≤ ahead capacity) and, only
+when the pseudo-inverse answer violates a bound, the bounded least-squares
 problem min ‖L T − τ‖ is solved instead (:mod:`.box_lsq` for up to four unknowns, else scipy
 ``nnls``/``lsq_linear``); the result reports
 ``feasible = False`` and the residual. Failed thrusters are left out (a lumped group's weights are
@@ -70,12 +73,16 @@ class FixedAngleParams:
     @classmethod
     def for_vessel(cls, vessel: Vessel, azimuth_angles_rad: Sequence[float] | dict[str, float], *,
                    lumped: Sequence[Sequence[str]] | None = None, weights: dict[str, float] | None = None,
-                   max_thrust_n: dict[str, float] | None = None) -> FixedAngleParams:
+                   max_thrust_n: dict[str, float] | None = None,
+                   astern_thrust_n: dict[str, float] | None = None) -> FixedAngleParams:
         """Parameters for ``vessel``: angles of its rotating units (in vessel order or by name).
 
         ``lumped`` lists groups of thruster names solved as one unknown (default: all tunnels,
         the stand's choice); ``weights`` their split (default equal; normalised per group);
-        ``max_thrust_n`` optional capacities by name. A non-reversing unit gets T ≥ 0.
+        ``max_thrust_n`` optional ahead capacities by name; ``astern_thrust_n`` astern capacities
+        by name [N] (0: the unit does not run astern). A unit without an astern capacity reverses
+        as the vessel file says (a steerable unit never: DNV's ``reverse`` is for fixed units),
+        down to −its ahead capacity.
         """
         names = [t.name for t in vessel.thrusters]
         rot = [i for i, t in enumerate(vessel.thrusters) if t.rotates]
@@ -105,6 +112,9 @@ class FixedAngleParams:
         lo = np.array([-math.inf if t.reverse and not t.rotates else 0.0 for t in vessel.thrusters])
         hi = np.array([(max_thrust_n or {}).get(n, math.inf) for n in names], dtype=float)
         lo = np.where(np.isfinite(hi) & (lo < 0), -hi, lo)
+        for i, n in enumerate(names):
+            if astern_thrust_n is not None and n in astern_thrust_n:
+                lo[i] = -float(astern_thrust_n[n])
         return cls(angles, tuple(group), w, lo, hi)
 
 

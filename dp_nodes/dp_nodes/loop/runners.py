@@ -366,8 +366,10 @@ class BridgeRunner:
     """Thrust vectors → rpm and azimuth set-points through the thruster model (T = a·n|n|).
 
     An azimuthing unit points along its thrust vector; below ``HOLD_AZIMUTH_BELOW`` of its
-    capacity it keeps the last direction (no chasing the angle of a vanishing vector). A fixed
-    unit gives the vector's component along its axis. Per thruster on floats (four of them).
+    capacity it keeps the last direction (no chasing the angle of a vanishing vector). Under the
+    stand's fixed-angle allocation it stays at its fixed angle and a vector against that angle is
+    thrust astern (negative rpm), never a turn: the stand controlled revolutions only during a
+    run. A fixed unit gives the vector's component along its axis. Per thruster on floats.
     """
 
     def __init__(self, scenario: Scenario) -> None:
@@ -380,6 +382,9 @@ class BridgeRunner:
         self._axis = list(zip(np.cos(p.fixed_azimuth_rad).tolist(), np.sin(p.fixed_azimuth_rad).tolist()))
         self.excitation: Excitation = scenario.excitation
         self._slot = {i: k for k, i in enumerate(i for i, s in enumerate(self._steer) if s)}  # unit → its angle in a step
+        fa = scenario.allocation.fixed_angle if scenario.allocation.method == "fixed_angle" else None
+        self._fixed_angles: tuple[float, ...] | None = None if fa is None else \
+            tuple(float(fa.angles_rad[i]) for i in self._slot)
 
     def setpoints(self, tx: Array, ty: Array, t_s: float | None = None, *, stopped: bool = False) -> tuple[Array, Array]:
         """(rpm, azimuth [rad]) set-points; ``t_s`` [s], the run time: once an azimuth-schedule
@@ -391,15 +396,20 @@ class BridgeRunner:
             return np.zeros(len(self._steer)), self.azimuth.copy()  # (a thrust that is not finite: rejected)
         az = self.azimuth.tolist()
         fixed: tuple[float, ...] | None = None
-        if t_s is not None and self.excitation.angle_steps and self.excitation.manual_at(t_s) is None:
+        manual = t_s is not None and self.excitation.manual_at(t_s) is not None
+        if t_s is not None and self.excitation.angle_steps and not manual:
             k = self.excitation.angle_index(t_s)
             fixed = self.excitation.angle_steps[k].angles_rad if k >= 0 else None
+        if fixed is None and not manual:
+            fixed = self._fixed_angles
         thrust = []
         for i, (x, y) in enumerate(zip(np.asarray(tx, dtype=float).tolist(), np.asarray(ty, dtype=float).tolist())):
             if self._steer[i]:
                 mag = math.hypot(x, y)
                 if fixed is not None:
-                    az[i] = fixed[self._slot[i]]
+                    az[i] = b = fixed[self._slot[i]]
+                    if x * math.cos(b) + y * math.sin(b) < 0.0:
+                        mag = -mag  # against the fixed angle: astern
                 elif mag > self._hold[i]:
                     az[i] = math.atan2(y, x)
                 thrust.append(mag)
