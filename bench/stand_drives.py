@@ -72,6 +72,11 @@ def main() -> None:
                 print(f"{'yes' if astern else 'no':<8}{rate:>13.0f}  {' '.join(f'{r:7.3f}' for r in rs):<34}"
                       f"{' '.join(f'{d:7.1f}' for d in ds):<34}"
                       f"{statistics.median(rs):>8.2f} / {statistics.median(ds):>5.1f}{kept:>4}/{len(seeds)}")
+    print("\nthe MPC on the same fixed angles, shipped vessel (astern, 360 rpm/s):")
+    for seed in seeds:
+        sc = load_scenario("test29", overrides=["controller.method=mpc", f"seed={seed}", f"environment.waves.seed={seed}"])
+        truth, _ = record_indicators(run_inprocess(sc).arrays(), sc.evaluation)
+        print(f"  seed {seed:>3}: r_max {truth.radius_max_m:.3f} m, dpsi_max {math.degrees(truth.heading_error_max_rad):.1f} deg")
 
 
 if __name__ == "__main__":
