@@ -61,6 +61,7 @@ The ``environment:`` section of a scenario (conventions in :mod:`sim_plant.envir
     environment:
       current: {speed_m_s: 0.03, direction_deg: 0}
       waves: {hs_m: 0.04, tp_s: 0.92, gamma: 3.3, direction_deg: 0, seed: 25}
+                                      # drift: model (default) | mean (second order held at its mean)
       wind: {speed_m_s: 0.0, direction_deg: 0}
       ramp_time_s: 30
       probe: {x_m: 2.0, y_m: 0.0}
@@ -79,7 +80,7 @@ from static_tool.loads import CoefficientTable
 from static_tool.thrust import fixed_angle_astern_thrust_n, rated_thrust_n
 from static_tool.vessel import Vessel, load_vessel
 
-from .environment import SPECTRA, CurrentSpec, EnvironmentSpec, WaveSpec, WindSpec
+from .environment import DRIFT_MODES, SPECTRA, CurrentSpec, EnvironmentSpec, WaveSpec, WindSpec
 from .hull import DEG_PER_RAD, AddedMass, Damping, RigidBody
 from .model import PlantModel, WaveModel
 from .thrusters import LOSS_GRID, ThrusterParams
@@ -403,7 +404,7 @@ def _speed_direction(r: FieldReader, raw: object, path: str) -> tuple[float, flo
 def _wave_spec(r: FieldReader, raw: object, path: str) -> WaveSpec | None:
     m = r.mapping(raw, path)
     r.check_keys(m, path, {"hs_m", "tp_s", "gamma", "direction_deg", "seed", "components", "omega_min_rad_s",
-                           "omega_max_rad_s", "spectrum"})
+                           "omega_max_rad_s", "spectrum", "drift"})
     hs = r.number(m, "hs_m", path, minimum=0.0)
     tp = r.number(m, "tp_s", path, positive=True)
     spectrum = r.choice(m, "spectrum", path, SPECTRA, default="jonswap")
@@ -422,6 +423,7 @@ def _wave_spec(r: FieldReader, raw: object, path: str) -> WaveSpec | None:
         omega_min_rad_s=lo,
         omega_max_rad_s=hi,
         spectrum=spectrum,
+        drift=r.choice(m, "drift", path, DRIFT_MODES, default="model"),
     )
     w_lo, w_hi = spec.omega_range_rad_s
     if not w_lo < w_hi:

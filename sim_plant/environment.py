@@ -24,6 +24,10 @@ import math
 from dataclasses import dataclass, field
 
 SPECTRA = ("jonswap", "regular")
+#: How the plant takes a sea's second-order load: "model" as the vessel file's hydrodynamics.waves
+#: say (mean and slowly varying drift, Newman), "mean" held at its mean (the dissertation's
+#: simulator, Eq. 3.13: "assumed constant in time").
+DRIFT_MODES = ("model", "mean")
 
 
 @dataclass(frozen=True)
@@ -46,7 +50,7 @@ class WaveSpec:
     ``hs_m`` is the significant wave height (JONSWAP) or the wave height H = 2a (regular);
     ``tp_s`` the peak (or the regular) period; ``from_rad`` where the waves come from, CCW from
     tank +x. ``omega_min_rad_s``/``omega_max_rad_s`` default to 0.5 and 3 times ω_p = 2π/Tp
-    (≈ 98.5 % of the JONSWAP variance for γ = 3.3).
+    (≈ 98.5 % of the JONSWAP variance for γ = 3.3). ``drift``: one of :data:`DRIFT_MODES`.
     """
 
     hs_m: float
@@ -58,6 +62,7 @@ class WaveSpec:
     omega_min_rad_s: float | None = None
     omega_max_rad_s: float | None = None
     spectrum: str = "jonswap"
+    drift: str = "model"
 
     @property
     def going_to_rad(self) -> float:

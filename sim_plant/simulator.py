@@ -167,7 +167,8 @@ class Plant:
         wave_term = None
         if env.waves is not None:
             table = model.waves.table if model.waves is not None else _zero_table()
-            names = tuple(e.name for e in model.effects if e.name.startswith("wave_"))
+            names = tuple(e.name for e in model.effects if e.name.startswith("wave_")
+                          and not (e.name == "wave_drift_slow" and env.waves.drift == "mean"))
             gain = model.waves.drift_gain if model.waves is not None else 1.0
             weights = tuple((1.0 if n == "wave_first_order" else gain) if n in names else 0.0
                             for n in ("wave_first_order", "wave_drift_mean", "wave_drift_slow"))

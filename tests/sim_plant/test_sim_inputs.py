@@ -35,6 +35,7 @@ def test_environment_defaults_and_conventions():
     ({"waves": {"hs_m": 0.04, "tp_s": 1.0, "seed": 1.5}}, "environment.waves.seed", 1.5),
     ({"waves": {"hs_m": 0.04, "tp_s": 1.0, "components": 0}}, "environment.waves.components", 0),
     ({"waves": {"hs_m": 0.04, "tp_s": 1.0, "spectrum": "pm"}}, "environment.waves.spectrum", "pm"),
+    ({"waves": {"hs_m": 0.04, "tp_s": 1.0, "drift": "slow"}}, "environment.waves.drift", "slow"),
     ({"waves": {"hs_m": 0.04, "tp_s": 1.0, "omega_min_rad_s": 9.0, "omega_max_rad_s": 5.0}},
      "environment.waves.omega_max_rad_s", 5.0),
     ({"waves": {"hs": 0.04, "tp_s": 1.0}}, "environment.waves.hs", 0.04),

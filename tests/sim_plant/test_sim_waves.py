@@ -207,3 +207,30 @@ def test_parametric_and_aqwa_tables_share_the_phase_convention(cfd_model):
     beam_fk, beam_aq = fk.rao[9, 0, 1], aq.rao[3, 0, 1]
     assert np.angle(beam_fk) == pytest.approx(math.pi / 2, abs=1e-9)
     assert np.angle(beam_aq) == pytest.approx(math.pi / 2, abs=math.radians(6.0))
+
+
+def test_drift_mean_holds_the_second_order_load_at_its_mean(cfd_model):
+    """``environment.waves.drift: mean`` (the dissertation's Eq. 3.13): the plant's loads on a vessel
+    held still have a zero slowly varying part, the same first-order and mean-drift loads as the vessel
+    file's model, and so a second-order load that is constant once the ramp is over."""
+    import dataclasses
+
+    from sim_plant.dynamics import plant_loads
+    from sim_plant.environment import EnvironmentSpec
+    from sim_plant.simulator import Plant
+
+    spec = WaveSpec(0.04, 0.92, seed=5, n_components=60, from_rad=math.radians(90.0))
+    full = Plant(cfd_model, EnvironmentSpec(waves=spec, ramp_time_s=0.0))
+    mean = Plant(cfd_model, EnvironmentSpec(waves=dataclasses.replace(spec, drift="mean"), ramp_time_s=0.0))
+    x = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    second = []
+    for t in np.arange(0.0, 60.0, 0.55):
+        a, b = plant_loads(float(t), x, full.params), plant_loads(float(t), x, mean.params)
+        assert b["wave_drift_slow"] == (0.0, 0.0, 0.0)
+        for name in ("wave_first_order", "wave_drift_mean"):
+            np.testing.assert_allclose(b[name], a[name], rtol=1e-12, atol=1e-15)
+        second.append(b["wave_drift_mean"])
+    second = np.array(second)
+    assert np.ptp(second, axis=0) == pytest.approx([0.0, 0.0, 0.0], abs=1e-15) and abs(second[0, 1]) > 0.0
+    slow = np.array([plant_loads(float(t), x, full.params)["wave_drift_slow"] for t in np.arange(0.0, 60.0, 0.55)])
+    assert np.std(slow[:, 1]) > 0.1 * abs(second[0, 1])  # what the switch takes away is not nothing

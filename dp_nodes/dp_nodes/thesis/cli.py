@@ -16,7 +16,7 @@ from typing import Any
 from static_tool.errors import StaticToolError
 
 from ..config.jsonable import finite
-from .reproduce import reproduce, tables
+from .reproduce import LABELS, reproduce, tables
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -43,8 +43,7 @@ def figures(result: dict[str, Any], names: list[str], out: Path) -> list[Path]:
         series = {"L2-site static": (e["static"]["thrust_n"], e["static"]["power_w"])}
         for method, m in e["methods"].items():
             s = m["simulated"]
-            series[{"pid": "L3 PID", "mpc": "L3 MPC", "stand_profile": "stand profile"}[method]] = (
-                s["mean_thrust_n"], s["mean_power_w"])
+            series[LABELS[method]] = (s["mean_thrust_n"], s["mean_power_w"])
         fig, axes = plt.subplots(1, 2, figsize=(10, 4))
         labels = [*names, "total"]
         x = np.arange(len(labels))
@@ -77,8 +76,11 @@ def _db_rows(result: dict[str, Any], vessel_file: Path, revision: str) -> list[A
             if method == "stand_profile":
                 continue
             s = m["simulated"]
-            rows.append(FactorRow.of(vessel, condition=cond, heading_deg=e["direction_deg"], dp_number=None,
-                                     method=method, t_stat_n=e["static"]["t_total_n"], t_dyn_n=s["t_total_n"],
+            slow = method.endswith("_slow_drift")
+            rows.append(FactorRow.of(vessel, condition=f"{cond}+slow_drift" if slow else cond,
+                                     heading_deg=e["direction_deg"], dp_number=None,
+                                     method=method.removesuffix("_slow_drift"), t_stat_n=e["static"]["t_total_n"],
+                                     t_dyn_n=s["t_total_n"],
                                      kept=s["kept"], run_ref=f"reproduce-thesis {revision} {e['scenario']}"))
     return rows
 

@@ -5,7 +5,8 @@ Level 2-site, Level 3-site with PID and with MPC, the experiment) beside the the
   fixed-angle allocation of Eqs. 7.1–7.3, its observer setting), the true footprint over the realisation.
 - **Tables 8.2–8.4**: the three conditions (current, short wave, long wave: the scenarios of
   tests 21, 29 and 30) as the thesis' simulator ran them: QP allocation (Eqs. 5.22–5.24) with the
-  PID and with the MPC (``controller.method``), an ideal position reference (:data:`LEVEL3`); the
+  PID and with the MPC (``controller.method``), an ideal position reference (:data:`LEVEL3`), the
+  wave drift held at its mean (:data:`THESIS_DRIFT`); the same with the slowly varying drift; the
   Level 2-site static total thrust from static_tool with the stand's site file
   (``static_tool/sites``) at the scenario's environment direction (90°); f_dyn = T_dyn / T_stat
   (Eq. 8.8) with T_dyn the summed mean thrust magnitudes over the realisation (Eqs. 8.5–8.6).
@@ -35,11 +36,30 @@ from ..loop.inprocess import record_indicators, run_inprocess
 REFERENCE = Path(__file__).resolve().with_name("dissertation.yaml")
 SITES = Path(__file__).resolve().parents[3] / "static_tool" / "sites"
 #: A Level 3 simulation as the thesis' simulator ran it: an ideal position reference (no motion-capture
-#: noise or dropouts; the PID's derivative on a noisy estimate triples its mean thrust, docs/thesis.md)
+#: noise or dropouts; the PID's derivative on a noisy estimate triples its mean thrust, docs/level3.md)
 LEVEL3 = ["allocation.method=qp", "qualisys.position_noise_m=0", "qualisys.heading_noise_deg=0",
           "qualisys.dropout_probability=0"]
-#: overrides of the dynamic methods of Tables 8.2–8.4, and the stand's own profile (as the scenario is)
-METHODS = {"pid": LEVEL3, "mpc": [*LEVEL3, "controller.method=mpc"], "stand_profile": []}
+#: ... and its wave load: the second order held at its mean drift (Eq. 3.13, "assumed constant in
+#: time"); added where the scenario has waves
+THESIS_DRIFT = "environment.waves.drift=mean"
+#: overrides of the dynamic methods of Tables 8.2–8.4 (the thesis' simulator), the same with the
+#: slowly varying drift that DNV-ST-0111 asks of a Level 3 simulation (wave conditions only), and
+#: the stand's own profile (as the scenario is)
+METHODS = {"pid": LEVEL3, "mpc": [*LEVEL3, "controller.method=mpc"],
+           "pid_slow_drift": LEVEL3, "mpc_slow_drift": [*LEVEL3, "controller.method=mpc"], "stand_profile": []}
+LABELS = {"pid": "L3 PID", "mpc": "L3 MPC", "pid_slow_drift": "L3 PID +slow", "mpc_slow_drift": "L3 MPC +slow",
+          "stand_profile": "stand profile"}
+
+
+def method_overrides(method: str, scenario: Scenario) -> list[str] | None:
+    """The overrides of ``method`` (:data:`METHODS`) for ``scenario``; None where the method does
+    not apply (slowly varying drift without waves)."""
+    waves = scenario.environment.waves is not None
+    if method.endswith("_slow_drift"):
+        return METHODS[method] if waves else None
+    if method in ("pid", "mpc") and waves:
+        return [*METHODS[method], THESIS_DRIFT]
+    return METHODS[method]
 
 
 @dataclass(frozen=True)
@@ -120,9 +140,12 @@ def reproduce(stand_tests: bool = True, conditions: tuple[str, ...] | None = Non
         entry: dict[str, Any] = {"scenario": ref["scenario"], "direction_deg": direction,
                                  "static": {**st.__dict__, "thesis_t_total_n": 1e3 * ref["static_t_total_kn"] / f_scale},
                                  "methods": {}}
-        for method, overrides in METHODS.items():
+        for method in METHODS:
+            overrides = method_overrides(method, base)
+            if overrides is None:
+                continue
             r = run_case(load_scenario(ref["scenario"], overrides=overrides))
-            thesis = ref.get("experiment" if method == "stand_profile" else method)
+            thesis = ref.get("experiment" if method == "stand_profile" else method.removesuffix("_slow_drift"))
             model_thesis = None if thesis is None else {
                 "t_total_n": 1e3 * thesis["t_total_kn"] / f_scale, "f_dyn": thesis["f_dyn"],
                 "r_m": thesis["r_m"] / l_scale, "dpsi_deg": thesis["dpsi_deg"], "kept": thesis["kept"],
@@ -154,7 +177,7 @@ def tables(result: dict[str, Any]) -> str:
                      f"{'':>7}{'':>7}{'':>7}  (site factor held {st['factor_held']:.2f})")
         for method, m in e["methods"].items():
             s, t = m["simulated"], m["thesis"]
-            label = {"pid": "L3 PID", "mpc": "L3 MPC", "stand_profile": "stand profile"}[method]
+            label = LABELS[method]
             tt = t or {}
             diff = "" if not t else f"{s['f_dyn'] - t['f_dyn']:+7.2f}"
             lines.append(f"{'':<11}{label:<14}{s['t_total_n']:>8.3f}{_f(tt.get('t_total_n'), 8, 3)}"
@@ -162,7 +185,9 @@ def tables(result: dict[str, Any]) -> str:
                          f"{s['r_max_m']:>8.3f}{_f(tt.get('r_m'), 8, 3)}{s['dpsi_max_deg']:>7.1f}"
                          f"{_f(tt.get('dpsi_deg'), 7, 1)}{s['rms_r_m']:>8.3f}{_f(tt.get('rms_r_m'), 8, 3)}  "
                          f"{_yn(s['kept'])}" + (f"/{_yn(t['kept'])}" if t else ""))
-    lines.append("stand profile: the thesis column is the experiment's (Tables 8.2-8.4)")
+    lines.append("L3 PID/MPC: the thesis' simulator (QP, ideal position, mean wave drift, Eq. 3.13); "
+                 "+slow: with the slowly varying drift DNV-ST-0111 asks for;")
+    lines.append("stand profile: the scenario as the stand ran it, beside the experiment's numbers (Tables 8.2-8.4)")
     return "\n".join(lines)
 
 
