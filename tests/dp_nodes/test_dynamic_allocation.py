@@ -207,3 +207,45 @@ def test_from_mapping() -> None:
     with pytest.raises(InputError) as exc:
         read_dynamic_allocation({"thrust_rate_n_s": {"Thr9": 1.0}}, "scenario.yaml", "allocation", VESSEL)
     assert exc.value.field == "allocation.thrust_rate_n_s.Thr9"
+
+
+def test_a_combination_proven_infeasible_is_not_handed_to_slsqp(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A Level 3 cell's closed loop (DP 6 from 90°, the 65-s build-up and 75 s), where the demand often
+    outruns the rate limits (the least-squares path): skipping SLSQP where OSQP certifies that a
+    combination's rows have no common point saves calls and changes nothing. The same run with that
+    certificate ignored is the reference, every record bit for bit."""
+    import dp_nodes.core.dynamic_allocation as da
+    from dp_nodes.level3 import cells
+    from dp_nodes.loop.inprocess import run_inprocess
+    from static_tool.vessel import builtin_vessel_path
+
+    vessel = str(builtin_vessel_path("msv_1to36").with_name("msv_1to36_cfd.yaml"))
+    spec = cells.CellSpec(vessel, 90.0, 6, None, "pid", None, exposure_s=75.0, radius_limit_m=0.14,
+                          heading_limit_deg=3.0, seed=1)
+    sc, _, _ = cells.scenario(spec)
+    slsqp, solve = da.DynamicAllocator._least_squares_slsqp, da._Problem.solve
+
+    def run(trust_certificate: bool) -> tuple[dict[str, np.ndarray], int]:
+        calls = 0
+
+        def counted(self, *a):  # type: ignore[no-untyped-def]
+            nonlocal calls
+            calls += 1
+            return slsqp(self, *a)
+
+        def solve_as_told(self, *a):  # type: ignore[no-untyped-def]
+            x = solve(self, *a)
+            self.infeasible = self.infeasible and trust_certificate
+            return x
+
+        with monkeypatch.context() as m:
+            m.setattr(da.DynamicAllocator, "_least_squares_slsqp", counted)
+            m.setattr(da._Problem, "solve", solve_as_told)
+            rec = run_inprocess(sc).arrays()
+        return rec, calls
+
+    skipped, fewer = run(True)
+    reference, more = run(False)
+    assert fewer < more
+    for k in reference:
+        np.testing.assert_array_equal(skipped[k], reference[k], err_msg=k)

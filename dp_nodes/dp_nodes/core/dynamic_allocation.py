@@ -373,6 +373,8 @@ class _Problem:
         self.nv = data.n_variables
         self.n2 = n2
         self.last_rows: Array | None = None
+        #: the last solve ended with OSQP's certificate of primal infeasibility
+        self.infeasible = False
         # the zone rows over u (2N,), each divided by its unit's capacity, for the check
         self.g_check = self.g_full / case.capacity[self.g_owner][:, None]
         self.h_check = self.g_h / case.capacity[self.g_owner]
@@ -396,6 +398,7 @@ class _Problem:
             q[: self.n2] = -self.q_scale * self.change * x_prev
         self.solver.update(q=q, lower=lo, upper=up, Ax=new_matrix)
         sol = self.solver.solve()
+        self.infeasible = sol.infeasible
         if not sol.solved:  # solved, solved inaccurate (the check below decides)
             return None
         return sol.x[: self.n2]
@@ -575,10 +578,14 @@ class DynamicAllocator:
         if not met:
             nearest: list[_Candidate] = []
             for combo, rows, rhs in combos:
-                x = c.problem(combo, True).solve(b_scaled, vent, rows, rhs, x_prev)
+                ls = c.problem(combo, True)
+                x = ls.solve(b_scaled, vent, rows, rhs, x_prev)
                 solved += 1
                 u = None if x is None else self._verify(c, combo, x, tau, vent, rows, rhs, project=False)
-                if u is None:
+                if u is None and not ls.infeasible:
+                    # With the balance slack free, OSQP's infeasibility certificate says that this
+                    # combination's zone and rate rows have no point in common: SLSQP has nothing to
+                    # find there (it never did on a Level 3 exposure, where these were three in four of its calls).
                     u = self._least_squares_slsqp(c, combo, b_scaled, tau, vent, rows, rhs, x_prev)
                 if u is None:
                     continue
@@ -726,7 +733,7 @@ class DynamicAllocator:
     def _least_squares_slsqp(self, c: _Case, combo: tuple[int, ...], b_scaled: Array, tau: Array, vent: Array,
                              rows: Array, rhs: Array, x_prev: Array) -> Array | None:
         """Least squares of one combination by SLSQP (exact on linear constraints), when OSQP's
-        polished answer does not verify; slow (ms), rare."""
+        polished answer does not verify; slow (ms): on a Level 3 exposure about one tick in ten."""
         p = c.problem(combo, False)
         n2 = 2 * self.n
         B = c.bal_scaled * c.scale[None, :]
