@@ -284,20 +284,24 @@ _THRUSTER_KEYS = {"name", "thrust_coefficient_n_per_rpm2", "reverse_thrust_coeff
 _FIXED_AZIMUTH = {"tunnel": math.pi / 2.0, "shaft": 0.0}
 
 
-def _power_limited_rpm(vessel: Vessel, i: int, a: float, a_rev: float, drive_max_rpm: float) -> tuple[float, float]:
+def _power_limited_rpm(vessel: Vessel, i: int, a: float, a_rev: float, drive_max_rpm: float,
+                       astern: bool) -> tuple[float, float]:
     """Ahead and astern rpm limits [rpm] of a unit whose brake power, not its drive's speed, sets
     its maximum thrust: n = √(T_rated / a) with T_rated the static tool's thrust for the unit
     (static_tool.thrust.rated_thrust_n: the Froude-scaled §3.9.2 nominal thrust, or the measured
     bollard pull), but never above the drive's ``max_rpm``. Where the drive binds, the unit
     delivers a·max_rpm² < T_rated (docs/thrust_model.md). A steerable unit that runs astern is
-    rated astern by static_tool.thrust.fixed_angle_astern_thrust_n (Table 3-3's reverse η2)."""
+    rated astern by static_tool.thrust.fixed_angle_astern_thrust_n (Table 3-3's reverse η2); a
+    unit that does not run astern has no astern limit (0)."""
     ahead = math.sqrt(rated_thrust_n(vessel, i) / a)
+    if not astern:
+        return min(ahead, drive_max_rpm), 0.0
     if vessel.thrusters[i].rotates:
         astern_thrust = fixed_angle_astern_thrust_n(vessel, i)
     else:
         astern_thrust = rated_thrust_n(vessel, i, reverse=True)
-    astern = math.sqrt(astern_thrust / a_rev) if astern_thrust > 0.0 else drive_max_rpm
-    return min(ahead, drive_max_rpm), min(astern, drive_max_rpm)
+    n_astern = math.sqrt(astern_thrust / a_rev) if astern_thrust > 0.0 else drive_max_rpm
+    return min(ahead, drive_max_rpm), min(n_astern, drive_max_rpm)
 
 
 def _thrusters(r: FieldReader, vessel: Vessel, raw: object) -> ThrusterParams:
@@ -340,7 +344,7 @@ def _thrusters(r: FieldReader, vessel: Vessel, raw: object) -> ThrusterParams:
         n_rev = n_max
         if r.flag(v, "power_limited", where, False):
             try:
-                n_max, n_rev = _power_limited_rpm(vessel, vessel.thruster_index(t.name), a, a_rev, n_max)
+                n_max, n_rev = _power_limited_rpm(vessel, vessel.thruster_index(t.name), a, a_rev, n_max, astern)
             except ValueError as exc:
                 raise r.fail(f"{where}.power_limited", True, str(exc)) from None
         rows["a"].append(a)

@@ -105,3 +105,14 @@ def test_without_power_limited_the_drive_limit_is_the_rpm_limit(cfd_path):
     with pytest.raises(InputError) as e:
         _model(cfd_path, actuator_edit={"power_limited": "yes"})
     assert e.value.field == "actuators.thrusters[2].power_limited"
+
+
+def test_a_steerable_unit_that_does_not_run_astern_needs_no_astern_rating(cfd_path):
+    """A cycloidal unit (no reverse η2 in Table 3-3) rated power-limited: it runs ahead only, so
+    its file is read without an astern rating, and its rpm range starts at 0."""
+    raw = _raw(cfd_path)
+    raw["thrusters"][0].update(type="cycloidal", propeller="cycloidal")
+    raw["thrusters"][0].pop("reverse", None)
+    raw["actuators"]["thrusters"][0].pop("runs_astern")
+    m = plant_model_from_vessel(vessel_from_mapping(raw, "v.yaml", cfd_path.parent), cfd_path.parent).thrusters
+    assert m.rpm_min[0] == 0.0 and m.rpm_max[0] > 0.0
