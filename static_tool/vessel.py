@@ -258,6 +258,9 @@ def _read_thruster(r: FieldReader, raw: object, i: int, base_dir: Path) -> Thrus
         propeller = "tunnel"
         if "propeller" in obj:
             raise r.fail(f"{path}.propeller", obj["propeller"], "tunnels take tunnel_inlet, not propeller")
+        if "tunnel_inlet" not in obj:  # its η2 (Table 3-2) differs by 15 % between the shapes
+            raise r.fail(f"{path}.tunnel_inlet", "<missing>",
+                         f"a tunnel needs its inlet shape: {' | '.join(TUNNEL_INLETS)} (DNV-ST-0111 Table 3-2)")
     elif kind == "cycloidal":
         propeller = "cycloidal"
     else:
@@ -296,7 +299,7 @@ def _read_thruster(r: FieldReader, raw: object, i: int, base_dir: Path) -> Thrus
         propeller=propeller,
         pitch=r.choice(obj, "pitch", path, PITCHES, default="fpp"),
         reverse=reverse,
-        tunnel_inlet=r.choice(obj, "tunnel_inlet", path, TUNNEL_INLETS, default="other"),
+        tunnel_inlet=r.choice(obj, "tunnel_inlet", path, TUNNEL_INLETS, default="other"),  # (not a tunnel: unused)
         motor=motor,
         rudder=rudder,
         rudder_area_m2=r.number(obj, "rudder_area_m2", path, default=0.0, minimum=0.0),

@@ -102,6 +102,18 @@ def test_missing_hull_field(tmp_path):
     assert err.field == "hull.lpp_m"
 
 
+def test_a_tunnel_without_its_inlet_shape_is_an_error(tmp_path):
+    """A tunnel's inlet sets its η2 (Table 3-2: 1.00 / 1.07 / 0.93): left out, it is refused in one
+    line naming the file and the field (it used to become "other" in silence)."""
+    raw = _rv_mapping()
+    k = next(i for i, t in enumerate(raw["thrusters"]) if t["type"] == "tunnel")
+    del raw["thrusters"][k]["tunnel_inlet"]
+    path = _write(tmp_path, raw)
+    err, msg = _error_of(path)
+    assert str(path) in msg and f"thrusters[{k}].tunnel_inlet" in msg and "<missing>" in msg and "\n" not in msg
+    assert err.field == f"thrusters[{k}].tunnel_inlet" and "broken | rounded | other" in msg
+
+
 def test_misspelt_key_is_an_error(tmp_path):
     """A misspelt thruster key is not ignored: the error names the file, the key and its value."""
     raw = _rv_mapping()
