@@ -107,11 +107,11 @@ def check_row(row: FactorRow, source: str) -> FactorRow:
         raise fail("kept", row.kept, "must be true or false")
     for name in ("scale", "lpp_m", "breadth_m", "draft_m", "t_stat_n"):
         v = getattr(row, name)
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+        if not (math.isfinite(v) and v > 0):  # a number: checked above
             raise fail(name, v, "must be a finite number > 0")
     for name in ("t_dyn_n", "f_dyn"):
         v = getattr(row, name)
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+        if not (math.isfinite(v) and v >= 0):
             raise fail(name, v, "must be a finite number >= 0")
     for name in ("wind_m_s", "hs_m", "tp_s", "current_m_s"):
         v = getattr(row, name)
