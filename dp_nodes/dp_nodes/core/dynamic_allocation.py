@@ -733,7 +733,7 @@ class DynamicAllocator:
     def _least_squares_slsqp(self, c: _Case, combo: tuple[int, ...], b_scaled: Array, tau: Array, vent: Array,
                              rows: Array, rhs: Array, x_prev: Array) -> Array | None:
         """Least squares of one combination by SLSQP (exact on linear constraints), when OSQP's
-        polished answer does not verify; slow (ms): on a Level 3 exposure about one tick in ten."""
+        polished answer does not verify; slow (ms): on a Level 3 exposure about once in seven ticks."""
         p = c.problem(combo, False)
         n2 = 2 * self.n
         B = c.bal_scaled * c.scale[None, :]
