@@ -51,6 +51,19 @@ FEASIBILITY_TOL = 1e-6
 BALANCE_TOL = 1e-9
 
 
+def ventilation_pairs(ventilation: ArrayLike | None, n: int) -> Array:
+    """β_vent per thruster as (n, 2), ahead and astern: from None (all 1), (n,) (the same both
+    ways) or (n, 2). §3.9.4's PLF is per direction, so a shaft line's astern factor differs."""
+    if ventilation is None:
+        return np.ones((n, 2))
+    v = np.asarray(ventilation, dtype=float)
+    if v.shape == (n,):
+        return np.repeat(v[:, None], 2, axis=1)
+    if v.shape != (n, 2):
+        raise AllocationError(f"ventilation has shape {v.shape}, expected ({n},) or ({n}, 2)")
+    return v
+
+
 def balance_matrix(regions: Sequence[ThrustRegion]) -> Array:
     """B with τ = B u: rows Fx, Fy, Mz = Σ(x_i·Ty_i − y_i·Tx_i), Eq. (4.8)."""
     n = len(regions)
@@ -148,6 +161,7 @@ class _SubProblem:
         self.g_all = np.vstack(g_rows)
         self.h_all = np.concatenate(h_rows)
         self.row_owner = np.array(owners, dtype=int)
+        self.row_astern = np.concatenate([z.row_astern for _, _, z in self.zone_rows]).astype(int)
         self.e_all = np.vstack(e_rows)
         weights = np.array([power_weight(r, r.zones[k]) for r, k in zip(regions, combo)])
         w = np.repeat(weights, 2) * scale**2
@@ -158,11 +172,16 @@ class _SubProblem:
         self.solver = Osqp(data, **settings)
 
     def set_bounds(self, b_scaled: Array, ventilation: Array, scale: Array) -> None:
+        """Demand and zone limits; ``ventilation`` (N, 2): β_vent ahead, astern."""
         lo, up = self.lower, self.upper
         lo[:3] = up[:3] = b_scaled
         for i, first, z in self.zone_rows:
-            up[first: first + len(z.G)] = z.h(float(ventilation[i])) / scale[2 * i]
+            up[first: first + len(z.G)] = z.h(float(ventilation[i, 0]), float(ventilation[i, 1])) / scale[2 * i]
         self.solver.update(lower=lo, upper=up)
+
+    def row_ventilation(self, ventilation: Array) -> Array:
+        """β_vent of every zone row (ahead or astern, by the row), from ``ventilation`` (N, 2)."""
+        return ventilation[self.row_owner, self.row_astern]
 
     def solve(self) -> tuple[int, Array | None, Array | None]:
         """(OSQP status value, x if solved, separating direction in scaled τ-space if infeasible)."""
@@ -301,12 +320,19 @@ class QpAllocator:
         mapped: list[Array] = []
         starts: list[int] = []
         owner: list[int] = []
+        vertex_owner: list[Array] = []
+        vertex_astern: list[Array] = []
         for i, r in enumerate(self.regions):
             for z in r.zones:
                 starts.append(sum(len(m) for m in mapped))
                 mapped.append((self.bal_scaled[:, 2 * i: 2 * i + 2] @ z.vertices.T).T)
                 owner.append(i)
+                vertex_owner.append(np.full(len(z.vertices), i))
+                vertex_astern.append(z.vertex_astern.astype(int))
         self._vertex_stack = np.vstack(mapped)
+        self._vertex_owner = np.concatenate(vertex_owner)
+        self._vertex_astern = np.concatenate(vertex_astern)
+        self._any_astern_vertex = bool(self._vertex_astern.any())
         self._vertex_starts = np.array(starts)
         self._zone_owner = np.array(owner)
         first_zone = np.cumsum([0] + [len(r.zones) for r in self.regions])[:-1]
@@ -339,11 +365,17 @@ class QpAllocator:
     def support(self, directions: Array, ventilation: Array) -> Array:
         """Support function of every zone combination's attainable force set, (k, L).
 
-        ``directions`` (k, 3) are in the scaled force space τ / row_scale.
+        ``directions`` (k, 3) are in the scaled force space τ / row_scale; ``ventilation`` (N, 2).
         """
         dots = directions @ self._vertex_stack.T
+        if self._any_astern_vertex and np.any(ventilation[:, 0] != ventilation[:, 1]):
+            # astern vertices scale by their own factor; max(v·d) = v·max(d) for v ≥ 0, so the
+            # zones' own factor then is 1
+            dots = dots * ventilation[self._vertex_owner, self._vertex_astern][None, :]
+            per_zone = np.maximum.reduceat(dots, self._vertex_starts, axis=1)
+            return per_zone @ self._zone_select
         per_zone = np.maximum.reduceat(dots, self._vertex_starts, axis=1)
-        return (per_zone * ventilation[self._zone_owner][None, :]) @ self._zone_select
+        return (per_zone * ventilation[self._zone_owner, 0][None, :]) @ self._zone_select
 
     def _separated(self, directions: Array, b_scaled: Array, ventilation: Array) -> Array:
         """(k, L) mask: direction k proves combination l cannot deliver ``b_scaled``."""
@@ -363,7 +395,7 @@ class QpAllocator:
         # dead thrusters exactly zero, tunnels and shaft lines exactly on their axis
         u = self._clean @ (x * self.scale)
         u = u + self._project @ (demand - self.bal @ u)
-        slack = sub.g_all @ u - sub.h_all * ventilation[sub.row_owner]
+        slack = sub.g_all @ u - sub.h_all * sub.row_ventilation(ventilation)
         if slack.size and np.max(slack / self.scale[2 * sub.row_owner]) > FEASIBILITY_TOL:
             return None
         if sub.e_all.size and np.max(np.abs(sub.e_all @ u)) > FEASIBILITY_TOL * float(np.min(self.scale)):
@@ -433,12 +465,20 @@ class QpAllocator:
             cap[i] = float(self.regions[i].capacity_n(theta[i]))
         return cap
 
+    def direction_ventilation(self, u: Array, ventilation: Array) -> Array:
+        """β_vent of each thruster in the direction of its force in ``u``: astern for a tunnel or
+        shaft line pushing along −axis, else ahead. ``ventilation`` (N, 2)."""
+        t = u.reshape(self.n, 2)
+        astern = (~self._rot) & (np.einsum("ij,ij->i", t, self._axis) < 0.0)
+        return np.where(astern, ventilation[:, 1], ventilation[:, 0])
+
     def power(self, u: Array, ventilation: Array, *, forbidden: bool = True) -> tuple[Array, Array]:
         """(utilisation, power [kW]) per thruster of allocation ``u`` with exact capacities
-        (``forbidden``: as :meth:`capacity`; with it, thrust inside a forbidden sector is u = inf)."""
+        (``forbidden``: as :meth:`capacity`; with it, thrust inside a forbidden sector is u = inf).
+        ``ventilation``: (N, 2) ahead/astern, or (N,) for both."""
         t = u.reshape(self.n, 2)
         mag = np.hypot(t[:, 0], t[:, 1])
-        cap = self.capacity(u, forbidden=forbidden) * ventilation
+        cap = self.capacity(u, forbidden=forbidden) * self.direction_ventilation(u, ventilation_pairs(ventilation, self.n))
         with np.errstate(divide="ignore", invalid="ignore"):
             util = np.where(mag == 0.0, 0.0, np.where(cap > 0.0, mag / cap, np.inf))
         return util, power_kw(self._brake_kw, util)
@@ -453,11 +493,11 @@ class QpAllocator:
         floor = self.REFINE_FLOOR * self.scale[::2]
         mag = np.maximum(np.hypot(t[:, 0], t[:, 1]), floor)
         theta = np.arctan2(t[:, 1], t[:, 0])
-        c = np.maximum(self.capacity(u) * vent, floor)
+        c = np.maximum(self.capacity(u) * self.direction_ventilation(u, vent), floor)
         k = self._brake_kw / c**1.5
         # dc/dθ of the continuous loss only: a forbidden-sector edge is a constraint, not a slope
         h = 1e-4
-        dc = (self._continuous_capacity(theta + h) - self._continuous_capacity(theta - h)) * vent / (2 * h)
+        dc = (self._continuous_capacity(theta + h) - self._continuous_capacity(theta - h)) * vent[:, 0] / (2 * h)
         dc = np.where(self._rot, dc, 0.0)  # tunnels and shaft lines do not turn
         radial = 1.5 * k * np.sqrt(mag)
         tangential = -1.5 * k * mag**0.5 * dc / c
@@ -535,7 +575,7 @@ class QpAllocator:
         n2 = 2 * self.n
         eq = [self.bal] + [np.pad(z.E, ((0, 0), (2 * i, n2 - 2 * i - 2))) for i, _, z in sub.zone_rows if len(z.E)]
         b_eq = np.concatenate([tau, np.zeros(sum(len(m) for m in eq) - 3)])
-        res = linprog(np.zeros(n2), A_ub=sub.g_all, b_ub=sub.h_all * vent[sub.row_owner], A_eq=np.vstack(eq),
+        res = linprog(np.zeros(n2), A_ub=sub.g_all, b_ub=sub.h_all * sub.row_ventilation(vent), A_eq=np.vstack(eq),
                       b_eq=b_eq, bounds=[(None, None)] * n2, method="highs-ds")
         solves += 1
         if res.status == 2:
@@ -557,7 +597,7 @@ class QpAllocator:
         """
         t0 = time.perf_counter()
         tau = np.asarray(demand, dtype=float).reshape(3)
-        vent = np.ones(self.n) if ventilation is None else np.asarray(ventilation, dtype=float).reshape(self.n)
+        vent = ventilation_pairs(ventilation, self.n)
         if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(vent))):
             raise AllocationError(f"demand {tau.tolist()} or ventilation {vent.tolist()} is not finite")
         b_scaled = tau / self.row_scale

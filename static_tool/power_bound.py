@@ -101,14 +101,15 @@ class PowerBound:
         return (cls.NONE, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0)  # a rudder fan: never pruned
 
     def coefficients(self, ventilation: Array, rows: NDArray[np.intp] | slice = slice(None)) -> dict[str, NDArray[Any]]:
-        """Per-allocation tables of the combinations ``rows`` at ``ventilation`` (N,)."""
+        """Per-allocation tables of the combinations ``rows`` at ``ventilation`` (N, 2): β_vent
+        ahead (every rotating unit's, and a segment's along +axis) and astern (along −axis);
+        (N,): the same both ways."""
         v = np.maximum(ventilation, 0.0)
-        on = v > 0.0
-        # k = P_B / (β c_max)^1.5; a switched-off actuator has radius 0, and k = 1 keeps it finite
-        k_scale = np.where(on, 1.0 / np.where(on, v, 1.0) ** 1.5, 1.0)
+        v = v if v.ndim == 2 else np.stack([v, v], axis=1)
+        v_f, v_r = v[:, 0], v[:, 1]
         return dict(lo_x=self.lo_x[rows], lo_y=self.lo_y[rows], hi_x=self.hi_x[rows], hi_y=self.hi_y[rows],
-                    full=self.full[rows], seg=self.segment[rows], k_f=self._k_f[rows] * k_scale,
-                    k_r=self._k_r[rows] * k_scale, r_f=v * self.rad_f[rows], r_r=v * self.rad_r[rows],
+                    full=self.full[rows], seg=self.segment[rows], k_f=self._k_f[rows] * _k_scale(v_f),
+                    k_r=self._k_r[rows] * _k_scale(v_r), r_f=v_f * self.rad_f[rows], r_r=v_r * self.rad_r[rows],
                     exact=self.exact[rows])
 
     def evaluate(self, lam: Array, tau: Array, c: dict[str, NDArray[Any]],
@@ -182,3 +183,10 @@ class PowerBound:
         # the free inner minimiser of k|t|^1.5 − a·t is t = (4/9k²)|a| a: invert it
         a = (self._start_k * np.sqrt(mag) / np.maximum(mag, 1e-300))[:, None] * t
         return self._fit_lambda @ a.ravel()
+
+
+def _k_scale(v: Array) -> Array:
+    """k = P_B / (β c_max)^1.5 relative to β = 1; a switched-off actuator has radius 0, and k = 1
+    keeps it finite."""
+    on = v > 0.0
+    return np.asarray(np.where(on, 1.0 / np.where(on, v, 1.0) ** 1.5, 1.0), dtype=float)

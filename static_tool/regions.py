@@ -57,18 +57,29 @@ class Zone:
     vertices: Array
     theta_range: tuple[float, float]
     power_loss: float
+    #: A tunnel's or shaft line's axis (+y or +x): thrust along −axis is astern, and its rows and
+    #: vertices take the astern ventilation factor. ``None``: every direction is ahead.
+    astern_axis: tuple[float, float] | None = None
     G: Array = field(init=False, repr=False)
     h_unit: Array = field(init=False, repr=False)
+    row_astern: NDArray[np.bool_] = field(init=False, repr=False)
+    vertex_astern: NDArray[np.bool_] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not self.power_loss > 0.0:
             raise ValueError(f"zone {self.kind} {self.theta_range}: power loss {self.power_loss} must be > 0")
         object.__setattr__(self, "G", np.vstack([self.rays_G, self.edges_G]))
         object.__setattr__(self, "h_unit", np.concatenate([np.zeros(len(self.rays_G)), self.edges_h]))
+        axis = np.zeros(2) if self.astern_axis is None else np.asarray(self.astern_axis, dtype=float)
+        object.__setattr__(self, "row_astern", self.G @ axis < 0.0)
+        object.__setattr__(self, "vertex_astern", self.vertices @ axis < 0.0)
 
-    def h(self, scale: float = 1.0) -> Array:
-        """Right-hand side of ``G t ≤ h`` with the region scaled by ``scale`` (ventilation)."""
-        return scale * self.h_unit
+    def h(self, scale: float = 1.0, astern_scale: float | None = None) -> Array:
+        """Right-hand side of ``G t ≤ h`` with the region scaled by ``scale`` (ventilation), its
+        astern rows by ``astern_scale`` (default ``scale``): §3.9.4's PLF is per direction."""
+        if astern_scale is None or astern_scale == scale or not self.row_astern.any():
+            return scale * self.h_unit
+        return np.where(self.row_astern, astern_scale, scale) * self.h_unit
 
 
 @dataclass(frozen=True)
@@ -226,6 +237,23 @@ def allowed_arcs(sectors: Sequence[Sector]) -> list[tuple[float, float]] | None:
     return arcs
 
 
+def fan_allowed_pieces(first_rad: float, last_rad: float, sectors: Sequence[Sector]) -> list[tuple[float, float]]:
+    """The parts of a rudder fan's force angles [first, last] (rad, first < last, within ±π/2)
+    outside the forbidden ``sectors``, as (lo, hi) in the same coordinates: a user zone on the
+    shaft direction splits the fan in two, one at its edge trims it (§3.10 with Table A-6)."""
+    arcs = allowed_arcs(sectors)
+    if arcs is None:
+        return [(first_rad, last_rad)]
+    pieces = []
+    for start, length in arcs:
+        start = start % TWO_PI  # an arc may start past 2π (allowed_arcs keeps merged spans unwrapped)
+        for turn in (-TWO_PI, 0.0):
+            lo, hi = max(first_rad, start + turn), min(last_rad, start + turn + length)
+            if hi - lo > 1e-9:
+                pieces.append((lo, hi))
+    return sorted(pieces)
+
+
 def _chord_error(theta0: float, theta1: float, radius: Callable[[ArrayLike], Array], n: int = 16) -> float:
     """Largest relative radial gap between the exact boundary and the chord over [θ0, θ1]."""
     r0, r1 = float(radius(theta0)), float(radius(theta1))
@@ -381,7 +409,7 @@ def _segment_zone(axis: Array, forward: float, reverse: float, scale_n: float) -
     verts = np.array([-reverse * axis, forward * axis])
     loss = min(x for x in (forward, reverse) if x > 0) / scale_n if max(forward, reverse) > 0 else 1.0
     ang = math.atan2(axis[1], axis[0])
-    return Zone("segment", _EMPTY, g, h, perp, verts, (ang - math.pi, ang), loss)
+    return Zone("segment", _EMPTY, g, h, perp, verts, (ang - math.pi, ang), loss, (float(axis[0]), float(axis[1])))
 
 
 def _thruster_losses(vessel: Vessel, i: int, dead: frozenset[int], level: int) -> list[AngularLoss]:
@@ -445,20 +473,38 @@ def build_region(vessel: Vessel, i: int, dead: frozenset[int] = frozenset(), *, 
         fwd = forward * float(region.loss_factor(axis_angle)) * float(region.allowed(axis_angle))
         rev = reverse * float(region.loss_factor(axis_angle + math.pi)) * float(region.allowed(axis_angle + math.pi))
         if t.type == "shaft" and t.rudder != "none":
+            def fan_radius(theta: ArrayLike) -> Array:
+                # the fan's boundary with its losses, forbidden sectors not masked (they cut it below)
+                th = np.asarray(theta, dtype=float)
+                return np.asarray(region._fan_capacity(th) * region.loss_factor(th), dtype=float)
+
             n = 5
             while True:
                 _, unit = rudder_fan(t, n)
                 pts = forward * unit * region.loss_factor(np.arctan2(unit[:, 1], unit[:, 0]))[:, None]
                 angles = np.arctan2(pts[:, 1], pts[:, 0])
-                err = max(_chord_error(a, b, region.capacity_n) for a, b in zip(angles[:-1], angles[1:]))
+                err = max(_chord_error(a, b, fan_radius) for a, b in zip(angles[:-1], angles[1:]))
                 if err <= tolerance or n > 400:
                     break
                 n = 2 * n - 1
             worst = err
-            fan = _fan_pieces(angles, pts, False, forward)
-            zones = [Zone("fan", z.rays_G, z.edges_G, z.edges_h, z.E, z.vertices, z.theta_range, z.power_loss) for z in fan]
+            zones = []
+            for lo, hi in fan_allowed_pieces(float(angles[0]), float(angles[-1]), sectors):
+                inner = (angles > lo + 1e-12) & (angles < hi - 1e-12)
+                ends = np.array([lo, hi])
+                ends_pts = fan_radius(ends)[:, None] * np.stack([np.cos(ends), np.sin(ends)], -1)
+                if lo == angles[0]:  # the fan's own end: its vertex as computed
+                    ends_pts[0] = pts[0]
+                if hi == angles[-1]:
+                    ends_pts[1] = pts[-1]
+                piece_angles = np.concatenate([ends[:1], angles[inner], ends[1:]])
+                piece_pts = np.vstack([ends_pts[:1], pts[inner], ends_pts[1:]])
+                zones += [Zone("fan", z.rays_G, z.edges_G, z.edges_h, z.E, z.vertices, z.theta_range, z.power_loss)
+                          for z in _fan_pieces(piece_angles, piece_pts, False, forward)]
             if rev > 0:
                 zones.append(_segment_zone(axis, 0.0, rev, forward))
+            if not zones:  # the whole fan forbidden and no astern: it can only give nothing
+                zones = [_zero_zone()]
         else:
             zones = [_segment_zone(axis, fwd, rev, forward)]
     return ThrustRegion(t, i, False, forward, reverse, losses, sectors, tuple(zones), worst, region.rudder)

@@ -55,17 +55,21 @@ def nominal_thrust_n(thruster: Thruster, *, reverse: bool = False) -> float:
 
 
 def ventilation_factor(
-    thruster: Thruster, hull: Hull, hs_m: float, tp_s: float, wave_dir_rad: ArrayLike
+    thruster: Thruster, hull: Hull, hs_m: float, tp_s: float, wave_dir_rad: ArrayLike, *, reverse: bool = False
 ) -> Array:
     """β_vent, thrust loss by ventilation/emergence, §3.9.4 (2021 form) [-].
 
     ``wave_dir_rad`` is the wave direction (from, clockwise from bow); only its fold |dir|
-    matters. PLF uses the maximum nominal thrust of the unit (both DNV implementations do).
+    matters. PLF uses the nominal thrust of the direction considered, as the standard words it:
+    ahead, or astern with ``reverse`` (a shaft line's astern η2 of Table 3-3 is below 1, so it
+    ventilates less astern; a unit without an astern mode keeps its ahead value). Both other DNV
+    implementations take the larger of the two for both directions.
     With ``hs_m == 0`` the wave term is dropped (σ from loading alone).
     """
     d = np.abs(wrap_neg_pi(wave_dir_rad))
     xi = hull.draft_m - thruster.z_m
-    t_nom = max(nominal_thrust_n(thruster), nominal_thrust_n(thruster, reverse=True))
+    t_nom = nominal_thrust_n(thruster, reverse=True) if reverse else 0.0
+    t_nom = t_nom if t_nom > 0.0 else nominal_thrust_n(thruster)
     plf = math.sqrt(t_nom / thruster.diameter_m**3) / KV3
     load_term = max(plf - 1.0, 0.0)
     if hs_m == 0.0:
@@ -82,8 +86,10 @@ def ventilation_factor(
 
 def ventilation_factors(thrusters: tuple[Thruster, ...], hull: Hull, hs_m: float, tp_s: float,
                         wave_dir_rad: float) -> Array:
-    """:func:`ventilation_factor` of several thrusters for one sea state and wave direction."""
-    return np.array([float(ventilation_factor(t, hull, hs_m, tp_s, wave_dir_rad)) for t in thrusters])
+    """:func:`ventilation_factor` of several thrusters for one sea state and wave direction,
+    (N, 2): ahead, astern."""
+    return np.array([[float(ventilation_factor(t, hull, hs_m, tp_s, wave_dir_rad, reverse=astern))
+                      for astern in (False, True)] for t in thrusters])
 
 
 def rudder_coefficients(thruster: Thruster) -> tuple[float, float]:

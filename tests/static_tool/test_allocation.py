@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from static_tool import ExactAllocator, QpAllocator, build_regions, builtin_vessel_path, load_vessel
+from static_tool import ExactAllocator, QpAllocator, build_regions, builtin_vessel_path, load_vessel, vessel_from_mapping
 from static_tool.reference import sample_feasible_demands
 from static_tool.regions import ThrustRegion
+from static_tool.thrust import ventilation_factors
 
 VESSELS = ("rescue_vessel", "msv")
 
@@ -221,3 +222,28 @@ def test_allocated_moment_is_the_sum_of_the_thrusters_moments(name: str) -> None
             scale = float(np.abs(tau).max())
             assert abs(tx - tau[0]) <= 1e-6 * scale and abs(ty - tau[1]) <= 1e-6 * scale
             assert _moment_by_hand(thrusters, res) == pytest.approx(tau[2], rel=1e-6, abs=1e-6 * scale)
+
+
+def test_astern_ventilation_factor_bounds_astern_thrust_only() -> None:
+    """A shaft line on the centreline takes its ahead β_vent ahead and its astern β_vent astern
+    (§3.9.4's PLF per direction): an astern demand just inside the astern factor is feasible,
+    and it would not be with the ahead factor on both ways (the former reading)."""
+    hull = {"lpp_m": 80, "breadth_m": 16, "draft_m": 5, "los_m": 84, "x_los_m": 0, "bow_angle_deg": 25,
+            "c_wl_aft": 1.0, "frontal_wind_area_m2": 300, "lateral_wind_area_m2": 900, "x_lateral_wind_m": 3,
+            "lateral_current_area_m2": 400, "x_lateral_current_m": 0}
+    shaft = {"name": "S", "type": "shaft", "propeller": "ducted", "pitch": "fpp", "reverse": True, "x_m": -35.0,
+             "y_m": 0.0, "z_m": 2.5, "diameter_m": 3.0, "brake_power_kw": 2000.0}
+    vessel = vessel_from_mapping({"name": "one shaft", "hull": hull, "thrusters": [shaft]})
+    (region,) = build_regions(vessel, frozenset())
+    vent = ventilation_factors(vessel.thrusters, vessel.hull, 4.0, 9.0, 0.0)
+    ahead, astern = vent[0]
+    assert astern > ahead * 1.005
+    qp = QpAllocator((region,))
+    want = -0.999 * astern * region.reverse_n
+    res = qp.allocate([want, 0.0, 0.0], vent)
+    assert res.feasible and res.thrusters[0].tx_n == pytest.approx(want, rel=1e-9)
+    assert res.thrusters[0].utilisation == pytest.approx(0.999, rel=1e-9)
+    assert not qp.allocate([want, 0.0, 0.0], np.array([[ahead, ahead]])).feasible
+    # ahead the ahead factor bounds: just above it is infeasible whatever the astern factor
+    assert not qp.allocate([1.001 * ahead * region.forward_n, 0.0, 0.0], vent).feasible
+    assert qp.allocate([0.999 * ahead * region.forward_n, 0.0, 0.0], vent).feasible

@@ -11,7 +11,9 @@ import math
 import numpy as np
 import pytest
 
+from static_tool import ExactAllocator, QpAllocator
 from static_tool.interactions import table_loss
+from static_tool.kinematics import angle_offset
 from static_tool.regions import build_region, build_regions
 from static_tool.vessel import builtin_vessel_path, load_vessel, vessel_from_mapping
 
@@ -365,3 +367,63 @@ def test_dead_thruster_flushing_reach_and_width_by_propeller(propeller: str, rea
     assert dead_flushing_loss(_pair(1.01 * reach_d * d, propeller), 0, 1) is None
     assert dead_flushing_loss(_pair(0.99 * reach_d * d, propeller), 0, 1) is not None
     assert dead_flushing_loss(_pair(s, propeller, dead_type="tunnel"), 0, 1) is None
+
+
+# ---------------------------------------------------------------------------------------------
+# A rudder fan with forbidden zones (§3.10 with Table A-6)
+
+
+def _one_shaft_with_rudder(zones_deg):
+    """A shaft line with a flap rudder on the centreline, without astern, with user zones, and
+    the bow tunnel (so that a demand fixes the shaft line's force, and nothing more)."""
+    base = _shaft_with_rudder()
+    shaft = dataclasses.replace(base.thrusters[0], name="S", y_m=0.0, reverse=False,
+                                forbidden_zones_deg=tuple(tuple(z) for z in zones_deg))
+    return dataclasses.replace(base, thrusters=(shaft, base.thrusters[2]))
+
+
+def _fan_demand(region, theta_deg, fraction=0.5):
+    """(Fx, Fy, Mz) of the shaft line pushing ``fraction`` of its capacity at ``theta_deg`` with
+    the tunnel idle: the only allocation of it (three equations, three unknowns)."""
+    th = math.radians(theta_deg)
+    t = fraction * float(region._fan_capacity(np.array(th)) * region.loss_factor(th))
+    x = region.thruster.x_m
+    return np.array([t * math.cos(th), t * math.sin(th), x * t * math.sin(th)])
+
+
+@pytest.mark.parametrize("zones_deg, blocked_deg, open_deg", [
+    ([[355.0, 5.0]], (0.0, 3.0, -4.0), (8.0, -8.0, 20.0)),       # on the shaft direction: the fan splits
+    ([[10.0, 20.0]], (12.0, 15.0, 19.0), (0.0, 5.0, 22.0, -15.0)),  # around a deflected force
+])
+def test_rudder_fan_honours_forbidden_zones(zones_deg, blocked_deg, open_deg):
+    """The fan's zones leave out a user zone: no vertex inside it, the exact capacity there is 0,
+    a demand that needs it is proven infeasible and one beside it is allocated within capacity
+    (finite utilisation); the exact reference agrees. Before, the fan ignored the zone: the QP
+    delivered thrust inside it, reported with infinite utilisation and power."""
+    vessel = _one_shaft_with_rudder(zones_deg).full_scale()
+    regions = build_regions(vessel)
+    region = regions[0]
+    sector = region.sectors[-1]
+    for z in region.zones:
+        ang = np.arctan2(z.vertices[:, 1], z.vertices[:, 0])
+        inside = np.abs(angle_offset(ang, sector.centre_rad)) < sector.half_width_rad - 1e-9
+        assert not np.any(inside & (np.hypot(z.vertices[:, 0], z.vertices[:, 1]) > 0.0)), zones_deg
+    qp = QpAllocator(regions)
+    exact = ExactAllocator(regions)
+    for th in blocked_deg:
+        assert float(region.capacity_n(math.radians(th))) == 0.0
+        res = qp.allocate(_fan_demand(region, th))
+        assert not res.feasible and res.unsettled == 0, th
+        assert not exact.allocate(_fan_demand(region, th)).feasible, th
+    for th in open_deg:
+        res = qp.allocate(_fan_demand(region, th))
+        assert res.feasible, th
+        assert 0.49 < res.thrusters[0].utilisation < 0.52 and math.isfinite(res.total_power_kw), th
+        assert exact.allocate(_fan_demand(region, th)).feasible, th
+
+
+def test_rudder_fan_wholly_forbidden_gives_nothing():
+    """A user zone over the whole fan of a shaft line without astern leaves it a zero region."""
+    regions = build_regions(_one_shaft_with_rudder([[300.0, 60.0]]).full_scale())
+    assert [z.kind for z in regions[0].zones] == ["zero"]
+    assert not QpAllocator(regions).allocate(_fan_demand(regions[0], 0.0)).feasible

@@ -240,3 +240,38 @@ def test_ventilation_factor_over_every_branch_by_hand(round_hull, x_m, d_m, p_kw
     want, plf, t0 = _vent_by_hand(x_m, 2.0, d_m, p_kw, round_hull.lpp_m, round_hull.draft_m, 2.5, tp, math.radians(wave_deg))
     assert (plf > 1.0) == (d_m == 2.0) and (t0 > 1.0) == (tp == 6.0)
     assert float(thrust.ventilation_factor(t, round_hull, 2.5, tp, math.radians(wave_deg))) == pytest.approx(want, rel=1e-12)
+
+
+def _vent_shaft_by_hand(t_nom_n, hull, hs, tp, x_m, z_m, d_m, wave_dir):
+    """Reference §4.2 for a unit at x_m, z_m, D d_m with nominal thrust ``t_nom_n`` [N]."""
+    plf = math.sqrt(t_nom_n / d_m**3) / 15.2
+    fold = abs((wave_dir + math.pi) % (2 * math.pi) - math.pi)
+    bf = 1.0 + 0.38 * fold / math.pi if fold <= math.pi / 2 else 1.38 - 0.38 * fold / math.pi
+    c = 1.0 if x_m >= 0 else 1.0 + 0.4 * x_m / hull.lpp_m
+    t0 = 0.64 * math.sqrt(hull.lpp_m) / (tp / 1.4049)
+    sigma = 0.25 * (0.85 * bf * c * hs * min(t0, 1.0) + max(plf - 1.0, 0.0))
+    return norm.cdf(2.0 * 2.0 * (hull.draft_m - z_m) / d_m - 1.5 * sigma)
+
+
+def test_ventilation_plf_is_per_direction(round_hull):
+    """§3.9.4: PLF from the nominal thrust of the direction considered. A ducted FPP shaft line
+    (377.52 kN ahead, 0.7 × that astern, Table 3-3) ventilates less astern; before, the larger
+    nominal thrust set PLF both ways. A tunnel (the same η2 both ways) and an azimuth (no astern
+    mode) keep one value."""
+    shaft = make(type="shaft", propeller="ducted", pitch="fpp", reverse=True, diameter_m=3.0,
+                 brake_power_kw=2000.0, motor="azimuth", x_m=-40.0, z_m=3.0)
+    ahead_n = hand_nominal(1200.0, 1.0, 3.0, 2000.0, 0.93)
+    args = (round_hull, 3.1, 8.5, 0.3)
+    ahead = float(thrust.ventilation_factor(shaft, *args))
+    astern = float(thrust.ventilation_factor(shaft, *args, reverse=True))
+    assert ahead == pytest.approx(_vent_shaft_by_hand(ahead_n, round_hull, 3.1, 8.5, -40.0, 3.0, 3.0, 0.3), rel=1e-10)
+    assert astern == pytest.approx(_vent_shaft_by_hand(0.7 * ahead_n, round_hull, 3.1, 8.5, -40.0, 3.0, 3.0, 0.3),
+                                   rel=1e-10)
+    assert astern > ahead + 1e-3
+    tunnel = make(type="tunnel", propeller="tunnel", tunnel_inlet="rounded", reverse=True, diameter_m=2.0,
+                  brake_power_kw=800.0, motor="tunnel", z_m=3.0)
+    azimuth = make(type="azimuth", propeller="open", diameter_m=3.0, brake_power_kw=2000.0, motor="azimuth", z_m=3.0)
+    for unit in (tunnel, azimuth):
+        assert float(thrust.ventilation_factor(unit, *args, reverse=True)) == float(thrust.ventilation_factor(unit, *args))
+    pairs = thrust.ventilation_factors((shaft, tunnel), round_hull, 3.1, 8.5, 0.3)
+    assert pairs.shape == (2, 2) and tuple(pairs[0]) == (ahead, astern)
