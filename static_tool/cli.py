@@ -12,6 +12,7 @@ import math
 import re
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import NoReturn
 
@@ -21,7 +22,7 @@ from .environment import Site, load_site
 from .errors import InputError, StaticToolError
 from .results_io import allocation_dict, write_csv, write_json
 from .sweep import CapabilityOptions, CapabilityResult, allocate_demand, capability, failure_cases
-from .vessel import BUILTIN_VESSELS, Vessel, builtin_vessel_path, load_vessel
+from .vessel import BUILTIN_VESSELS, INTERACTION_SWITCHES, Vessel, builtin_vessel_path, load_vessel
 
 
 def _vessel(arg: str) -> Vessel:
@@ -60,14 +61,36 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--f-dyn", type=float, default=1.0, help="extra user dynamic factor on the loads (default 1)")
     c.add_argument("--power-dp", type=int, default=6, help="DP number of the power-utilisation polar (default 6)")
     c.add_argument("--no-plots", action="store_true", help="JSON and CSV only")
+    _switch_arguments(c)
     a = sub.add_parser("allocate", help="one thrust allocation", description="Allocate one force demand.")
     a.add_argument("vessel", help="vessel YAML file, or rescue_vessel / msv / msv_1to36")
     a.add_argument("--force", nargs=3, type=float, required=True, metavar=("FX", "FY", "MZ"),
                    help="force the thrusters must deliver: Fx [N], Fy [N], Mz [N*m], body frame (x fwd, y port)")
     a.add_argument("--failure", default="intact", help="intact, or a thruster or failure-group name that is lost")
     a.add_argument("--json", action="store_true", help="print the allocation as JSON")
+    _switch_arguments(a, ("flushing", "dead_flushing", "skeg_loss"))  # one demand: no sea state, no ventilation
     _dynfactor_parser(sub)
     return p
+
+
+_SWITCH_HELP = {
+    "flushing": "no forbidden sectors where a thruster flushes a working one (DNV-ST-0111 3.11.3)",
+    "dead_flushing": "no loss where a thruster flushes a dead one (3.11.4)",
+    "ventilation": "no ventilation loss beta_vent (3.9.4)",
+    "skeg_loss": "no skeg or gondola loss (3.11.5)",
+}
+
+
+def _switch_arguments(p: argparse.ArgumentParser, keys: Sequence[str] = INTERACTION_SWITCHES) -> None:
+    """``--no-flushing`` etc.: switch off what the vessel file's ``interactions:`` leaves on."""
+    for key in keys:
+        p.add_argument(f"--no-{key.replace('_', '-')}", dest=f"no_{key}", action="store_true", help=_SWITCH_HELP[key])
+
+
+def _switched(vessel: Vessel, args: argparse.Namespace) -> Vessel:
+    """The vessel with the losses the command line switches off switched off (a what-if study)."""
+    off = {key: False for key in INTERACTION_SWITCHES if getattr(args, f"no_{key}", False)}
+    return replace(vessel, interactions=replace(vessel.interactions, **off)) if off else vessel
 
 
 def _dynfactor_parser(sub: argparse._SubParsersAction) -> None:
@@ -112,6 +135,8 @@ def _dynfactor_parser(sub: argparse._SubParsersAction) -> None:
 
 def _summary(r: CapabilityResult) -> str:
     lines = [f"{r.vessel.name}: {r.notation_text}"]
+    if r.vessel.interactions.off:
+        lines.append(f"what-if: switched off {', '.join(r.vessel.interactions.off)} (not a DNV-ST-0111 capability)")
     site = r.options.level == "2-site"
     if site:
         lines.append("factor on the site's wind, current and Hs that still holds (>= 1: the site is held; "
@@ -146,7 +171,7 @@ def _site(args: argparse.Namespace) -> Site | None:
 
 
 def _run_capability(args: argparse.Namespace) -> int:
-    vessel = _vessel(args.vessel)
+    vessel = _switched(_vessel(args.vessel), args)
     site = _site(args)
     opts = CapabilityOptions(level=args.level, site=site, dnv_allowance=not args.no_dnv_allowance, f_dyn=args.f_dyn,
                              failure=args.failure, power_dp_number=args.power_dp,
@@ -170,7 +195,7 @@ def _run_capability(args: argparse.Namespace) -> int:
 
 
 def _run_allocate(args: argparse.Namespace) -> int:
-    vessel = _vessel(args.vessel)
+    vessel = _switched(_vessel(args.vessel), args)
     dead: frozenset[int] = frozenset()
     if args.failure != "intact":
         cases = failure_cases(vessel, args.failure)

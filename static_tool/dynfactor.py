@@ -285,7 +285,8 @@ def correct(vessel: Vessel, options: CapabilityOptions, rows: Sequence[FactorRow
         dp = d.dp_number
         for _ in range(3):
             f = interpolate(rows, d.direction_deg, dp)
-            one = capability(vessel, replace(opts, directions_deg=(d.direction_deg,), f_dyn=max(f.f_dyn, 1e-6)))
+            one = capability(vessel, replace(opts, directions_deg=(d.direction_deg,), f_dyn=max(f.f_dyn, 1e-6),
+                                             notation=False))
             new = one.cases["intact"].directions[0]
             if new.dp_number == dp:
                 break

@@ -96,12 +96,13 @@ def forbidden_sectors(vessel: Vessel, i: int, dead: frozenset[int]) -> list[Sect
     """Forbidden thrust sectors of thruster ``i``: §3.11.3 and the user zones (Table A-6).
 
     A working thruster may not flush a *working* non-tunnel thruster closer than 15·D_i;
-    flushing a dead one is a loss instead (:func:`dead_flushing_loss`).
+    flushing a dead one is a loss instead (:func:`dead_flushing_loss`). With the vessel's
+    ``interactions.flushing`` off only the user zones are left.
     """
     me = vessel.thrusters[i]
     sectors = []
     for j, other in enumerate(vessel.thrusters):
-        if j == i or j in dead or other.type == "tunnel":
+        if not vessel.interactions.flushing or j == i or j in dead or other.type == "tunnel":
             continue
         s = _distance(me, other)
         if s == 0.0 or s >= 15.0 * me.diameter_m:

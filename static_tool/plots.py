@@ -100,7 +100,9 @@ def _header(result: CapabilityResult) -> str:
     level = {"1": "Level 1", "2": "Level 2", "2-site": "Level 2-site"}[o.level]
     factor = f"loads x {o.load_factor:g}" + (" (DNV 1.25" + (f" x f_dyn {o.f_dyn:g})" if o.f_dyn != 1 else ")")
                                              if o.dnv_allowance else f" (f_dyn {o.f_dyn:g}, no DNV allowance)")
-    return f"{result.vessel.name} - DNV-ST-0111 {level} - {factor}"
+    off = result.vessel.interactions.off
+    what_if = f" - what-if: no {', '.join(off)}" if off else ""
+    return f"{result.vessel.name} - DNV-ST-0111 {level} - {factor}{what_if}"
 
 
 def _polar(fig: Figure, rect: tuple[float, float, float, float]) -> Axes:

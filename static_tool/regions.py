@@ -417,8 +417,10 @@ def _thruster_losses(vessel: Vessel, i: int, dead: frozenset[int], level: int) -
     if level >= 2 and t.loss_table is not None:
         data = read_angle_table(t.loss_table, ("angle", "factor"))
         return [table_loss(f"table {t.loss_table}", data[:, 0].tolist(), data[:, 1].tolist())]
-    losses = [loss for s in vessel.skegs if (loss := skeg_loss(vessel, i, s)) is not None]
-    losses += [loss for j in sorted(dead) if j != i and (loss := dead_flushing_loss(vessel, i, j)) is not None]
+    switches = vessel.interactions
+    losses = [loss for s in vessel.skegs if switches.skeg_loss and (loss := skeg_loss(vessel, i, s)) is not None]
+    losses += [loss for j in sorted(dead)
+               if switches.dead_flushing and j != i and (loss := dead_flushing_loss(vessel, i, j)) is not None]
     return losses
 
 

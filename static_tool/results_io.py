@@ -101,6 +101,7 @@ def result_dict(r: CapabilityResult) -> dict[str, Any]:
     o = r.options
     return {
         "vessel": {"name": r.vessel.name, "file": r.vessel.source, "scale": r.vessel.scale},
+        "interactions_off": list(r.vessel.interactions.off),
         "level": o.level,
         "site": None if o.site is None else {"name": o.site.name, "file": o.site.source},
         "dnv_dynamic_allowance": o.dnv_allowance,

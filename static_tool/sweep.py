@@ -55,6 +55,10 @@ class CapabilityOptions:
         every failure group, worst) or the name of one thruster or failure group.
     power_dp_number
         DP number of the power-utilisation polar (Level 1/2).
+    notation
+        Level 1: give the DP capability-L1 notation. Its A and C are the least DP numbers within
+        ±30° of the bow (§2.5.4), so ``directions_deg`` must hold one there; ``False`` for a
+        sweep of single directions, which has none.
     """
 
     level: str = "1"
@@ -67,6 +71,7 @@ class CapabilityOptions:
     fraction_resolution: float = 0.01
     max_site_factor: float = 4.0
     polygon_tolerance: float = DEFAULT_TOLERANCE
+    notation: bool = True
 
     def __post_init__(self) -> None:
         if self.level not in LEVELS:
@@ -77,6 +82,10 @@ class CapabilityOptions:
             raise InputError("argument", "f_dyn", self.f_dyn, "must be a finite number > 0")
         if not 0 <= self.power_dp_number <= 11:
             raise InputError("argument", "power_dp_number", self.power_dp_number, "must be 0..11")
+        if self.level == "1" and self.notation and not any(_near_bow(d) for d in self.directions_deg):
+            raise InputError("argument", "directions_deg", list(self.directions_deg),
+                             "the notation's A and C need a direction within 30 deg of the bow (330..30); "
+                             "add one, or ask for no notation (notation=False)")
 
     @property
     def load_factor(self) -> float:
@@ -148,6 +157,8 @@ class CapabilityResult:
     @property
     def notation_text(self) -> str:
         if self.notation is None:
+            if self.options.level == "1":
+                return "n/a (no notation asked for)"
             return "n/a (DP capability notation is defined for Level 1)"
         parts = ["NA" if v is None else str(v) for v in self.notation]
         return f"DP capability-L1({', '.join(parts)})"
@@ -208,7 +219,10 @@ class CaseEvaluator:
         loads = self.load_model.loads(env, beta_rad)
         tau = -self.options.load_factor * loads.total
         wave_dir = beta_rad + env.waves_offset_rad
-        vent = ventilation_factors(self.vessel.thrusters, self.vessel.hull, env.hs_m, env.tp_s, wave_dir)
+        if self.vessel.interactions.ventilation:
+            vent = ventilation_factors(self.vessel.thrusters, self.vessel.hull, env.hs_m, env.tp_s, wave_dir)
+        else:
+            vent = np.ones((len(self.vessel.thrusters), 2))
         return tau, vent, loads
 
     def holds(self, env: Environment, beta_rad: float) -> bool:
@@ -317,12 +331,20 @@ def _worst_of(cases: list[CaseResult], name: str = "worst") -> CaseResult:
                       tuple(c.name for c in cases))
 
 
+def _near_bow(direction_deg: float) -> bool:
+    """Within ±30° of the bow, the directions of the notation's A and C (§2.5.4)."""
+    d = direction_deg % 360.0
+    return bool(d >= 330.0 or d <= 30.0)
+
+
 def _notation(intact: CaseResult, worst: CaseResult | None) -> tuple[int | None, int | None, int | None, int | None]:
     def pair(case: CaseResult) -> tuple[int, int]:
-        d = case.directions_deg % 360.0
-        bow = (d >= 330.0) | (d <= 30.0)
+        bow = np.array([_near_bow(d) for d in case.directions_deg])
+        if not bow.any():
+            raise InputError("argument", "directions_deg", case.directions_deg.tolist(),
+                             "the notation's A and C need a direction within 30 deg of the bow (330..30)")
         dp = case.dp_numbers
-        return int(dp[bow].min()) if bow.any() else int(dp.min()), int(dp.min())
+        return int(dp[bow].min()), int(dp.min())
 
     a, b = pair(intact)
     if worst is None:
@@ -360,7 +382,7 @@ def capability(vessel: Vessel, options: CapabilityOptions = CapabilityOptions())
         cases.update({c.name: c for c in failed})
     if worst is not None:
         cases["worst"] = worst
-    notation = _notation(cases["intact"], worst) if options.level == "1" else None
+    notation = _notation(cases["intact"], worst) if options.level == "1" and options.notation else None
     return CapabilityResult(vessel, options, cases, notation, loads.description, time.perf_counter() - t0)
 
 

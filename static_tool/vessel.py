@@ -118,6 +118,30 @@ class FailureGroup:
 
 
 @dataclass(frozen=True)
+class Interactions:
+    """Which DNV-ST-0111 losses a capability counts, each on unless switched off for a what-if
+    study (vessel file ``interactions:``, or the CLI's ``--no-…`` switches).
+
+    ``flushing``: the forbidden sectors of §3.11.3 (a working thruster may not flush a working
+    one); ``dead_flushing``: the loss of §3.11.4 when it flushes a dead one; ``ventilation``:
+    β_vent of §3.9.4; ``skeg_loss``: Tables 3-7/3-8 of §3.11.5. User zones (Table A-6) always apply.
+    """
+
+    flushing: bool = True
+    dead_flushing: bool = True
+    ventilation: bool = True
+    skeg_loss: bool = True
+
+    @property
+    def off(self) -> tuple[str, ...]:
+        """The names of the switches that are off."""
+        return tuple(k for k in INTERACTION_SWITCHES if not getattr(self, k))
+
+
+INTERACTION_SWITCHES = ("flushing", "dead_flushing", "ventilation", "skeg_loss")
+
+
+@dataclass(frozen=True)
 class Level2Tables:
     """Paths (absolute) of Level 2 coefficient tables; ``None`` keeps the Level 1 formula."""
 
@@ -136,6 +160,7 @@ class Vessel:
     skegs: tuple[Skeg, ...] = ()
     failure_groups: tuple[FailureGroup, ...] = ()
     level2: Level2Tables = Level2Tables()
+    interactions: Interactions = Interactions()
     scale: float = 1.0
     water_density_kg_m3: float = RHO_SEA_KG_M3
     source: str = "<memory>"
@@ -237,7 +262,8 @@ _THRUSTER_KEYS = {
     "reverse", "tunnel_inlet", "motor", "rudder", "rudder_area_m2", "rudder_max_deg",
     "behind_nozzle", "forbidden_zones_deg", "loss_table", "thrust_n", "thrust_reverse_n", "description",
 }
-_TOP_KEYS = {"name", "scale", "water_density_kg_m3", "hull", "skegs", "thrusters", "failure_groups", "level2", "notes"}
+_TOP_KEYS = {"name", "scale", "water_density_kg_m3", "hull", "skegs", "thrusters", "failure_groups", "level2",
+             "interactions", "notes"}
 
 
 def _read_hull(r: FieldReader, raw: object) -> Hull:
@@ -373,6 +399,11 @@ def vessel_from_mapping(raw: object, source: str = "<memory>", base_dir: Path | 
         level2 = Level2Tables(
             **{k: str(_resolve_file(r, v, f"level2.{k}", base)) for k, v in l2.items()}
         )
+    interactions = Interactions()
+    if "interactions" in top:
+        sw = r.mapping(top["interactions"], "interactions")
+        r.check_keys(sw, "interactions", set(INTERACTION_SWITCHES))
+        interactions = Interactions(**{k: r.flag(sw, k, "interactions", default=True) for k in INTERACTION_SWITCHES})
     return Vessel(
         name=r.text(top, "name", ""),
         hull=hull,
@@ -380,6 +411,7 @@ def vessel_from_mapping(raw: object, source: str = "<memory>", base_dir: Path | 
         skegs=tuple(skegs),
         failure_groups=tuple(groups),
         level2=level2,
+        interactions=interactions,
         scale=r.number(top, "scale", "", default=1.0, minimum=1.0),
         water_density_kg_m3=r.number(top, "water_density_kg_m3", "", default=RHO_SEA_KG_M3, positive=True),
         source=source,

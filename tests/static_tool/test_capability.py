@@ -9,8 +9,10 @@ import shutil
 import numpy as np
 import pytest
 
-from static_tool import CapabilityOptions, builtin_vessel_path, capability, load_vessel
+from static_tool import CapabilityOptions, build_regions, builtin_vessel_path, capability, load_vessel
 from static_tool.environment import Site, dp_environment
+from static_tool.errors import InputError
+from static_tool.sweep import CaseEvaluator, load_model_for
 
 RES = CapabilityOptions().fraction_resolution
 
@@ -227,3 +229,61 @@ def test_a_model_scale_site_is_froude_scaled_to_full_scale() -> None:
         pytest.approx((math.radians(10.0), math.radians(-20.0), math.radians(30.0)))
     half = site.environment(36.0, 0.5)
     assert (half.wind_speed_m_s, half.hs_m, half.tp_s, half.current_m_s) == pytest.approx((6.0, 0.72, 5.52, 0.09))
+
+
+# ---------------------------------------------------------------------------------------------
+# What-if switches (issue 16) and the notation's bow directions
+
+
+def _switched(vessel, **off):
+    return dataclasses.replace(vessel, interactions=dataclasses.replace(vessel.interactions, **off))
+
+
+def test_switches_take_out_exactly_their_loss() -> None:
+    """flushing off: no §3.11.3 sector left (the RV's azimuths flush each other by default);
+    dead_flushing off: no §3.11.4 loss on a working unit beside a dead one; skeg_loss off: no
+    Table 3-7/3-8 loss. Everything else in the region stays as it was."""
+    rv = load_vessel(builtin_vessel_path("rescue_vessel")).full_scale()
+    base = build_regions(rv)
+    assert any(s.name.startswith("flushes") for r in base for s in r.sectors)
+    no_flush = build_regions(_switched(rv, flushing=False))
+    assert not any(s.name.startswith("flushes") for r in no_flush for s in r.sectors)
+    assert [[loss.name for loss in r.losses] for r in no_flush] == [[loss.name for loss in r.losses] for r in base]
+    dead = frozenset({1})
+    with_dead = build_regions(rv, dead)
+    assert any(loss.name.startswith("flushes dead") for loss in with_dead[0].losses)
+    no_dead = build_regions(_switched(rv, dead_flushing=False), dead)
+    assert not any(loss.name.startswith("flushes dead") for r in no_dead for loss in r.losses)
+    assert [r.sectors for r in no_dead] == [r.sectors for r in with_dead]
+    skeg = [r for r in base if any(loss.name.startswith("skeg") for loss in r.losses)]
+    assert skeg, "the RV has a skeg loss"
+    assert not any(loss.name.startswith("skeg") for r in build_regions(_switched(rv, skeg_loss=False))
+                   for loss in r.losses)
+
+
+def test_ventilation_switch_sets_beta_vent_to_one_and_can_only_raise_capability() -> None:
+    rv = load_vessel(builtin_vessel_path("rescue_vessel"))
+    opts = CapabilityOptions(directions_deg=(0.0, 60.0, 90.0, 180.0))
+    full = rv.full_scale()
+    ev_on = CaseEvaluator(full, frozenset(), opts, load_model_for(full, "1"))
+    ev_off = CaseEvaluator(_switched(full, ventilation=False), frozenset(), opts, load_model_for(full, "1"))
+    _, vent_on, _ = ev_on.demand(dp_environment(8), math.radians(90.0))
+    _, vent_off, _ = ev_off.demand(dp_environment(8), math.radians(90.0))
+    assert np.sum(vent_on < 1.0) >= 8 and np.all(vent_off == 1.0)
+    on = capability(rv, opts).cases["intact"]
+    off = capability(_switched(rv, ventilation=False), opts).cases["intact"]
+    assert np.all(off.fractions >= on.fractions) and np.any(off.fractions > on.fractions)
+
+
+def test_notation_needs_a_direction_near_the_bow() -> None:
+    """The notation's A and C are minima within ±30° of the bow: without such a direction it is an
+    error naming the directions (it used to fall back to the overall minimum in silence); a
+    sweep that asks for no notation runs."""
+    with pytest.raises(InputError) as exc:
+        CapabilityOptions(directions_deg=(90.0, 180.0, 270.0))
+    assert exc.value.field == "directions_deg" and "30 deg of the bow" in str(exc.value)
+    CapabilityOptions(directions_deg=(335.0, 180.0))
+    CapabilityOptions(level="2", directions_deg=(90.0,))
+    res = capability(load_vessel(builtin_vessel_path("rescue_vessel")),
+                     CapabilityOptions(directions_deg=(90.0,), notation=False))
+    assert res.notation is None and res.notation_text == "n/a (no notation asked for)"

@@ -99,3 +99,22 @@ def test_malformed_vessel_field_is_named(tmp_path: Path) -> None:
 def test_help_exits_0() -> None:
     for cmd in ((), ("capability",), ("allocate",)):
         assert run(*cmd, "--help").returncode == 0
+
+
+def test_what_if_switches_on_the_command_line(tmp_path: Path) -> None:
+    """--no-flushing … --no-skeg-loss reach the capability: the JSON lists what is off, the summary
+    says it is a what-if, and the RV's DP numbers cannot fall (losses only ever remove thrust)."""
+    base, what_if = tmp_path / "base", tmp_path / "what_if"
+    assert run("capability", "rescue_vessel", "--no-plots", "--out", str(base)).returncode == 0
+    p = run("capability", "rescue_vessel", "--no-plots", "--out", str(what_if), "--no-flushing", "--no-dead-flushing",
+            "--no-ventilation", "--no-skeg-loss")
+    assert p.returncode == 0, p.stderr
+    assert "what-if: switched off flushing, dead_flushing, ventilation, skeg_loss" in p.stdout
+    a = json.loads((base / "capability.json").read_text())
+    b = json.loads((what_if / "capability.json").read_text())
+    assert a["interactions_off"] == [] and b["interactions_off"] == ["flushing", "dead_flushing", "ventilation",
+                                                                     "skeg_loss"]
+    fa, fb = a["cases"]["intact"]["fraction"], b["cases"]["intact"]["fraction"]
+    assert all(y >= x for x, y in zip(fa, fb)) and any(y > x for x, y in zip(fa, fb))
+    assert run("allocate", "rescue_vessel", "--force", "1e5", "0", "0", "--no-flushing").returncode == 0
+    assert run("allocate", "rescue_vessel", "--force", "1e5", "0", "0", "--no-ventilation").returncode == 2

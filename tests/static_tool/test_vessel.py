@@ -198,3 +198,19 @@ def test_base_cycle_and_missing_base_are_errors(tmp_path):
     c.write_text("base: nowhere.yaml\n", encoding="utf-8")
     err, msg = _error_of(c)
     assert err.field == "base" and "nowhere.yaml" in msg
+
+
+def test_interactions_switches_read_and_refused(tmp_path):
+    """``interactions:`` switches the DNV losses off for a what-if study; every key is on unless
+    the file says false; a misspelt key or a value that is not true/false is refused in one line
+    naming the file, the field and the value."""
+    assert load_vessel(builtin_vessel_path("rescue_vessel")).interactions.off == ()
+    raw = _rv_mapping()
+    raw["interactions"] = {"flushing": False, "skeg_loss": False}
+    v = load_vessel(_write(tmp_path, raw))
+    assert v.interactions.off == ("flushing", "skeg_loss") and v.full_scale().interactions == v.interactions
+    for bad, field, value in (({"flushng": False}, "interactions.flushng", "False"),
+                              ({"ventilation": "no"}, "interactions.ventilation", "no")):
+        raw["interactions"] = bad
+        err, msg = _error_of(_write(tmp_path, raw))
+        assert str(tmp_path) in msg and field in msg and value in msg and "\n" not in msg

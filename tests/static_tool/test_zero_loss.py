@@ -106,7 +106,7 @@ def test_allocate_cli_reports_instead_of_a_traceback(tmp_path):
 
 def test_capability_runs_and_the_dead_direction_costs_capability(tmp_path):
     dirs = (90.0, 270.0)  # environment from starboard / from port (the latter needs thrust to port)
-    opts = CapabilityOptions(directions_deg=dirs, failure="all", power_dp_number=1)
+    opts = CapabilityOptions(directions_deg=dirs, failure="all", power_dp_number=1, notation=False)
     with_skeg = capability(vessel_from_mapping(_mapping(AZP, AZF, BT)), opts)
     without = capability(vessel_from_mapping(_mapping(AZP, AZF, BT, skeg=False)), opts)
     for name, case in with_skeg.cases.items():

@@ -64,7 +64,7 @@ def _static(vessel: Vessel, site: Any, directions: list[float]) -> dict[str, Cap
     if site is not None:
         return {"L2-site": capability(vessel, CapabilityOptions(level="2-site", site=site,
                                                                 directions_deg=tuple(directions)))}
-    out = {"L1": capability(vessel, CapabilityOptions(level="1", directions_deg=tuple(directions)))}
+    out = {"L1": capability(vessel, CapabilityOptions(level="1", directions_deg=tuple(directions), notation=False))}
     if vessel.level2.wind or vessel.level2.current or vessel.level2.waves:
         out["L2"] = capability(vessel, CapabilityOptions(level="2", directions_deg=tuple(directions)))
     return out
