@@ -38,6 +38,8 @@ from scipy.optimize import linprog
 from .errors import AllocationError
 from .kinematics import angle_offset, wrap_2pi
 from .power_bound import PowerBound
+from .power_limit import CHORD_TOLERANCE, PowerRows
+from .power_plant import PowerLimits
 from .qp import Osqp, QpBuilder
 from .regions import ThrustRegion, Zone
 from .thrust import power_kw
@@ -49,6 +51,8 @@ FEASIBILITY_TOL = 1e-6
 #: Largest balance error accepted, relative to the thrusters' total capacity (after the
 #: projection it is ~1e-16).
 BALANCE_TOL = 1e-9
+#: A thrust or power limit is reported as binding from this share of it on.
+LIMIT_SHARE = 0.999
 
 
 def ventilation_pairs(ventilation: ArrayLike | None, n: int) -> Array:
@@ -113,7 +117,10 @@ class AllocationResult:
     [N, N, N·m], ``balance_error`` its size relative to the demand. ``zones`` gives the zone index
     chosen per thruster. ``solve_time_s`` is the wall time over all sub-problems tried;
     ``unsettled`` counts zone combinations neither proven feasible nor infeasible (see
-    :class:`QpAllocator`), normally 0.
+    :class:`QpAllocator`), normally 0. With a power plant, ``power_groups`` gives per power group
+    (name, power drawn [kW], usable [kW]). ``limits`` names what binds: ``thrust NAME`` for a
+    thruster at its thrust limit (utilisation ≥ :data:`LIMIT_SHARE`), ``power GROUP`` for a group
+    at its usable power (to the same share less the power rows' chord tolerance).
     """
 
     feasible: bool
@@ -126,6 +133,8 @@ class AllocationResult:
     subproblems_solved: int
     solve_time_s: float
     unsettled: int = 0
+    power_groups: tuple[tuple[str, float, float], ...] = ()
+    limits: tuple[str, ...] = ()
 
     @property
     def u(self) -> Array:
@@ -137,21 +146,31 @@ class _SubProblem:
     the shared :class:`~static_tool.qp.QpBuilder`.
 
     Rows: balance (3), then per actuator its zone's rays and chords (G t ≤ h) and equalities
-    (E t = 0).
+    (E t = 0); with a power plant (``power``) a powered actuator's zone is G t ≤ σ β h instead,
+    followed by the power rows of :class:`~static_tool.power_limit.PowerRows`.
     """
 
     def __init__(self, regions: Sequence[ThrustRegion], combo: tuple[int, ...], bal_scaled: Array, scale: Array,
-                 settings: Mapping[str, object]) -> None:
+                 settings: Mapping[str, object], power: PowerRows | None = None) -> None:
         self.combo = combo
+        self.power = power
         n = len(regions)
         qp = QpBuilder()
         qp.variables("x", 2 * n)
+        if power is not None:
+            power.declare(qp)
         balance_rows(qp, "x", bal_scaled * scale[None, :])
         self.zone_rows: list[tuple[int, int, Zone]] = []  # (thruster, first row, zone)
+        self.sigma_rows: list[tuple[int, int, Zone]] = []  # the same, of the powered thrusters
         g_rows, h_rows, owners, e_rows = [], [], [], []
         row = 3
         for i, z in enumerate(rg.zones[k] for rg, k in zip(regions, combo)):
-            blk = zone_rows(qp, "x", 2 * n, i, z, f"zone {i}")  # G t ≤ h with t = s x  ⇔  G x ≤ h / s
+            if power is not None and i in power.slot:
+                blk = zone_rows(qp, "x", 2 * n, i, z, f"zone {i}",
+                                {"sigma": power.zone_sigma(i, z, float(scale[2 * i]), len(z.G) + len(z.E))})
+                self.sigma_rows.append((i, row, z))
+            else:
+                blk = zone_rows(qp, "x", 2 * n, i, z, f"zone {i}")  # G t ≤ h with t = s x  ⇔  G x ≤ h / s
             self.zone_rows.append((i, row, z))
             row += len(blk)
             g_rows.append(blk[: len(z.G)])
@@ -165,29 +184,67 @@ class _SubProblem:
         self.e_all = np.vstack(e_rows)
         weights = np.array([power_weight(r, r.zones[k]) for r, k in zip(regions, combo)])
         w = np.repeat(weights, 2) * scale**2
-        self.p_nominal = w / np.max(w)
-        qp.diagonal_cost("x", self.p_nominal)
+        self.n_thrust = 2 * n
+        self.n_extra = 0 if power is None else power.n_variables
+        self.p_nominal = self.padded(w / np.max(w))
+        qp.diagonal_cost("x", self.p_nominal[: 2 * n])
+        if power is not None:
+            power.add_rows(qp)
         data = qp.build()
         self.lower, self.upper = data.lower, data.upper
+        self.a_matrix = data.A.copy()  # its values as OSQP has them now (the LP fallback reads them)
+        self.sigma_at = np.zeros(0, dtype=int)
+        self.sigma_unit = np.zeros(0)
+        self.sigma_row_owner = np.zeros(0, dtype=int)
+        self.sigma_row_astern = np.zeros(0, dtype=int)
+        if power is not None:
+            rows_, cols, unit, owner, astern = [], [], [], [], []
+            for i, first, z in self.sigma_rows:
+                for k in np.flatnonzero(z.h_unit > 0.0):
+                    rows_.append(first + int(k))
+                    cols.append(2 * n + power.slot[i])
+                    unit.append(-z.h_unit[k] / scale[2 * i])
+                    owner.append(i)
+                    astern.append(int(z.row_astern[k]))
+            self.sigma_at = data.a_positions(np.array(rows_, dtype=int), np.array(cols, dtype=int))
+            self.sigma_unit = np.array(unit)
+            self.sigma_row_owner = np.array(owner, dtype=int)
+            self.sigma_row_astern = np.array(astern, dtype=int)
+        self._sigma_vent: Array | None = None
+        self.x_extra = np.zeros(self.n_extra)
         self.solver = Osqp(data, **settings)
 
+    def padded(self, v: Array) -> Array:
+        """``v`` over the thrust components, zeros over the power variables."""
+        return v if not self.n_extra else np.concatenate([v, np.zeros(self.n_extra)])
+
     def set_bounds(self, b_scaled: Array, ventilation: Array, scale: Array) -> None:
-        """Demand and zone limits; ``ventilation`` (N, 2): β_vent ahead, astern."""
+        """Demand and zone limits; ``ventilation`` (N, 2): β_vent ahead, astern. A powered
+        thruster's zone rows keep 0 on the right and take β_vent in their σ coefficients."""
         lo, up = self.lower, self.upper
         lo[:3] = up[:3] = b_scaled
         for i, first, z in self.zone_rows:
+            if self.power is not None and i in self.power.slot:
+                continue
             up[first: first + len(z.G)] = z.h(float(ventilation[i, 0]), float(ventilation[i, 1])) / scale[2 * i]
         self.solver.update(lower=lo, upper=up)
+        if len(self.sigma_at) and (self._sigma_vent is None or not np.array_equal(self._sigma_vent, ventilation)):
+            self.a_matrix.data[self.sigma_at] = self.sigma_unit * ventilation[self.sigma_row_owner,
+                                                                              self.sigma_row_astern]
+            self.solver.update(Ax=self.a_matrix.data)
+            self._sigma_vent = ventilation.copy()
 
     def row_ventilation(self, ventilation: Array) -> Array:
         """β_vent of every zone row (ahead or astern, by the row), from ``ventilation`` (N, 2)."""
         return ventilation[self.row_owner, self.row_astern]
 
     def solve(self) -> tuple[int, Array | None, Array | None]:
-        """(OSQP status value, x if solved, separating direction in scaled τ-space if infeasible)."""
+        """(OSQP status value, x if solved (the thrust components; the power variables go to
+        :attr:`x_extra`), separating direction in scaled τ-space if infeasible)."""
         sol = self.solver.solve()
         if sol.solved:
-            return sol.status, sol.x, None
+            self.x_extra = sol.x[self.n_thrust:]
+            return sol.status, sol.x[: self.n_thrust], None
         if sol.prim_inf_cert is not None:  # primal infeasible (inaccurate): y certifies it, −y_balance separates
             return sol.status, None, -sol.prim_inf_cert[:3]
         return sol.status, None, None
@@ -201,15 +258,17 @@ def balance_rows(qp: QpBuilder, block: str, b: Array, slack: str | None = None) 
     qp.rows("balance", coeffs, np.zeros(len(b)), np.zeros(len(b)))
 
 
-def zone_rows(qp: QpBuilder, block: str, width: int, i: int, zone: Zone, name: str) -> Array:
+def zone_rows(qp: QpBuilder, block: str, width: int, i: int, zone: Zone, name: str,
+              more: Mapping[str, Array] | None = None) -> Array:
     """Thruster ``i``'s convex zone as QP rows over ``block`` (``width`` variables, two per
     thruster): G t ≤ 0 and E t = 0 at set-up (the caller puts h in the upper bounds per solve).
-    Returns the rows as a dense block (for the callers' checks)."""
+    ``more``: coefficient blocks of other variables in the same rows. Returns the rows over
+    ``block`` as a dense block (for the callers' checks)."""
     g = np.vstack([zone.G, zone.E])
     blk = np.zeros((len(g), width))
     blk[:, 2 * i: 2 * i + 2] = g
-    qp.rows(name, {block: blk}, np.concatenate([np.full(len(zone.G), -np.inf), np.zeros(len(zone.E))]),
-            np.zeros(len(g)))
+    qp.rows(name, {block: blk, **(more or {})},
+            np.concatenate([np.full(len(zone.G), -np.inf), np.zeros(len(zone.E))]), np.zeros(len(g)))
     return blk
 
 
@@ -273,6 +332,11 @@ class QpAllocator:
         Skip combinations whose dual power bound (raised by ``bound_steps`` Newton steps)
         exceeds an allocation already found; used when more than
         :attr:`BOUND_MIN_COMBINATIONS` are left after the separating directions.
+    power
+        The power plant's limits in this failure case (:func:`static_tool.power_plant.power_limits`):
+        each zone combination's QP then takes the power rows of :mod:`static_tool.power_limit`,
+        and every allocation is checked against the exact power of its groups. ``None``: thrust
+        limits only (the problems are then exactly those without a power plant).
     """
 
     MAX_CUTS = 48
@@ -287,11 +351,14 @@ class QpAllocator:
 
     def __init__(self, regions: Sequence[ThrustRegion], *, eps: float = 1e-5, max_iter: int = 2000,
                  refine_steps: int = 6, refine_candidates: int = 3, rerank: bool = True,
-                 refine_tol: float = 1e-4, prune: bool = True, bound_steps: int = 1) -> None:
+                 refine_tol: float = 1e-4, prune: bool = True, bound_steps: int = 1,
+                 power: PowerLimits | None = None) -> None:
         if not regions:
             raise AllocationError("no thrusters to allocate")
         self.regions = tuple(regions)
         self.n = len(regions)
+        rows = None if power is None else PowerRows(power, self.regions)
+        self.power_rows = rows if rows is not None and rows.m else None
         self.bal = balance_matrix(self.regions)
         cap = np.array([max(r.forward_n, r.reverse_n) for r in self.regions])
         self.scale = np.repeat(cap, 2)
@@ -303,7 +370,8 @@ class QpAllocator:
         self.strict = dict(eps_abs=1e-8, eps_rel=1e-8, eps_prim_inf=1e-7, max_iter=5 * max_iter)
         combos = list(itertools.product(*(range(len(r.zones)) for r in self.regions)))
         self.combos = np.array(combos, dtype=int).reshape(len(combos), self.n)
-        self.subproblems = [_SubProblem(self.regions, c, self.bal_scaled, self.scale, self.settings) for c in combos]
+        self.subproblems = [_SubProblem(self.regions, c, self.bal_scaled, self.scale, self.settings, self.power_rows)
+                            for c in combos]
         self.refine_steps = refine_steps
         self.refine_candidates = refine_candidates
         self.rerank = rerank
@@ -401,6 +469,10 @@ class QpAllocator:
         if sub.e_all.size and np.max(np.abs(sub.e_all @ u)) > FEASIBILITY_TOL * float(np.min(self.scale)):
             return None
         if np.max(np.abs(self.bal @ u - demand) / self.row_scale) > BALANCE_TOL:
+            return None
+        # over a group's usable power by the exact DNV power law? (forbidden sectors not masked: the
+        # zone rows above hold the thrust out of them, to round-off that would read as u = inf)
+        if self.power_rows is not None and not self.power_rows.split(self.power(u, ventilation, forbidden=False)[1])[2]:
             return None
         return u
 
@@ -527,7 +599,7 @@ class QpAllocator:
             q = grad - 2.0 * w * best_u
             norm = float(np.max(w * self.scale**2))
             # OSQP minimises ½xᵀPx + qᵀx; in x = u / s the model is w s² x² + (q s)·x
-            sub.solver.update(Px=2.0 * w * self.scale**2 / norm, q=q * self.scale / norm)
+            sub.solver.update(Px=sub.padded(2.0 * w * self.scale**2 / norm), q=sub.padded(q * self.scale / norm))
             _, x, _ = sub.solve()
             solves += 1
             cand = None if x is None else self._verify(sub, x, tau, vent)
@@ -540,7 +612,7 @@ class QpAllocator:
             if p >= best_p * (1.0 - self.refine_tol):
                 break
             best_u, best_p = best_u + step * (cand - best_u), p
-        sub.solver.update(Px=sub.p_nominal, q=np.zeros(2 * self.n))
+        sub.solver.update(Px=sub.p_nominal, q=np.zeros(len(sub.p_nominal)))
         return best_u, best_p, solves
 
     def _settle(self, k: int, b_scaled: Array, tau: Array, vent: Array) -> tuple[Array | None, bool, int]:
@@ -562,7 +634,7 @@ class QpAllocator:
                 # unsettled: again from a cold start (a warm start from a distant demand can
                 # stall ADMM near the feasibility boundary) with strict tolerances
                 sub.solver.update_settings(**self.strict)
-                sub.solver.warm_start(np.zeros(2 * self.n), np.zeros(len(sub.lower)))
+                sub.solver.warm_start(np.zeros(len(sub.p_nominal)), np.zeros(len(sub.lower)))
                 status, x, cert = sub.solve()
                 sub.solver.update_settings(**{key: self.settings[key] for key in self.strict})
                 solves += 1
@@ -573,6 +645,8 @@ class QpAllocator:
         feasible sets at the capacity limit): the feasibility LP by HiGHS' simplex, which ends
         in a vertex or an infeasibility proof. A feasible point found is verified like any other."""
         n2 = 2 * self.n
+        if sub.power is not None:
+            return self._settle_lp_power(sub, tau, vent, solves)
         eq = [self.bal] + [np.pad(z.E, ((0, 0), (2 * i, n2 - 2 * i - 2))) for i, _, z in sub.zone_rows if len(z.E)]
         b_eq = np.concatenate([tau, np.zeros(sum(len(m) for m in eq) - 3)])
         res = linprog(np.zeros(n2), A_ub=sub.g_all, b_ub=sub.h_all * sub.row_ventilation(vent), A_eq=np.vstack(eq),
@@ -582,6 +656,26 @@ class QpAllocator:
             return None, True, solves
         if res.status == 0:
             u = self._verify(sub, np.asarray(res.x) / self.scale, tau, vent)
+            return u, u is not None, solves
+        return None, False, solves
+
+    def _settle_lp_power(self, sub: _SubProblem, tau: Array, vent: Array, solves: int
+                         ) -> tuple[Array | None, bool, int]:
+        """:meth:`_settle_lp` with the power rows: the LP over every variable of the QP's own
+        constraints l ≤ A x ≤ u (A with the current β_vent in its σ coefficients)."""
+        a = sub.a_matrix.toarray()
+        lo, up = sub.lower, sub.upper
+        eq = lo == up
+        upper_rows = ~eq & (up < 1e29)
+        lower_rows = ~eq & (lo > -1e29)
+        res = linprog(np.zeros(a.shape[1]), A_ub=np.vstack([a[upper_rows], -a[lower_rows]]),
+                      b_ub=np.concatenate([up[upper_rows], -lo[lower_rows]]), A_eq=a[eq], b_eq=lo[eq],
+                      bounds=[(None, None)] * a.shape[1], method="highs-ds")
+        solves += 1
+        if res.status == 2:
+            return None, True, solves
+        if res.status == 0:
+            u = self._verify(sub, np.asarray(res.x)[: sub.n_thrust], tau, vent)
             return u, u is not None, solves
         return None, False, solves
 
@@ -664,6 +758,17 @@ class QpAllocator:
                                            float(util[i]), float(pw[i])))
         residual = self.bal @ u - tau
         denom = max(float(np.linalg.norm(tau / self.row_scale)), 1e-12)
+        groups: tuple[tuple[str, float, float], ...] = ()
+        limits: list[str] = []
+        if feasible:
+            limits = [f"thrust {r.name}" for r in rows if r.utilisation >= LIMIT_SHARE]
+            if self.power_rows is not None:
+                _, use, _ = self.power_rows.split(self.power(u, vent, forbidden=False)[1])
+                usable = self.power_rows.usable_kw
+                groups = tuple((name, float(x), float(c)) for name, x, c in zip(self.power_rows.names, use, usable))
+                # the chords leave the thrust up to CHORD_TOLERANCE short, so the power 1.5 times that
+                share = LIMIT_SHARE - 1.5 * CHORD_TOLERANCE
+                limits += [f"power {name}" for name, x, c in groups if x >= share * c]
         return AllocationResult(feasible, tau, tuple(rows), float(np.sum(pw)) if feasible else math.nan, residual,
                                 float(np.linalg.norm(residual / self.row_scale)) / denom if feasible else math.inf,
-                                combo, solved, elapsed, unsettled)
+                                combo, solved, elapsed, unsettled, groups, tuple(limits))

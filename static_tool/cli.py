@@ -197,12 +197,12 @@ def _run_capability(args: argparse.Namespace) -> int:
 def _run_allocate(args: argparse.Namespace) -> int:
     vessel = _switched(_vessel(args.vessel), args)
     dead: frozenset[int] = frozenset()
+    lost: frozenset[str] = frozenset()
     if args.failure != "intact":
-        cases = failure_cases(vessel, args.failure)
-        dead = cases[0][1]
+        (_, dead, lost), = failure_cases(vessel, args.failure)
     if not all(math.isfinite(v) for v in args.force):
         raise InputError("argument", "--force", args.force, "must be finite numbers")
-    res = allocate_demand(vessel, np.array(args.force), dead=dead)
+    res = allocate_demand(vessel, np.array(args.force), dead=dead, lost=lost)
     if args.json:
         print(json.dumps(allocation_dict(res), indent=1))
     else:
@@ -213,8 +213,11 @@ def _run_allocate(args: argparse.Namespace) -> int:
             for t in res.thrusters:
                 print(f"{t.name:<10}{t.tx_n:>12.4g}{t.ty_n:>12.4g}{t.thrust_n:>12.4g}{t.angle_deg:>11.1f}"
                       f"{t.utilisation:>7.3f}{t.power_kw:>11.4g}")
+            for name, used, usable in res.power_groups:
+                print(f"power group {name}: {used:.4g} of {usable:.4g} kW usable")
             print(f"total power {res.total_power_kw:.4g} kW, balance error {res.balance_error:.1e}, "
                   f"{res.subproblems_solved} QP solves in {1e3 * res.solve_time_s:.2f} ms")
+            print(f"binding: {', '.join(res.limits) or 'nothing (inside every limit)'}")
     return 0 if res.feasible else 1
 
 

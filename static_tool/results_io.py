@@ -38,6 +38,8 @@ def allocation_dict(a: AllocationResult) -> dict[str, Any]:
         "subproblems_solved": a.subproblems_solved,
         "unsettled": a.unsettled,
         "solve_time_s": a.solve_time_s,
+        "limits": list(a.limits),
+        "power_groups": [{"name": n, "used_kw": used, "usable_kw": usable} for n, used, usable in a.power_groups],
         "thrusters": [
             {
                 "name": t.name,

@@ -28,6 +28,7 @@ from .allocation import AllocationResult, QpAllocator, ThrusterAllocation
 from .environment import Site, dp_environment
 from .errors import InputError
 from .loads import CoefficientTable, Environment, LoadBreakdown, LoadModel, WaveDriftTable
+from .power_plant import power_limits
 from .regions import DEFAULT_TOLERANCE, ThrustRegion, build_regions
 from .thrust import ventilation_factors
 from .vessel import Vessel
@@ -180,39 +181,58 @@ def load_model_for(vessel_full: Vessel, level: str) -> LoadModel:
     )
 
 
-def failure_cases(vessel: Vessel, failure: str) -> list[tuple[str, frozenset[int]]]:
-    """(name, dead thruster indices) of every failure case that ``failure`` asks for.
+FailureCase = tuple[str, frozenset[int], frozenset[str]]
 
-    ``worst`` needs all the cases the worst case is taken over: the failure groups if the
-    vessel defines any (DNV §2.4.7), else each single thruster.
+
+def failure_cases(vessel: Vessel, failure: str) -> list[FailureCase]:
+    """(name, dead thruster indices, lost switchboards and prime movers) of every failure case
+    that ``failure`` asks for.
+
+    The single failures are each thruster and, with a power plant, each switchboard and prime
+    mover. ``worst`` needs all the cases the worst case is taken over: the failure groups if the
+    vessel defines any (DNV §2.4.7), else the single failures.
     """
-    singles = [(t.name, frozenset({i})) for i, t in enumerate(vessel.thrusters)]
-    groups = [(g.name, frozenset(vessel.thruster_index(n) for n in g.thrusters)) for g in vessel.failure_groups]
+    none: frozenset[str] = frozenset()
+    singles: list[FailureCase] = [(t.name, frozenset({i}), none) for i, t in enumerate(vessel.thrusters)]
+    plant = vessel.power_plant
+    if plant is not None:
+        singles += [(name, frozenset(), frozenset({name})) for name in (*plant.switchboards, *plant.prime_movers)]
+    groups: list[FailureCase] = [(g.name, frozenset(vessel.thruster_index(n) for n in g.thrusters), g.lost_power)
+                                 for g in vessel.failure_groups]
     if failure == "intact":
         return []
     if failure == "worst":
         return groups or singles
     if failure == "all":
-        names = {n for n, _ in singles}
-        return singles + [(n if n not in names else f"group {n}", d) for n, d in groups]
-    for name, dead in singles + groups:
-        if name == failure:
-            return [(name, dead)]
-    have = ", ".join([n for n, _ in singles] + [n for n, _ in groups])
-    raise InputError("argument", "failure", failure, f"not intact/worst/all nor a thruster or failure group ({have})")
+        names = {n for n, _, _ in singles}
+        return singles + [(n if n not in names else f"group {n}", d, lost) for n, d, lost in groups]
+    for case in singles + groups:
+        if case[0] == failure:
+            return [case]
+    have = ", ".join([c[0] for c in singles] + [c[0] for c in groups])
+    raise InputError("argument", "failure", failure,
+                     f"not intact/worst/all nor a thruster, switchboard, prime mover or failure group ({have})")
 
 
 class CaseEvaluator:
-    """Feasibility and allocation of one failure case at any environment and direction."""
+    """Feasibility and allocation of one failure case at any environment and direction.
 
-    def __init__(self, vessel_full: Vessel, dead: frozenset[int], options: CapabilityOptions, loads: LoadModel):
+    ``lost`` switchboards and prime movers derate what they feed (a thruster left without power
+    is dead, :func:`static_tool.power_plant.power_limits`).
+    """
+
+    def __init__(self, vessel_full: Vessel, dead: frozenset[int], options: CapabilityOptions, loads: LoadModel,
+                 lost: frozenset[str] = frozenset()):
         self.vessel = vessel_full
         self.options = options
         self.load_model = loads
         level = 1 if options.level == "1" else 2
-        self.regions: tuple[ThrustRegion, ...] = build_regions(vessel_full, dead, level=level,
+        unpowered, limits = power_limits(vessel_full.power_plant, [t.name for t in vessel_full.thrusters],
+                                         [t.brake_power_kw for t in vessel_full.thrusters], lost)
+        self.dead = dead | unpowered
+        self.regions: tuple[ThrustRegion, ...] = build_regions(vessel_full, self.dead, level=level,
                                                                tolerance=options.polygon_tolerance)
-        self.allocator = QpAllocator(self.regions)
+        self.allocator = QpAllocator(self.regions, power=limits)
 
     def demand(self, env: Environment, beta_rad: float) -> tuple[Array, Array, LoadBreakdown]:
         """(thrust demand [N, N, N·m], ventilation factor per thruster, unfactored loads)."""
@@ -253,8 +273,9 @@ def _scale_allocation(res: AllocationResult, vessel: Vessel) -> AllocationResult
     moment = np.array(vessel.load_scale)
     rows = tuple(replace(t, tx_n=t.tx_n / f, ty_n=t.ty_n / f, thrust_n=t.thrust_n / f, power_kw=t.power_kw / p)
                  for t in res.thrusters)
+    groups = tuple((name, used / p, usable / p) for name, used, usable in res.power_groups)
     return replace(res, demand=res.demand / moment, thrusters=rows, total_power_kw=res.total_power_kw / p,
-                   residual=res.residual / moment)
+                   residual=res.residual / moment, power_groups=groups)
 
 
 def _scale_loads(loads: LoadBreakdown, vessel: Vessel) -> LoadBreakdown:
@@ -367,9 +388,9 @@ def capability(vessel: Vessel, options: CapabilityOptions = CapabilityOptions())
     intact_ev = CaseEvaluator(full, frozenset(), options, loads)
     cases = {"intact": _sweep_case("intact", (), intact_ev, vessel, options)}
     failed = []
-    for name, dead in failure_cases(full, options.failure):
-        ev = CaseEvaluator(full, dead, options, loads)
-        dead_names = tuple(full.thrusters[i].name for i in sorted(dead))
+    for name, dead, lost in failure_cases(full, options.failure):
+        ev = CaseEvaluator(full, dead, options, loads, lost)
+        dead_names = tuple(full.thrusters[i].name for i in sorted(ev.dead))
         failed.append(_sweep_case(name, dead_names, ev, vessel, options))
     worst = None
     if options.failure in ("worst", "all"):
@@ -387,12 +408,16 @@ def capability(vessel: Vessel, options: CapabilityOptions = CapabilityOptions())
 
 
 def allocate_demand(vessel: Vessel, demand: Array, *, dead: frozenset[int] = frozenset(), level: str = "1",
-                    ventilation: Array | None = None, tolerance: float = DEFAULT_TOLERANCE) -> AllocationResult:
-    """One allocation of ``demand`` (Fx [N], Fy [N], Mz [N·m]) at the vessel's own scale."""
+                    ventilation: Array | None = None, tolerance: float = DEFAULT_TOLERANCE,
+                    lost: frozenset[str] = frozenset()) -> AllocationResult:
+    """One allocation of ``demand`` (Fx [N], Fy [N], Mz [N·m]) at the vessel's own scale, with the
+    thrusters ``dead`` and the switchboards and prime movers ``lost``."""
     full = vessel.full_scale()
-    regions = build_regions(full, dead, level=1 if level == "1" else 2, tolerance=tolerance)
+    unpowered, limits = power_limits(full.power_plant, [t.name for t in full.thrusters],
+                                     [t.brake_power_kw for t in full.thrusters], lost)
+    regions = build_regions(full, dead | unpowered, level=1 if level == "1" else 2, tolerance=tolerance)
     m = np.array(vessel.load_scale)
-    res = QpAllocator(regions).allocate(np.asarray(demand, dtype=float) * m, ventilation)
+    res = QpAllocator(regions, power=limits).allocate(np.asarray(demand, dtype=float) * m, ventilation)
     return _scale_allocation(res, vessel)
 
 

@@ -28,6 +28,7 @@ from typing import Any
 
 from .dnv_tables import ETA1, ETA2_TUNNEL, ETA_M, RHO_SEA_KG_M3, RUDDER_K1
 from .fields import FieldReader, read_yaml
+from .power_plant import PowerPlant, read_power_plant
 
 THRUSTER_TYPES = ("azimuth", "pod", "tunnel", "shaft", "cycloidal")
 PROPELLERS = ("open", "ducted", "contra_rotating")
@@ -111,10 +112,18 @@ class Thruster:
 
 @dataclass(frozen=True)
 class FailureGroup:
-    """A redundancy group whose loss removes all of its thrusters at once (§2.4.7)."""
+    """A redundancy group whose loss removes all of its thrusters at once (§2.4.7), and with a
+    power plant its switchboards and prime movers (their loss derates what they feed)."""
 
     name: str
     thrusters: tuple[str, ...]
+    switchboards: tuple[str, ...] = ()
+    prime_movers: tuple[str, ...] = ()
+
+    @property
+    def lost_power(self) -> frozenset[str]:
+        """The switchboards and prime movers this failure takes out."""
+        return frozenset(self.switchboards) | frozenset(self.prime_movers)
 
 
 @dataclass(frozen=True)
@@ -161,6 +170,7 @@ class Vessel:
     failure_groups: tuple[FailureGroup, ...] = ()
     level2: Level2Tables = Level2Tables()
     interactions: Interactions = Interactions()
+    power_plant: PowerPlant | None = None
     scale: float = 1.0
     water_density_kg_m3: float = RHO_SEA_KG_M3
     source: str = "<memory>"
@@ -235,6 +245,7 @@ class Vessel:
             hull=hull,
             thrusters=thrusters,
             skegs=skegs,
+            power_plant=None if self.power_plant is None else self.power_plant.scaled(self.power_scale),
             scale=1.0,
             water_density_kg_m3=RHO_SEA_KG_M3,
         )
@@ -263,7 +274,7 @@ _THRUSTER_KEYS = {
     "behind_nozzle", "forbidden_zones_deg", "loss_table", "thrust_n", "thrust_reverse_n", "description",
 }
 _TOP_KEYS = {"name", "scale", "water_density_kg_m3", "hull", "skegs", "thrusters", "failure_groups", "level2",
-             "interactions", "notes"}
+             "interactions", "power_plant", "notes"}
 
 
 def _read_hull(r: FieldReader, raw: object) -> Hull:
@@ -380,18 +391,31 @@ def vessel_from_mapping(raw: object, source: str = "<memory>", base_dir: Path | 
         s = r.mapping(raw_s, f"skegs[{i}]")
         r.check_keys(s, f"skegs[{i}]", {"x_m", "y_m"})
         skegs.append(Skeg(r.number(s, "x_m", f"skegs[{i}]"), r.number(s, "y_m", f"skegs[{i}]")))
+    plant = read_power_plant(r, top["power_plant"], names) if "power_plant" in top else None
     groups = []
     for i, raw_g in enumerate(r.items(top, "failure_groups", "", required=False)):
         path = f"failure_groups[{i}]"
         g = r.mapping(raw_g, path)
-        r.check_keys(g, path, {"name", "thrusters"})
-        members = r.items(g, "thrusters", path, required=True)
-        if not members:
-            raise r.fail(f"{path}.thrusters", members, "a failure group needs at least one thruster")
+        r.check_keys(g, path, {"name", "thrusters", "switchboards", "prime_movers"})
+        members = r.items(g, "thrusters", path, required=plant is None)
         for j, m in enumerate(members):
             if m not in names:
                 raise r.fail(f"{path}.thrusters[{j}]", m, f"no thruster of that name (have: {', '.join(names)})")
-        groups.append(FailureGroup(r.text(g, "name", path), tuple(members)))
+        lost: dict[str, list[Any]] = {}
+        for key, known in (("switchboards", plant.switchboards if plant else ()),
+                           ("prime_movers", plant.prime_movers if plant else ())):
+            lost[key] = r.items(g, key, path, required=False)
+            for j, m in enumerate(lost[key]):
+                if plant is None:
+                    raise r.fail(f"{path}.{key}[{j}]", m, "the vessel file has no power_plant section")
+                if m not in known:
+                    raise r.fail(f"{path}.{key}[{j}]", m, f"no {key[:-1].replace('_', ' ')} of that name "
+                                                         f"(have: {', '.join(known) or 'none'})")
+        if not members and not lost["switchboards"] and not lost["prime_movers"]:
+            raise r.fail(f"{path}.thrusters", members,
+                         "a failure group needs at least one thruster, switchboard or prime mover")
+        groups.append(FailureGroup(r.text(g, "name", path), tuple(members), tuple(lost["switchboards"]),
+                                   tuple(lost["prime_movers"])))
     level2 = Level2Tables()
     if "level2" in top:
         l2 = r.mapping(top["level2"], "level2")
@@ -412,6 +436,7 @@ def vessel_from_mapping(raw: object, source: str = "<memory>", base_dir: Path | 
         failure_groups=tuple(groups),
         level2=level2,
         interactions=interactions,
+        power_plant=plant,
         scale=r.number(top, "scale", "", default=1.0, minimum=1.0),
         water_density_kg_m3=r.number(top, "water_density_kg_m3", "", default=RHO_SEA_KG_M3, positive=True),
         source=source,
