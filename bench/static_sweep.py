@@ -12,6 +12,12 @@ Figures (targets from issue 2):
      out) and with the refinement on DNV power; and stage 1 solving every sub-problem.
   3. Speed ratio QP / exact nonlinear reference on the same demands (target >= 50x), with the
      power ratio QP / exact.
+  4. The power plant (issue 16): the sweep time of 1a on the RV with its power plant
+     (static_tool/vessels/rescue_vessel_power.yaml), its capability run with every failure, and
+     per direction the DP number of each switchboard failure thrust-limited (rescue_vessel.yaml,
+     the same failure groups as lost thrusters) and power-limited, and how much lower the
+     continuous capability is with the power plant. The time of
+     1a without a plant is the figure to hold within 10 % of the tree before the power plant.
 """
 
 from __future__ import annotations
@@ -42,9 +48,9 @@ from static_tool.reference import sample_feasible_demands  # noqa: E402
 from static_tool.sweep import CaseEvaluator, load_model_for  # noqa: E402
 
 
-def dp_sweep(vessel_full, options: CapabilityOptions) -> list[int]:
+def dp_sweep(vessel_full, options: CapabilityOptions, lost: frozenset[str] = frozenset()) -> list[int]:
     """The DNV stepping of §2.2.2 for every direction: DP 1, 2, … until the first failure."""
-    ev = CaseEvaluator(vessel_full, frozenset(), options, load_model_for(vessel_full, options.level))
+    ev = CaseEvaluator(vessel_full, frozenset(), options, load_model_for(vessel_full, options.level), lost)
     out = []
     for d in options.directions_deg:
         beta = math.radians(d)
@@ -130,5 +136,30 @@ def main() -> None:
               f"power QP/exact median {statistics.median(ratio):.4f}, max {max(ratio):.4f}")
 
 
+def power_plant(opts: CapabilityOptions) -> None:
+    """Section 4 (see the module doc)."""
+    plant = load_vessel(builtin_vessel_path("rescue_vessel").with_name("rescue_vessel_power.yaml"))
+    full = plant.full_scale()
+    t_min, t_med, dps = best_of(lambda: dp_sweep(full, opts), 3)
+    print(f"4a RV with its power plant, DP-number sweep 36 x 12 intact: best {t_min:.3f} s, median {t_med:.3f} s"
+          f"  DP = {dps}")
+    t_min, t_med, dps = best_of(lambda: dp_sweep(full, opts, frozenset({"SB_stbd"})), 3)
+    print(f"4b the same with SB_stbd lost (power-limited): best {t_min:.3f} s, median {t_med:.3f} s  DP = {dps}")
+    t0 = time.perf_counter()
+    res = capability(plant, CapabilityOptions(failure="all"))
+    print(f"4c its capability run, --failure all ({len(res.cases)} cases): {time.perf_counter() - t0:.1f} s "
+          f"-> {res.notation_text}")
+    thrust = capability(load_vessel(builtin_vessel_path("rescue_vessel")), CapabilityOptions(failure="all"))
+    print("4d DP number per direction (0..350 deg), thrust-limited (rescue_vessel.yaml) / power-limited:")
+    for case in ("intact", "port_switchboard", "starboard_switchboard"):
+        a, b = thrust.cases[case], res.cases[case]
+        print(f"   {case:<22} thrust {' '.join(f'{x:>2}' for x in a.dp_numbers)}")
+        print(f"   {'':<22} power  {' '.join(f'{x:>2}' for x in b.dp_numbers)}")
+        drop = a.fractions - b.fractions
+        print(f"   {'':<22} continuous capability lower in {int(np.sum(drop > 0.01))} of 36 directions "
+              f"(by up to {float(np.max(drop)):.2f}, mean {float(np.mean(drop)):.2f} DP numbers)")
+
+
 if __name__ == "__main__":
     main()
+    power_plant(CapabilityOptions())

@@ -212,7 +212,26 @@ class _SubProblem:
             self.sigma_row_astern = np.array(astern, dtype=int)
         self._sigma_vent: Array | None = None
         self.x_extra = np.zeros(self.n_extra)
+        self.last_cert: Array | None = None
         self.solver = Osqp(data, **settings)
+
+    def certificate_proves_infeasible(self) -> bool:
+        """Does OSQP's last primal-infeasibility certificate y prove, by itself, that no x meets
+        l ≤ A x ≤ u? Farkas with bounded variables: every feasible x has |x_thrust| ≤ 2 (the
+        regions lie within their capacity, s = the larger of it) and σ, d in [0, 1], so
+        yᵀA x ≥ −‖Aᵀy‖₁·bound while yᵀA x ≤ uᵀy₊ + lᵀy₋; if the latter is below the former, no
+        x exists. Components of y on an infinite bound are dropped first (their rows then count
+        in Aᵀy). Used with the power rows, where the thrust-only support cannot separate."""
+        y = self.last_cert
+        if y is None or not np.any(y):
+            return False
+        y = y / np.max(np.abs(y))
+        y = np.where(((y > 0.0) & (self.upper >= 1e29)) | ((y < 0.0) & (self.lower <= -1e29)), 0.0, y)
+        reach = float(np.maximum(y, 0.0) @ np.where(self.upper < 1e29, self.upper, 0.0)
+                      + np.minimum(y, 0.0) @ np.where(self.lower > -1e29, self.lower, 0.0))
+        r = np.abs(self.a_matrix.T @ y)
+        bound = 2.0 * float(np.sum(r[: self.n_thrust])) + float(np.sum(r[self.n_thrust:]))
+        return reach + bound < -1e-9 * float(np.sum(np.abs(y)))
 
     def padded(self, v: Array) -> Array:
         """``v`` over the thrust components, zeros over the power variables."""
@@ -242,6 +261,7 @@ class _SubProblem:
         """(OSQP status value, x if solved (the thrust components; the power variables go to
         :attr:`x_extra`), separating direction in scaled τ-space if infeasible)."""
         sol = self.solver.solve()
+        self.last_cert = sol.prim_inf_cert
         if sol.solved:
             self.x_extra = sol.x[self.n_thrust:]
             return sol.status, sol.x[: self.n_thrust], None
@@ -348,6 +368,9 @@ class QpAllocator:
     BOUND_MORE_STEPS = 2
     #: Smallest thrust used in the re-weighting, as a fraction of capacity (avoids w → ∞ at 0).
     REFINE_FLOOR = 0.005
+    #: ADMM iterations on a problem with power rows before the LP settles it (measured on the RV
+    #: with its power plant, starboard switchboard lost: 2000 → 400 cut the run by a fifth).
+    POWER_MAX_ITER = 400
 
     def __init__(self, regions: Sequence[ThrustRegion], *, eps: float = 1e-5, max_iter: int = 2000,
                  refine_steps: int = 6, refine_candidates: int = 3, rerank: bool = True,
@@ -370,7 +393,9 @@ class QpAllocator:
         self.strict = dict(eps_abs=1e-8, eps_rel=1e-8, eps_prim_inf=1e-7, max_iter=5 * max_iter)
         combos = list(itertools.product(*(range(len(r.zones)) for r in self.regions)))
         self.combos = np.array(combos, dtype=int).reshape(len(combos), self.n)
-        self.subproblems = [_SubProblem(self.regions, c, self.bal_scaled, self.scale, self.settings, self.power_rows)
+        # with power rows ADMM converges slowly near the boundary; the LP settles what it leaves
+        sub_settings = self.settings if self.power_rows is None else {**self.settings, "max_iter": self.POWER_MAX_ITER}
+        self.subproblems = [_SubProblem(self.regions, c, self.bal_scaled, self.scale, sub_settings, self.power_rows)
                             for c in combos]
         self.refine_steps = refine_steps
         self.refine_candidates = refine_candidates
@@ -407,6 +432,7 @@ class QpAllocator:
         self._zone_select = np.zeros((len(owner), len(combos)))
         for col, combo in enumerate(combos):
             self._zone_select[first_zone + np.array(combo), col] = 1.0
+        self._combo_zone = first_zone[None, :] + self.combos  # (L, N): each combination's zone per thruster
         # free coordinates per thruster for the balance projection: u = basis · y
         cols = []
         eye = np.eye(2 * self.n)
@@ -441,9 +467,16 @@ class QpAllocator:
             # zones' own factor then is 1
             dots = dots * ventilation[self._vertex_owner, self._vertex_astern][None, :]
             per_zone = np.maximum.reduceat(dots, self._vertex_starts, axis=1)
+        else:
+            per_zone = np.maximum.reduceat(dots, self._vertex_starts, axis=1) * ventilation[self._zone_owner, 0][None, :]
+        if self.power_rows is None:
             return per_zone @ self._zone_select
-        per_zone = np.maximum.reduceat(dots, self._vertex_starts, axis=1)
-        return (per_zone * ventilation[self._zone_owner, 0][None, :]) @ self._zone_select
+        # with a power plant: the thrusters without power rows as they are, the rest bounded by
+        # what their groups' power lets them deliver together (PowerRows.support)
+        h = per_zone[:, self._combo_zone]  # (k, L, N)
+        powered = np.zeros(self.n, dtype=bool)
+        powered[list(self.power_rows.thrusters)] = True
+        return np.sum(h[..., ~powered], axis=-1) + self.power_rows.support(h[..., powered])
 
     def _separated(self, directions: Array, b_scaled: Array, ventilation: Array) -> Array:
         """(k, L) mask: direction k proves combination l cannot deliver ``b_scaled``."""
@@ -630,6 +663,10 @@ class QpAllocator:
                 if self._separated(cert[None, :] / np.linalg.norm(cert), b_scaled, vent)[0, k]:
                     self._remember(cert)
                     return None, True, solves
+                if sub.power is not None and sub.certificate_proves_infeasible():
+                    return None, True, solves  # infeasible for want of power: no cut to keep
+            if attempt == 0 and sub.power is not None:
+                break  # ADMM is slow on the power rows' chords near the boundary: the LP settles it
             if attempt == 0:
                 # unsettled: again from a cold start (a warm start from a distant demand can
                 # stall ADMM near the feasibility boundary) with strict tolerances

@@ -75,6 +75,12 @@ class PowerRows:
         self.m, self.f = len(self.thrusters), len(feeds)
         self.a, self.b = chord_rows()
         self.multi_group = any(len(set(self.feed_group[self.feed_thruster == j])) > 1 for j in range(self.m))
+        # for the support bound: each powered thruster's P_B, its largest draw (≤ P_B) and, when
+        # all its feeds are in one group, that group (else −1: bounded by its motors alone)
+        self.brake_kw = np.array([regions[i].thruster.brake_power_kw for i in self.thrusters])
+        self.max_kw = np.minimum(np.bincount(self.feed_thruster, self.feed_share * brake, self.m), self.brake_kw)
+        self.group_of = np.array([g[0] if len(g := sorted(set(self.feed_group[self.feed_thruster == j].tolist()))) == 1
+                                  else -1 for j in range(self.m)], dtype=int)
 
     @property
     def n_variables(self) -> int:
@@ -106,6 +112,48 @@ class PowerRows:
         groups[self.feed_group, np.arange(self.f)] = self.feed_brake_kw
         total = np.maximum(groups.sum(axis=1), 1e-300)
         qp.rows("groups", {"draw": groups / total[:, None]}, np.full(len(total), -np.inf), self.usable_kw / total)
+
+    def support(self, h: Array) -> Array:
+        """An upper bound on Σ_i σ_i h_i over the powered thrusters, h (…, M) ≥ 0 the support of
+        each one's zone (ventilated) in one force direction, σ_i = (p_i / P_B,i)^(2/3) ≤ 1 (the
+        chords lie below it), p_i within its motors and Σ p_i within each group's usable power.
+
+        Per group the Lagrangian dual D(λ) = λU + Σ_i max_{0≤p≤M_i} [h_i (p/P_B,i)^(2/3) − λp]
+        bounds the maximum for every λ > 0 (weak duality); λ is bisected to near the optimum,
+        where the inner maximum is p = min(M_i, (a_i/λ)³), a_i = ⅔ h_i P_B,i^(−2/3). A thruster
+        fed from several groups is bounded by its motors only (a relaxation, still an upper bound).
+        """
+        h = np.maximum(h, 0.0)
+        total = np.zeros(h.shape[:-1])
+        free = self.group_of < 0
+        if free.any():
+            total += np.sum(h[..., free] * (self.max_kw[free] / self.brake_kw[free]) ** (2.0 / 3.0), axis=-1)
+        for g, usable in enumerate(self.usable_kw):
+            idx = np.flatnonzero(self.group_of == g)
+            if not len(idx):
+                continue
+            hg, pb, cap = h[..., idx], self.brake_kw[idx], self.max_kw[idx]
+            full = np.sum(hg * (cap / pb) ** (2.0 / 3.0), axis=-1)
+            if cap.sum() <= usable:
+                total += full
+                continue
+            a = (2.0 / 3.0) * hg * pb ** (-2.0 / 3.0)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                lo = np.log(np.maximum(np.min(np.where(a > 0, a / cap ** (1.0 / 3.0), np.inf), axis=-1), 1e-300))
+                hi = np.log(np.maximum((np.sum(a**3, axis=-1) / max(usable, 1e-300)) ** (1.0 / 3.0), 1e-300))
+            hi = np.maximum(hi, lo)
+            for _ in range(24):  # Σ p(λ) falls with λ: keep hi on the side Σ p ≤ U (any λ bounds)
+                mid = 0.5 * (lo + hi)
+                over = np.sum(np.minimum(cap, (a / np.exp(mid)[..., None]) ** 3), axis=-1) > usable
+                lo, hi = np.where(over, mid, lo), np.where(over, hi, mid)
+            with np.errstate(invalid="ignore", over="ignore"):
+                lam = np.exp(hi)[..., None]
+                p = np.minimum(cap, (a / lam) ** 3)
+                dual = lam[..., 0] * usable + np.sum(hg * (p / pb) ** (2.0 / 3.0) - lam * p, axis=-1)
+            # D(λ) is a bound for every λ; where the bisection met no thrust at all (h = 0) it is
+            # not finite, and the motors' bound stands
+            total += np.where(np.isfinite(dual), np.minimum(dual, full), full)
+        return total
 
     def split(self, power_kw: Array) -> tuple[Array, Array, bool]:
         """(draw per feed [kW], use per group [kW], feasible?) of thruster powers ``power_kw``

@@ -480,11 +480,12 @@ def load_vessel(path: str | Path) -> Vessel:
     return vessel_from_mapping(raw, source, Path(path).parent, section_dirs=dirs)
 
 
-BUILTIN_VESSELS = ("rescue_vessel", "msv", "msv_1to36")
+BUILTIN_VESSELS = ("rescue_vessel", "rescue_vessel_power", "msv", "msv_1to36")
 
 
 def builtin_vessel_path(name: str) -> Path:
-    """Path of a vessel file shipped with static_tool (``rescue_vessel``, ``msv``, ``msv_1to36``)."""
+    """Path of a vessel file shipped with static_tool (``rescue_vessel``, ``rescue_vessel_power``
+    (the same with its power plant), ``msv``, ``msv_1to36``)."""
     if name not in BUILTIN_VESSELS:
         raise KeyError(f"unknown built-in vessel {name!r}; have {', '.join(BUILTIN_VESSELS)}")
     return Path(__file__).parent / "vessels" / f"{name}.yaml"

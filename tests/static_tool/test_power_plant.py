@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from static_tool import QpAllocator, build_regions, vessel_from_mapping
+from static_tool import CapabilityOptions, QpAllocator, build_regions, builtin_vessel_path, capability, vessel_from_mapping
 from static_tool.errors import InputError
 from static_tool.power_limit import CHORD_TOLERANCE, chord_nodes, chord_rows
 from static_tool.power_plant import power_limits
@@ -117,7 +117,10 @@ def test_losing_one_of_two_switchboards_halves_the_power():
     1800 kW intact and 900 kW without SB1 (its generator gone, the thrusters derated to their SB2
     motors). The limit falls by (1/2)^(2/3), and at it each case draws all its usable power."""
     vessel = _vessel(TWO, TWO_BOARDS, [{"name": "port board", "switchboards": ["SB1"]}])
-    t_max = build_regions(vessel)[0].forward_n
+    region = build_regions(vessel)[0]
+    t_max = region.forward_n
+    # ahead is not a vertex here (the flushing sectors start the polygons): its chord error too
+    short = CHORD_TOLERANCE + region.approximation_error
     ahead = np.array([1.0, 0.0, 0.0])
     got = {}
     for lost, usable in ((frozenset(), 1800.0), (frozenset({"SB1"}), 900.0)):
@@ -127,10 +130,10 @@ def test_losing_one_of_two_switchboards_halves_the_power():
             return allocate_demand(vessel, tau, lost=lost)
 
         got[lost] = _largest(alloc, ahead)
-        assert want * (1.0 - CHORD_TOLERANCE) <= got[lost] <= want * (1.0 + 1e-5), lost
+        assert want * (1.0 - short) <= got[lost] <= want * (1.0 + 1e-5), lost
         res = alloc(0.9999 * got[lost] * ahead)
         assert sum(used for _, used, _ in res.power_groups) == pytest.approx(usable, rel=3e-3)
-    assert got[frozenset({"SB1"})] / got[frozenset()] == pytest.approx(0.5 ** (2.0 / 3.0), rel=CHORD_TOLERANCE)
+    assert got[frozenset({"SB1"})] / got[frozenset()] == pytest.approx(0.5 ** (2.0 / 3.0), rel=short)
     # the failure group and the single failure of SB1 are the same case
     cases = {name: (dead, lost) for name, dead, lost in failure_cases(vessel, "all")}
     assert cases["SB1"] == (frozenset(), frozenset({"SB1"})) and cases["port board"] == cases["SB1"]
@@ -212,3 +215,26 @@ def test_model_scale_plant_is_froude_scaled():
     v = vessel_from_mapping({"name": "model", "scale": 36.0, "hull": HULL, "thrusters": TWO, "power_plant": plant})
     full = v.full_scale().power_plant
     assert full is not None and full.generators[0].rated_kw == pytest.approx(1000.0 * 36.0**3.5, rel=1e-12)
+
+
+def test_worked_example_starboard_switchboard_failure_is_power_limited():
+    """static_tool/vessels/rescue_vessel_power.yaml: losing the starboard board leaves the port
+    board's 1980 kW usable (2 x 1100 kW, 10 % reserve) for 3105 kW of thrusters, so the continuous
+    capability falls below the same failure counted in thrusters only (rescue_vessel.yaml) in each
+    of 0/90/180/270 deg; at the largest side force it can hold, the port board's power binds."""
+
+    dirs = (0.0, 90.0, 180.0, 270.0)
+    opts = CapabilityOptions(directions_deg=dirs, failure="starboard_switchboard")
+    thrust = capability(load_vessel(builtin_vessel_path("rescue_vessel")), opts).cases["starboard_switchboard"]
+    plant_vessel = load_vessel(builtin_vessel_path("rescue_vessel_power"))
+    power = capability(plant_vessel, opts).cases["starboard_switchboard"]
+    assert power.dead == thrust.dead == ("Thr2", "Thr5")
+    assert np.all(power.fractions < thrust.fractions - 0.05)
+    def alloc(tau):
+        return allocate_demand(plant_vessel, tau, lost=frozenset({"SB_stbd"}))
+
+    sway = _largest(alloc, np.array([0.0, 1.0, 0.0]))  # the most side force the port board can give
+    res = alloc(np.array([0.0, 0.9999 * sway, 0.0]))
+    assert res.feasible and "power SB_port" in res.limits
+    (name, used, usable), = res.power_groups
+    assert name == "SB_port" and usable == pytest.approx(2 * 1100 * 0.9) and used <= usable * (1 + 1e-6)

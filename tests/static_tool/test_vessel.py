@@ -18,12 +18,12 @@ RV_TABLE_A4 = {
 }
 
 
-@pytest.mark.parametrize("name", ["rescue_vessel", "msv", "msv_1to36"])
+@pytest.mark.parametrize("name", ["rescue_vessel", "rescue_vessel_power", "msv", "msv_1to36"])
 def test_builtin_vessels_load(name):
     """Every shipped vessel file reads and validates, with at least one thruster and a hull."""
     path = builtin_vessel_path(name)
     v = load_vessel(path)
-    assert v.source == str(path)
+    assert v.source.split(" (base ")[0] == str(path)  # a file with base: names its base too
     assert len(v.thrusters) >= 1
     assert v.hull.lpp_m > 0.0
 
