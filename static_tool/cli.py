@@ -55,7 +55,8 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("vessel", help="vessel YAML file, or rescue_vessel / msv / msv_1to36")
     c.add_argument("--level", choices=["1", "2", "2-site"], default="1", help="DNV-ST-0111 level (default 1)")
     c.add_argument("--site", help="site YAML file (Level 2-site)")
-    c.add_argument("--failure", default="intact", help="intact | worst | all | a thruster, switchboard, prime mover or failure-group name")
+    c.add_argument("--failure", default="intact",
+                   help="intact | worst | all | a thruster, switchboard, prime mover or failure-group name")
     c.add_argument("--out", default="out/capability", help="output folder (default out/capability)")
     c.add_argument("--no-dnv-allowance", action="store_true", help="do not multiply loads by DNV's 1.25")
     c.add_argument("--f-dyn", type=float, default=1.0, help="extra user dynamic factor on the loads (default 1)")
@@ -66,7 +67,8 @@ def _parser() -> argparse.ArgumentParser:
     a.add_argument("vessel", help="vessel YAML file, or rescue_vessel / msv / msv_1to36")
     a.add_argument("--force", nargs=3, type=float, required=True, metavar=("FX", "FY", "MZ"),
                    help="force the thrusters must deliver: Fx [N], Fy [N], Mz [N*m], body frame (x fwd, y port)")
-    a.add_argument("--failure", default="intact", help="intact, or a thruster, switchboard, prime mover or failure-group name that is lost")
+    a.add_argument("--failure", default="intact",
+                   help="intact, or a thruster, switchboard, prime mover or failure-group name that is lost")
     a.add_argument("--json", action="store_true", help="print the allocation as JSON")
     _switch_arguments(a, ("flushing", "dead_flushing", "skeg_loss"))  # one demand: no sea state, no ventilation
     _dynfactor_parser(sub)
