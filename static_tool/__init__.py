@@ -12,11 +12,12 @@ Environment directions are "from", clockwise from the bow; thrust angles are cou
 from forward (DNV-ST-0111 §2.8.2, §3.8.2). SI units, power in kW.
 """
 
+from typing import TYPE_CHECKING
+
 from .allocation import AllocationResult, QpAllocator, ThrusterAllocation
 from .environment import Site, dp_environment, load_site
 from .errors import AllocationError, InputError, StaticToolError
 from .loads import Environment, LoadBreakdown, LoadModel
-from .reference import ExactAllocator, ReferenceResult
 from .regions import ThrustRegion, Zone, build_region, build_regions
 from .sweep import (
     CapabilityOptions,
@@ -28,6 +29,19 @@ from .sweep import (
     failure_cases,
 )
 from .vessel import Vessel, builtin_vessel_path, load_vessel, vessel_from_mapping
+
+if TYPE_CHECKING:
+    from .reference import ExactAllocator, ReferenceResult
+
+
+def __getattr__(name: str) -> object:
+    """The exact reference allocator on first use: it needs scipy.optimize, which a capability
+    run does not (a third of ``import static_tool``, 0.25 s)."""
+    if name in ("ExactAllocator", "ReferenceResult"):
+        from . import reference
+
+        return getattr(reference, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "AllocationError", "AllocationResult", "CapabilityOptions", "CapabilityResult", "CaseResult",

@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import linprog
 
 from .errors import AllocationError
 from .kinematics import angle_offset, wrap_2pi
@@ -681,6 +680,8 @@ class QpAllocator:
         """Last resort when ADMM cannot settle a combination (it can stall on near-degenerate
         feasible sets at the capacity limit): the feasibility LP by HiGHS' simplex, which ends
         in a vertex or an infeasibility proof. A feasible point found is verified like any other."""
+        from scipy.optimize import linprog  # here, not at the top: 0.25 s of import for a last resort
+
         n2 = 2 * self.n
         if sub.power is not None:
             return self._settle_lp_power(sub, tau, vent, solves)
@@ -700,6 +701,8 @@ class QpAllocator:
                          ) -> tuple[Array | None, bool, int]:
         """:meth:`_settle_lp` with the power rows: the LP over every variable of the QP's own
         constraints l ≤ A x ≤ u (A with the current β_vent in its σ coefficients)."""
+        from scipy.optimize import linprog
+
         a = sub.a_matrix.toarray()
         lo, up = sub.lower, sub.upper
         eq = lo == up

@@ -23,7 +23,6 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linprog
 
 from .power_plant import PowerLimits
 from .qp import QpBuilder
@@ -170,6 +169,8 @@ class PowerRows:
                 draw = np.where(per_thruster_cap[self.feed_thruster] > 0.0,
                                 p[self.feed_thruster] * cap / per_thruster_cap[self.feed_thruster], 0.0)
         else:
+            from scipy.optimize import linprog  # only for a thruster fed from several groups
+
             eq = np.zeros((self.m, self.f))
             eq[self.feed_thruster, np.arange(self.f)] = 1.0
             ub = np.zeros((len(self.usable_kw), self.f))
