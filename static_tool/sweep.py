@@ -28,7 +28,7 @@ from .allocation import AllocationResult, QpAllocator, ThrusterAllocation
 from .environment import Site, dp_environment
 from .errors import InputError
 from .loads import CoefficientTable, Environment, LoadBreakdown, LoadModel, WaveDriftTable
-from .power_plant import power_limits
+from .power_plant import PowerLimits, power_limits
 from .regions import DEFAULT_TOLERANCE, ThrustRegion, build_regions
 from .thrust import ventilation_factors
 from .vessel import Vessel
@@ -214,6 +214,17 @@ def failure_cases(vessel: Vessel, failure: str) -> list[FailureCase]:
                      f"not intact/worst/all nor a thruster, switchboard, prime mover or failure group ({have})")
 
 
+def case_regions(vessel_full: Vessel, dead: frozenset[int], lost: frozenset[str], *, level: str,
+                 tolerance: float) -> tuple[frozenset[int], tuple[ThrustRegion, ...], PowerLimits | None]:
+    """(every dead thruster, the thrust regions, the power limits) of one failure case of a
+    full-scale vessel: the thrusters ``dead``, and those the ``lost`` switchboards and prime movers
+    leave without power (:func:`static_tool.power_plant.power_limits`)."""
+    unpowered, limits = power_limits(vessel_full.power_plant, [t.name for t in vessel_full.thrusters],
+                                     [t.brake_power_kw for t in vessel_full.thrusters], lost)
+    regions = build_regions(vessel_full, dead | unpowered, level=1 if level == "1" else 2, tolerance=tolerance)
+    return dead | unpowered, regions, limits
+
+
 class CaseEvaluator:
     """Feasibility and allocation of one failure case at any environment and direction.
 
@@ -226,12 +237,8 @@ class CaseEvaluator:
         self.vessel = vessel_full
         self.options = options
         self.load_model = loads
-        level = 1 if options.level == "1" else 2
-        unpowered, limits = power_limits(vessel_full.power_plant, [t.name for t in vessel_full.thrusters],
-                                         [t.brake_power_kw for t in vessel_full.thrusters], lost)
-        self.dead = dead | unpowered
-        self.regions: tuple[ThrustRegion, ...] = build_regions(vessel_full, self.dead, level=level,
-                                                               tolerance=options.polygon_tolerance)
+        self.dead, self.regions, limits = case_regions(vessel_full, dead, lost, level=options.level,
+                                                       tolerance=options.polygon_tolerance)
         self.allocator = QpAllocator(self.regions, power=limits)
 
     def demand(self, env: Environment, beta_rad: float) -> tuple[Array, Array, LoadBreakdown]:
@@ -412,10 +419,7 @@ def allocate_demand(vessel: Vessel, demand: Array, *, dead: frozenset[int] = fro
                     lost: frozenset[str] = frozenset()) -> AllocationResult:
     """One allocation of ``demand`` (Fx [N], Fy [N], Mz [N·m]) at the vessel's own scale, with the
     thrusters ``dead`` and the switchboards and prime movers ``lost``."""
-    full = vessel.full_scale()
-    unpowered, limits = power_limits(full.power_plant, [t.name for t in full.thrusters],
-                                     [t.brake_power_kw for t in full.thrusters], lost)
-    regions = build_regions(full, dead | unpowered, level=1 if level == "1" else 2, tolerance=tolerance)
+    _, regions, limits = case_regions(vessel.full_scale(), dead, lost, level=level, tolerance=tolerance)
     m = np.array(vessel.load_scale)
     res = QpAllocator(regions, power=limits).allocate(np.asarray(demand, dtype=float) * m, ventilation)
     return _scale_allocation(res, vessel)
