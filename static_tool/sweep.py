@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -53,7 +53,8 @@ class CapabilityOptions:
         A further user dynamic factor on the environmental loads (e.g. from Level 3 runs).
     failure
         ``intact``, ``worst`` (intact + worst case), ``all`` (intact, every single thruster,
-        every failure group, worst) or the name of one thruster or failure group.
+        every failure group, worst) or the name of one thruster, switchboard, prime mover or
+        failure group (:func:`failure_cases`).
     power_dp_number
         DP number of the power-utilisation polar (Level 1/2).
     notation
@@ -83,10 +84,8 @@ class CapabilityOptions:
             raise InputError("argument", "f_dyn", self.f_dyn, "must be a finite number > 0")
         if not 0 <= self.power_dp_number <= 11:
             raise InputError("argument", "power_dp_number", self.power_dp_number, "must be 0..11")
-        if self.level == "1" and self.notation and not any(_near_bow(d) for d in self.directions_deg):
-            raise InputError("argument", "directions_deg", list(self.directions_deg),
-                             "the notation's A and C need a direction within 30 deg of the bow (330..30); "
-                             "add one, or ask for no notation (notation=False)")
+        if self.level == "1" and self.notation:
+            _bow_directions(self.directions_deg)
 
     @property
     def load_factor(self) -> float:
@@ -359,18 +358,21 @@ def _worst_of(cases: list[CaseResult], name: str = "worst") -> CaseResult:
                       tuple(c.name for c in cases))
 
 
-def _near_bow(direction_deg: float) -> bool:
-    """Within ±30° of the bow, the directions of the notation's A and C (§2.5.4)."""
-    d = direction_deg % 360.0
-    return bool(d >= 330.0 or d <= 30.0)
+def _bow_directions(directions_deg: Sequence[float]) -> NDArray[np.bool_]:
+    """Which of ``directions_deg`` lie within ±30° of the bow, the directions of the notation's A
+    and C (§2.5.4); none is an error naming them."""
+    d = np.mod(np.asarray(directions_deg, dtype=float), 360.0)
+    bow = (d >= 330.0) | (d <= 30.0)
+    if not bow.any():
+        raise InputError("argument", "directions_deg", [float(x) for x in directions_deg],
+                         "the notation's A and C need a direction within 30 deg of the bow (330..30); "
+                         "add one, or ask for no notation (notation=False)")
+    return bow
 
 
 def _notation(intact: CaseResult, worst: CaseResult | None) -> tuple[int | None, int | None, int | None, int | None]:
     def pair(case: CaseResult) -> tuple[int, int]:
-        bow = np.array([_near_bow(d) for d in case.directions_deg])
-        if not bow.any():
-            raise InputError("argument", "directions_deg", case.directions_deg.tolist(),
-                             "the notation's A and C need a direction within 30 deg of the bow (330..30)")
+        bow = _bow_directions(case.directions_deg.tolist())
         dp = case.dp_numbers
         return int(dp[bow].min()), int(dp.min())
 
