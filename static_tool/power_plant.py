@@ -27,7 +27,7 @@ Power in kW at the vessel file's scale in the file; :meth:`PowerPlant.scaled` Fr
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -217,10 +217,7 @@ def read_power_plant(r: FieldReader, raw: object, thruster_names: Sequence[str])
     top = r.mapping(raw, "power_plant")
     r.check_keys(top, "power_plant", _TOP)
     boards = []
-    for k, item in enumerate(r.items(top, "switchboards", "power_plant", required=True)):
-        where = f"power_plant.switchboards[{k}]"
-        obj = r.mapping(item, where)
-        r.check_keys(obj, where, {"name", "description"})
+    for where, obj in _entries(r, top, "switchboards", {"name", "description"}, required=True):
         name = r.text(obj, "name", where)
         if name in boards:
             raise r.fail(f"{where}.name", name, "duplicate switchboard name")
@@ -242,26 +239,18 @@ def read_power_plant(r: FieldReader, raw: object, thruster_names: Sequence[str])
         return s
 
     ties = []
-    for k, item in enumerate(r.items(top, "bus_ties", "power_plant", required=False)):
-        where = f"power_plant.bus_ties[{k}]"
-        obj = r.mapping(item, where)
-        r.check_keys(obj, where, {"between", "closed"})
+    for where, obj in _entries(r, top, "bus_ties", {"between", "closed"}):
         pair = r.items(obj, "between", where, required=True)
         if len(pair) != 2 or pair[0] == pair[1] or not all(p in boards for p in pair):
             raise r.fail(f"{where}.between", pair, f"expected two different switchboards of {', '.join(boards)}")
         ties.append((str(pair[0]), str(pair[1]), r.flag(obj, "closed", where, default=True)))
     gens: list[Generator] = []
-    for k, item in enumerate(r.items(top, "generators", "power_plant", required=False)):
-        where = f"power_plant.generators[{k}]"
-        obj = r.mapping(item, where)
-        r.check_keys(obj, where, {"name", "switchboard", "rated_kw", "description"})
+    for where, obj in _entries(r, top, "generators", {"name", "switchboard", "rated_kw", "description"}):
         gens.append(Generator(unique(r.text(obj, "name", where), f"{where}.name"), board(obj, where),
                               r.number(obj, "rated_kw", where, positive=True)))
     batteries: list[Battery] = []
-    for k, item in enumerate(r.items(top, "batteries", "power_plant", required=False)):
-        where = f"power_plant.batteries[{k}]"
-        obj = r.mapping(item, where)
-        r.check_keys(obj, where, {"name", "switchboard", "power_kw", "energy_kwh", "max_discharge_kw", "description"})
+    battery_keys = {"name", "switchboard", "power_kw", "energy_kwh", "max_discharge_kw", "description"}
+    for where, obj in _entries(r, top, "batteries", battery_keys):
         if ("power_kw" in obj) == ("energy_kwh" in obj or "max_discharge_kw" in obj):
             raise r.fail(where, sorted(k for k in obj if k.endswith(("kw", "kwh"))),
                          "give power_kw, or energy_kwh with max_discharge_kw (DNV-ST-0111 3.12.2)")
@@ -273,10 +262,7 @@ def read_power_plant(r: FieldReader, raw: object, thruster_names: Sequence[str])
                                                                                positive=True))
         batteries.append(Battery(unique(r.text(obj, "name", where), f"{where}.name"), board(obj, where), kw))
     drives: list[DirectDrive] = []
-    for k, item in enumerate(r.items(top, "direct_drives", "power_plant", required=False)):
-        where = f"power_plant.direct_drives[{k}]"
-        obj = r.mapping(item, where)
-        r.check_keys(obj, where, {"name", "thruster", "rated_kw", "description"})
+    for where, obj in _entries(r, top, "direct_drives", {"name", "thruster", "rated_kw", "description"}):
         t = r.text(obj, "thruster", where)
         if t not in thruster_names:
             raise r.fail(f"{where}.thruster", t, f"no thruster of that name (have: {', '.join(thruster_names)})")
@@ -285,10 +271,7 @@ def read_power_plant(r: FieldReader, raw: object, thruster_names: Sequence[str])
         drives.append(DirectDrive(unique(r.text(obj, "name", where), f"{where}.name"), t,
                                   r.number(obj, "rated_kw", where, positive=True)))
     consumers: list[Consumer] = []
-    for k, item in enumerate(r.items(top, "consumers", "power_plant", required=False)):
-        where = f"power_plant.consumers[{k}]"
-        obj = r.mapping(item, where)
-        r.check_keys(obj, where, {"name", "switchboard", "power_kw", "description"})
+    for where, obj in _entries(r, top, "consumers", {"name", "switchboard", "power_kw", "description"}):
         consumers.append(Consumer(unique(r.text(obj, "name", where), f"{where}.name"), board(obj, where),
                                   r.number(obj, "power_kw", where, minimum=0.0)))
     feeds = _read_feeds(r, top, boards, thruster_names, {d.thruster for d in drives})
@@ -297,6 +280,16 @@ def read_power_plant(r: FieldReader, raw: object, thruster_names: Sequence[str])
         raise r.fail("power_plant.reserve_fraction", reserve, "must be below 1")
     return PowerPlant(tuple(boards), tuple(ties), tuple(gens), tuple(batteries), tuple(drives), tuple(consumers),
                       feeds, reserve)
+
+
+def _entries(r: FieldReader, top: dict[str, Any], key: str, allowed: set[str], *,
+             required: bool = False) -> Iterator[tuple[str, dict[str, Any]]]:
+    """(dotted name, mapping) of each entry of the list ``power_plant.<key>``, its keys checked."""
+    for k, item in enumerate(r.items(top, key, "power_plant", required=required)):
+        where = f"power_plant.{key}[{k}]"
+        obj = r.mapping(item, where)
+        r.check_keys(obj, where, allowed)
+        yield where, obj
 
 
 def _read_feeds(r: FieldReader, top: dict[str, Any], boards: Sequence[str], thruster_names: Sequence[str],
