@@ -473,8 +473,7 @@ class QpAllocator:
         # with a power plant: the thrusters without power rows as they are, the rest bounded by
         # what their groups' power lets them deliver together (PowerRows.support)
         h = per_zone[:, self._combo_zone]  # (k, L, N)
-        powered = np.zeros(self.n, dtype=bool)
-        powered[list(self.power_rows.thrusters)] = True
+        powered = self.power_rows.powered
         return np.sum(h[..., ~powered], axis=-1) + self.power_rows.support(h[..., powered])
 
     def _separated(self, directions: Array, b_scaled: Array, ventilation: Array) -> Array:

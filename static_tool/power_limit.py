@@ -64,22 +64,26 @@ class PowerRows:
         feeds = [(i, g, kw) for i, g, kw in limits.feeds if not regions[i].dead]
         self.thrusters = tuple(sorted({i for i, _, _ in feeds}))
         self.slot = {i: j for j, i in enumerate(self.thrusters)}
+        self.m, self.f = len(self.thrusters), len(feeds)
         self.feed_thruster = np.array([self.slot[i] for i, _, _ in feeds], dtype=int)
         self.feed_group = np.array([g for _, g, _ in feeds], dtype=int)
-        brake = np.array([regions[i].thruster.brake_power_kw for i, _, _ in feeds])
-        self.feed_brake_kw = brake
-        self.feed_share = np.array([kw for _, _, kw in feeds]) / brake
+        #: each powered thruster's P_B, and each feed's motor [kW] (its share of its thruster's P_B)
+        self.brake_kw = np.array([regions[i].thruster.brake_power_kw for i in self.thrusters])
+        self.feed_brake_kw = self.brake_kw[self.feed_thruster]
+        self.feed_cap_kw = np.array([kw for _, _, kw in feeds])
+        self.feed_share = self.feed_cap_kw / self.feed_brake_kw
         self.usable_kw = np.array(limits.usable_kw)
         self.names = limits.names
-        self.m, self.f = len(self.thrusters), len(feeds)
         self.a, self.b = chord_rows()
-        self.multi_group = any(len(set(self.feed_group[self.feed_thruster == j])) > 1 for j in range(self.m))
-        # for the support bound: each powered thruster's P_B, its largest draw (≤ P_B) and, when
-        # all its feeds are in one group, that group (else −1: bounded by its motors alone)
-        self.brake_kw = np.array([regions[i].thruster.brake_power_kw for i in self.thrusters])
-        self.max_kw = np.minimum(np.bincount(self.feed_thruster, self.feed_share * brake, self.m), self.brake_kw)
+        # for the support bound: each powered thruster's largest draw (≤ P_B) and, when all its
+        # feeds are in one group, that group (else −1: bounded by its motors alone)
+        self.max_kw = np.minimum(np.bincount(self.feed_thruster, self.feed_cap_kw, self.m), self.brake_kw)
         self.group_of = np.array([g[0] if len(g := sorted(set(self.feed_group[self.feed_thruster == j].tolist()))) == 1
                                   else -1 for j in range(self.m)], dtype=int)
+        self.multi_group = bool(np.any(self.group_of < 0))
+        #: (N,) mask of the thrusters with power rows, for the allocator's support function
+        self.powered = np.zeros(len(regions), dtype=bool)
+        self.powered[list(self.thrusters)] = True
 
     @property
     def n_variables(self) -> int:
@@ -160,7 +164,7 @@ class PowerRows:
         motor and every group's usable power (to :data:`POWER_TOL`). One group per thruster is
         direct; a thruster fed from several groups is split by a small LP."""
         p = np.array([power_kw[i] for i in self.thrusters])
-        cap = self.feed_share * self.feed_brake_kw
+        cap = self.feed_cap_kw
         slack = POWER_TOL * max(1.0, float(self.usable_kw.max(initial=1.0)))
         if not self.multi_group:
             # one group per thruster: its feeds there share in proportion to their motors

@@ -33,7 +33,7 @@ from scipy.optimize import minimize
 from .allocation import AllocationResult, balance_matrix
 from .interactions import TWO_PI
 from .regions import ThrustRegion, allowed_arcs, fan_allowed_pieces
-from .thrust import RUDDER_FORMULA_MAX_DEG
+from .thrust import RUDDER_FORMULA_MAX_DEG, rudder_fan
 
 Array = NDArray[np.float64]
 _EDGE = 1e-9  # keep θ off the forbidden-sector edges, where the exact capacity drops to zero
@@ -83,20 +83,12 @@ def _modes(region: ThrustRegion) -> list[_Mode]:
             return [_Mode("rotating", ((0.0, 1.0), (0.0, TWO_PI)))]
         return [_Mode("rotating", ((0.0, 1.0), (s + _EDGE, s + ln - _EDGE))) for s, ln in arcs]
     if t.type == "shaft" and t.rudder != "none":
-        a_deg = min(t.rudder_max_deg, RUDDER_FORMULA_MAX_DEG)
-        c_y, c_x = region.rudder
-
-        def force_angle(alpha_deg: float) -> float:
-            return math.atan2(c_y * alpha_deg, 1.0 - c_x * alpha_deg**2)
-
-        def rudder_angle(theta: float) -> float:  # the inverse: the root of C_x tan α² + C_Y α − tan = 0 near 0
-            tan = math.tan(theta)
-            return math.radians(2.0 * tan / (c_y + math.sqrt(c_y**2 + 4.0 * c_x * tan * tan)) if tan else 0.0)
-
-        first, last = force_angle(-a_deg), force_angle(a_deg)
-        a = math.radians(a_deg)
-        modes = [_Mode("rudder", ((0.0, 1.0), (-a if lo == first else rudder_angle(lo) + _EDGE,
-                                                a if hi == last else rudder_angle(hi) - _EDGE)))
+        a = math.radians(min(t.rudder_max_deg, RUDDER_FORMULA_MAX_DEG))
+        _, ends = rudder_fan(t, 2)  # the fan's force at −α_max and +α_max
+        first, last = (math.atan2(float(y), float(x)) for x, y in ends)
+        # one mode per part of the fan outside the forbidden sectors, in rudder angle
+        modes = [_Mode("rudder", ((0.0, 1.0), (-a if lo == first else math.radians(region.rudder_angle_at(lo)) + _EDGE,
+                                                a if hi == last else math.radians(region.rudder_angle_at(hi)) - _EDGE)))
                  for lo, hi in fan_allowed_pieces(first, last, region.sectors)]
         if region.reverse_n > 0:
             modes.append(_Mode("axis", ((-1.0, 0.0),)))

@@ -191,16 +191,22 @@ class ThrustRegion:
             cap = max(cap, self._fan_capacity_at(th))
         return cap * self.loss_factor_at(th) if self.allowed_at(th) else 0.0
 
+    def rudder_angle_at(self, theta: float) -> float:
+        """The rudder angle α [deg] whose force points at thrust angle ``theta`` [rad] (ahead):
+        tan θ = C_Y α / (1 − C_x α²), the root of C_x tan θ α² + C_Y α − tan θ = 0 near 0 (§3.10)."""
+        c_y, c_x = self.rudder
+        tan = math.tan(theta)
+        # x * x where the array path squares an array (numpy's ** 2 is x * x, Python's is pow)
+        disc = math.sqrt(c_y**2 + 4.0 * c_x * (tan * tan))
+        return 2.0 * tan / (c_y + disc) if abs(tan) > 1e-15 else 0.0
+
     def _fan_capacity_at(self, theta: float) -> float:
         """:meth:`_fan_capacity` at one thrust angle ``theta`` [rad], in N."""
         c_y, c_x = self.rudder
         a_max = min(self.thruster.rudder_max_deg, 30.0)
         if not math.cos(theta) > 0:
             return 0.0
-        tan = math.tan(theta)
-        # x * x where the array path squares an array (numpy's ** 2 is x * x, Python's is pow)
-        disc = math.sqrt(c_y**2 + 4.0 * c_x * (tan * tan))
-        alpha = 2.0 * tan / (c_y + disc) if abs(tan) > 1e-15 else 0.0
+        alpha = self.rudder_angle_at(theta)
         if not abs(alpha) <= a_max + 1e-9:
             return 0.0
         # np.hypot, not math.hypot: they differ in the last bit; one call per angle is cheap
