@@ -9,7 +9,6 @@ Every child gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and the run's ``ROS
 from __future__ import annotations
 
 import argparse
-import ctypes
 import json
 import math
 import os
@@ -28,9 +27,9 @@ from ..config.scenario import Scenario, load_scenario, resolve_scenario, scenari
 from ..config.stand import STAND_FILE, load_stand
 from .cpu_latency import CpuLatencyRequest
 from .ros_env import child_env
+from .warm import START_ENV, ForkedProcess, can_fork, die_with_the_parent, fork_node, warm_up
 
 POLL_S = 0.05
-PR_SET_PDEATHSIG = 1  # prctl(2)
 PROFILES = ("sim", "stand", "stand-emulated")
 STAND_EMULATOR = "stand_emulator"
 #: The stand profiles: how long the first QTM frames may take after the start [s, wall time]
@@ -43,21 +42,23 @@ RECORDER_STOP_GRACE_S = 10.0
 FAILED_STOP_GRACE_S = 0.6
 
 
-def _die_with_the_runner() -> None:
-    """In each child before it runs (Linux): SIGTERM when the runner dies, however it dies. The
-    nodes stop as on a clean stop (the bridge's last write zero rpm); no node is left running a
-    stand, or holding a ROS domain, after its runner was killed."""
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-    except (OSError, AttributeError):
-        pass
-
-
 @dataclass
 class Child:
     name: str
-    proc: subprocess.Popen
+    proc: subprocess.Popen | ForkedProcess
     log: Path
+
+
+def start_node(name: str, args: list[str], log: Path, env: dict[str, str], fork: bool) -> Child:
+    """Node ``name`` as its own process: forked from this warm runner (:mod:`.warm`) or, if not
+    ``fork``, ``python -m dp_nodes.nodes.NAME_node``."""
+    module = f"dp_nodes.nodes.{name}_node"
+    if fork:
+        return Child(name, fork_node(module, [module, *args], log, env), log)
+    with open(log, "wb") as fh:
+        proc = subprocess.Popen([sys.executable, "-m", module, *args], stdout=fh, stderr=subprocess.STDOUT, env=env,
+                                start_new_session=True, preexec_fn=die_with_the_parent)
+    return Child(name, proc, log)
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -349,7 +350,7 @@ def run(argv: list[str] | None = None) -> int:
                     proc = subprocess.Popen([sys.executable, "-m", "dp_nodes.emulators.stand", "--scenario", str(scenario_path),
                                              "--stand", str(template), "--out", str(stand_file)],
                                             stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True,
-                                        preexec_fn=_die_with_the_runner)
+                                        preexec_fn=die_with_the_parent)
                 children.append(Child(STAND_EMULATOR, proc, log))
                 while not stand_file.exists():
                     if proc.poll() is not None or time.monotonic() - t0 > STAND_CONNECT_S:
@@ -361,13 +362,11 @@ def run(argv: list[str] | None = None) -> int:
             for name in ("qualisys", "actuator_bridge"):
                 extra[name] = [*extra.get(name, []), "--stand", str(stand_file)]
             common[common.index("--run-nodes") + 1] = ",".join(nodes)
+        no_fork = can_fork(env) or warm_up()
+        if no_fork and not args.quiet and os.environ.get(START_ENV) != "exec":
+            print(f"dp run: starting each node with its own interpreter ({no_fork})", file=sys.stderr)
         for name in nodes:
-            log = logs / f"{name}.log"
-            with open(log, "wb") as fh:
-                proc = subprocess.Popen([sys.executable, "-m", f"dp_nodes.nodes.{name}_node", *common, *extra.get(name, [])],
-                                        stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True,
-                                        preexec_fn=_die_with_the_runner)
-            children.append(Child(name, proc, log))
+            children.append(start_node(name, [*common, *extra.get(name, [])], logs / f"{name}.log", env, not no_fork))
         # who is who, for the operator (and the tests that kill a node on purpose)
         (out / "pids.json").write_text(json.dumps({c.name: c.proc.pid for c in children}), encoding="utf-8")
         # where the run's nodes meet: ./dp panel RUN_DIR attaches to them
