@@ -52,7 +52,9 @@ def static_cli(runs: int, tmp: Path) -> None:
     base = [DP, "capability", "rescue_vessel", "--level", "1"]
     for label, extra, target in (("plots + PDF", [], 1.5), ("--no-plots", ["--no-plots"], 0.8),
                                  ("--failure all, plots + PDF", ["--failure", "all"], 4.0),
-                                 ("--failure all --no-plots", ["--failure", "all", "--no-plots"], None)):
+                                 ("--failure all --no-plots", ["--failure", "all", "--no-plots"], None),
+                                 ("--failure all --jobs 1 (one process, as before), plots + PDF",
+                                  ["--failure", "all", "--jobs", "1"], None)):
         ts = timed([*base, *extra, "--out", str(tmp / "cap")], runs)
         med = statistics.median(ts)
         print(f"1  ./dp capability rescue_vessel --level 1 {label}: median {med:.2f} s, best {min(ts):.2f} s "
@@ -70,6 +72,42 @@ def static_cli(runs: int, tmp: Path) -> None:
     med = statistics.median(ts)
     print(f"1  the DP-number sweep itself (36 directions x DP 1-11, intact, in-process): median {med:.3f} s, "
           f"best {min(ts):.3f} s {verdict(med, 0.1)}")
+    osqp_floor(runs)
+
+
+def osqp_floor(runs: int) -> None:
+    """What of ``capability()`` is OSQP's own solving: the part no Python-side change can take
+    away while the results stay bit for bit (the same solves, in the same order, warm-started
+    from the same points)."""
+    from static_tool import CapabilityOptions, builtin_vessel_path, capability, load_vessel
+    from static_tool.qp import Osqp
+
+    vessel = load_vessel(builtin_vessel_path("rescue_vessel"))
+    solve = Osqp.solve
+    spent = [0.0, 0]
+
+    def timed_solve(self: Osqp):  # type: ignore[no-untyped-def]
+        t0 = time.perf_counter()
+        try:
+            return solve(self)
+        finally:
+            spent[0] += time.perf_counter() - t0
+            spent[1] += 1
+
+    walls, inside = [], []
+    Osqp.solve = timed_solve  # type: ignore[method-assign]
+    try:
+        for _ in range(runs):
+            spent[:] = [0.0, 0]
+            t0 = time.perf_counter()
+            capability(vessel, CapabilityOptions(), jobs=1)
+            walls.append(time.perf_counter() - t0)
+            inside.append(spent[0])
+    finally:
+        Osqp.solve = solve  # type: ignore[method-assign]
+    print(f"1  capability() in-process, RV Level 1 intact (what --no-plots computes): median "
+          f"{statistics.median(walls):.2f} s, of which OSQP solving {statistics.median(inside):.2f} s in {spent[1]} "
+          f"solves ({1e3 * statistics.median(inside) / spent[1]:.2f} ms each)")
 
 
 def allocation(runs: int) -> None:

@@ -20,8 +20,9 @@ import numpy as np
 
 from .environment import Site, load_site
 from .errors import InputError, StaticToolError
+from .plot_jobs import PlotJobs
 from .results_io import allocation_dict, write_csv, write_json
-from .sweep import CapabilityOptions, CapabilityResult, allocate_demand, capability, failure_cases
+from .sweep import CapabilityOptions, CapabilityResult, allocate_demand, capability, default_jobs, failure_cases
 from .vessel import BUILTIN_VESSELS, INTERACTION_SWITCHES, Vessel, builtin_vessel_path, load_vessel
 
 
@@ -62,6 +63,9 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--f-dyn", type=float, default=1.0, help="extra user dynamic factor on the loads (default 1)")
     c.add_argument("--power-dp", type=int, default=6, help="DP number of the power-utilisation polar (default 6)")
     c.add_argument("--no-plots", action="store_true", help="JSON and CSV only")
+    c.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="processes for the intact and failure cases (default: this machine's cores; the same "
+                        "result with any N)")
     _switch_arguments(c)
     a = sub.add_parser("allocate", help="one thrust allocation", description="Allocate one force demand.")
     a.add_argument("vessel", help="vessel YAML file, or rescue_vessel / msv / msv_1to36")
@@ -173,6 +177,19 @@ def _site(args: argparse.Namespace) -> Site | None:
 
 
 def _run_capability(args: argparse.Namespace) -> int:
+    if args.jobs is not None and args.jobs < 1:
+        raise InputError("argument", "--jobs", args.jobs, "must be 1 or more")
+    jobs = default_jobs() if args.jobs is None else args.jobs
+    # forked now, before the vessel is read: their matplotlib import overlaps the sweep
+    plotter = None if args.no_plots else PlotJobs(jobs)
+    try:
+        return _capability(args, jobs, plotter)
+    finally:
+        if plotter is not None:
+            plotter.close()
+
+
+def _capability(args: argparse.Namespace, jobs: int, plotter: PlotJobs | None) -> int:
     vessel = _switched(_vessel(args.vessel), args)
     site = _site(args)
     opts = CapabilityOptions(level=args.level, site=site, dnv_allowance=not args.no_dnv_allowance, f_dyn=args.f_dyn,
@@ -182,15 +199,12 @@ def _run_capability(args: argparse.Namespace) -> int:
                                       *(t.loss_table or t.thrust_n for t in vessel.thrusters))):
         print(f"note: {vessel.source} has no Level 2 data (level2 tables, loss_table, thrust_n); "
               "the Level 1 formulas are used throughout", file=sys.stderr)
-    result = capability(vessel, opts)
+    result = capability(vessel, opts, jobs=jobs)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     files = [write_json(result, out / "capability.json"), *write_csv(result, out)]
-    if not args.no_plots:
-        from .plots import save_polars, save_report  # matplotlib only when plotting
-
-        files += save_polars(result, out)
-        files.append(save_report(result, out / "report.pdf"))
+    if plotter is not None:
+        files += plotter.draw_all(result, out)
     print(_summary(result))
     print(f"wrote {len(files)} files to {out}/ ({', '.join(f.name for f in files)}) in {result.elapsed_s:.2f} s")
     return 0

@@ -111,10 +111,16 @@ def _polar(fig: Figure, rect: tuple[float, float, float, float]) -> Axes:
     return ax
 
 
-def save_polars(result: CapabilityResult, out_dir: Path) -> list[Path]:
-    """Write ``capability_dp.{png,svg}``, ``capability_wind.{png,svg}``, ``power.{png,svg}``."""
+POLARS = ("capability_dp", "capability_wind", "power")
+
+
+def save_polars(result: CapabilityResult, out_dir: Path, only: tuple[str, ...] = POLARS) -> list[Path]:
+    """Write ``capability_dp.{png,svg}``, ``capability_wind.{png,svg}``, ``power.{png,svg}`` (or
+    those of ``only``)."""
     paths = []
     for stem, draw in (("capability_dp", _figure_dp), ("capability_wind", _figure_wind), ("power", _figure_power)):
+        if stem not in only:
+            continue
         fig = plt.figure(figsize=(6.0, 6.8))
         ax = _polar(fig, (0.1, 0.17, 0.8, 0.66))
         draw(result, ax)

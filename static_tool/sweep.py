@@ -16,6 +16,8 @@ All computation is at full scale; results are reported at the vessel file's own 
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -389,18 +391,67 @@ def notation_of(intact: CaseResult, worst: CaseResult | None = None) -> tuple[in
     return _notation(intact, worst)
 
 
-def capability(vessel: Vessel, options: CapabilityOptions = CapabilityOptions()) -> CapabilityResult:
-    """Run a capability sweep of ``vessel`` (at its own scale) as ``options`` say."""
+@dataclass(frozen=True)
+class _Sweep:
+    """What every case of one capability run shares (a forked worker inherits it)."""
+
+    vessel: Vessel
+    full: Vessel
+    options: CapabilityOptions
+    loads: LoadModel
+
+    def case(self, spec: FailureCase) -> CaseResult:
+        """One intact or failure case over all directions: its own evaluator, so its own solver
+        state (warm starts, cuts), whatever ran before it in this process."""
+        name, dead, lost = spec
+        ev = CaseEvaluator(self.full, dead, self.options, self.loads, lost)
+        dead_names = tuple(self.full.thrusters[i].name for i in sorted(ev.dead)) if dead or lost else ()
+        return _sweep_case(name, dead_names, ev, self.vessel, self.options)
+
+
+#: The run a forked worker computes cases of (set in the parent just before the fork).
+_FORKED: _Sweep | None = None
+
+
+def _forked_case(spec: FailureCase) -> CaseResult:
+    assert _FORKED is not None
+    return _FORKED.case(spec)
+
+
+def _cases(sweep: _Sweep, specs: list[FailureCase], jobs: int) -> list[CaseResult]:
+    """Each case of ``specs``, in their order, on up to ``jobs`` processes forked from this one
+    (they inherit the imports and the shared load model: no start-up, no pickled input). A case
+    depends only on its own evaluator, so the results are those of a serial run, bit for bit."""
+    global _FORKED
+    jobs = min(jobs, len(specs))
+    if jobs <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return [sweep.case(spec) for spec in specs]
+    _FORKED = sweep
+    try:
+        with multiprocessing.get_context("fork").Pool(jobs) as pool:
+            return pool.map(_forked_case, specs, chunksize=1)
+    finally:
+        _FORKED = None
+
+
+def default_jobs() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def capability(vessel: Vessel, options: CapabilityOptions = CapabilityOptions(), *, jobs: int = 1) -> CapabilityResult:
+    """Run a capability sweep of ``vessel`` (at its own scale) as ``options`` say; the intact and
+    failure cases on up to ``jobs`` processes (:func:`default_jobs`: every core; the same result)."""
     t0 = time.perf_counter()
     full = vessel.full_scale()
     loads = load_model_for(full, options.level)
-    intact_ev = CaseEvaluator(full, frozenset(), options, loads)
-    cases = {"intact": _sweep_case("intact", (), intact_ev, vessel, options)}
-    failed = []
-    for name, dead, lost in failure_cases(full, options.failure):
-        ev = CaseEvaluator(full, dead, options, loads, lost)
-        dead_names = tuple(full.thrusters[i].name for i in sorted(ev.dead))
-        failed.append(_sweep_case(name, dead_names, ev, vessel, options))
+    intact: FailureCase = ("intact", frozenset(), frozenset())
+    done = _cases(_Sweep(vessel, full, options, loads), [intact, *failure_cases(full, options.failure)], jobs)
+    cases = {"intact": done[0]}
+    failed = done[1:]
     worst = None
     if options.failure in ("worst", "all"):
         pool = failed

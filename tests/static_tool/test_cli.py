@@ -76,6 +76,7 @@ def test_allocate_json_and_exit_codes() -> None:
     (("capability", "rescue_vessel", "--level", "5"), "invalid choice"),
     (("allocate", "rescue_vessel", "--force", "1", "2"), "--force"),
     (("capability", "rescue_vessel", "--failure", "Thr9"), "Thr9"),
+    (("capability", "rescue_vessel", "--jobs", "0"), "--jobs"),
 ])
 def test_bad_input_exits_2_with_one_line_reason(args: tuple[str, ...], expect: str) -> None:
     """Bad input: exit code 2 and a single stderr line that names what is wrong."""

@@ -1,0 +1,56 @@
+"""Capability work on several processes: the cases of a sweep (static_tool.sweep, ``jobs``) and the
+figures (static_tool.plot_jobs). Both must give what one process gives, and fail loudly."""
+
+from __future__ import annotations
+
+import multiprocessing
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from static_tool import CapabilityOptions, builtin_vessel_path, capability, load_vessel
+from static_tool.errors import StaticToolError
+from static_tool.plot_jobs import FIGURES, PlotJobs
+from static_tool.results_io import result_dict
+from static_tool.sweep import CapabilityResult
+
+#: A few directions (the bow among them, for the notation): every failure case, in seconds.
+OPTIONS = CapabilityOptions(directions_deg=(0.0, 90.0, 200.0), failure="all")
+TIMES = ("elapsed_s", "solve_time_s")
+
+
+def _untimed(o: Any) -> Any:
+    if isinstance(o, dict):
+        return {k: _untimed(v) for k, v in o.items() if k not in TIMES}
+    if isinstance(o, list):
+        return [_untimed(v) for v in o]
+    return o
+
+
+@pytest.fixture(scope="module")
+def serial() -> CapabilityResult:
+    return capability(load_vessel(builtin_vessel_path("rescue_vessel")), OPTIONS, jobs=1)
+
+
+def test_cases_on_processes_are_the_serial_result(serial: CapabilityResult) -> None:
+    parallel = capability(load_vessel(builtin_vessel_path("rescue_vessel")), OPTIONS, jobs=2)
+    assert len(serial.cases) >= 4 and list(parallel.cases) == list(serial.cases)
+    # every number, allocations included, equal: a case depends on nothing another case did
+    assert _untimed(result_dict(parallel)) == _untimed(result_dict(serial))
+    assert not multiprocessing.active_children()
+
+
+def test_plot_jobs_draw_every_figure_in_order(serial: CapabilityResult, tmp_path: Path) -> None:
+    files = PlotJobs(2).draw_all(serial, tmp_path)
+    stems = [p.stem if p.suffix != ".pdf" else "report" for p in files]
+    assert sorted(set(stems), key=stems.index) == list(FIGURES)
+    assert all(p.stat().st_size > 0 for p in files)
+    assert {p.name for p in files} == {p.name for p in tmp_path.iterdir()}
+    assert not multiprocessing.active_children()
+
+
+def test_a_figure_that_fails_in_a_worker_fails_the_command(serial: CapabilityResult, tmp_path: Path) -> None:
+    with pytest.raises(StaticToolError, match="drawing .* failed"):
+        PlotJobs(2).draw_all(serial, tmp_path / "no" / "such" / "folder")
+    assert not multiprocessing.active_children()
