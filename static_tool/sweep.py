@@ -20,7 +20,7 @@ import multiprocessing
 import os
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import astuple, dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -226,24 +226,32 @@ def case_regions(vessel_full: Vessel, dead: frozenset[int], lost: frozenset[str]
     return dead | unpowered, regions, limits
 
 
-class CaseEvaluator:
-    """Feasibility and allocation of one failure case at any environment and direction.
+Demand = tuple[Array, Array, LoadBreakdown]
 
-    ``lost`` switchboards and prime movers derate what they feed (a thruster left without power
-    is dead, :func:`static_tool.power_plant.power_limits`).
-    """
 
-    def __init__(self, vessel_full: Vessel, dead: frozenset[int], options: CapabilityOptions, loads: LoadModel,
-                 lost: frozenset[str] = frozenset()):
+class Demands:
+    """The demands of one vessel, load model and options by environment and direction, each
+    computed once: they do not depend on the failure case, so the cases of a sweep share them
+    (and the DP-number steps, the same in every case, are computed before the cases fork).
+    Keyed by the floats' bits, so that a hit is the very value a computation would give."""
+
+    def __init__(self, vessel_full: Vessel, options: CapabilityOptions, loads: LoadModel) -> None:
         self.vessel = vessel_full
         self.options = options
         self.load_model = loads
-        self.dead, self.regions, limits = case_regions(vessel_full, dead, lost, level=options.level,
-                                                       tolerance=options.polygon_tolerance)
-        self.allocator = QpAllocator(self.regions, power=limits)
+        self._known: dict[tuple[str, ...], Demand] = {}
 
-    def demand(self, env: Environment, beta_rad: float) -> tuple[Array, Array, LoadBreakdown]:
-        """(thrust demand [N, N, N·m], ventilation factor per thruster, unfactored loads)."""
+    def __call__(self, env: Environment, beta_rad: float) -> Demand:
+        """(thrust demand [N, N, N·m], ventilation factor per thruster, unfactored loads); the
+        arrays are the caller's own."""
+        key = (*(float(v).hex() for v in astuple(env)), float(beta_rad).hex())
+        known = self._known.get(key)
+        if known is None:
+            known = self._known[key] = self._compute(env, beta_rad)
+        tau, vent, loads = known
+        return tau.copy(), vent.copy(), loads
+
+    def _compute(self, env: Environment, beta_rad: float) -> Demand:
         loads = self.load_model.loads(env, beta_rad)
         tau = -self.options.load_factor * loads.total
         wave_dir = beta_rad + env.waves_offset_rad
@@ -252,6 +260,25 @@ class CaseEvaluator:
         else:
             vent = np.ones((len(self.vessel.thrusters), 2))
         return tau, vent, loads
+
+
+class CaseEvaluator:
+    """Feasibility and allocation of one failure case at any environment and direction.
+
+    ``lost`` switchboards and prime movers derate what they feed (a thruster left without power
+    is dead, :func:`static_tool.power_plant.power_limits`). ``demands``: shared with other cases
+    of the same vessel, load model and options (default: this case's own).
+    """
+
+    def __init__(self, vessel_full: Vessel, dead: frozenset[int], options: CapabilityOptions, loads: LoadModel,
+                 lost: frozenset[str] = frozenset(), demands: Demands | None = None):
+        self.vessel = vessel_full
+        self.options = options
+        self.load_model = loads
+        self.demand = demands if demands is not None else Demands(vessel_full, options, loads)
+        self.dead, self.regions, limits = case_regions(vessel_full, dead, lost, level=options.level,
+                                                       tolerance=options.polygon_tolerance)
+        self.allocator = QpAllocator(self.regions, power=limits)
 
     def holds(self, env: Environment, beta_rad: float) -> bool:
         tau, vent, _ = self.demand(env, beta_rad)
@@ -399,12 +426,13 @@ class _Sweep:
     full: Vessel
     options: CapabilityOptions
     loads: LoadModel
+    demands: Demands
 
     def case(self, spec: FailureCase) -> CaseResult:
         """One intact or failure case over all directions: its own evaluator, so its own solver
         state (warm starts, cuts), whatever ran before it in this process."""
         name, dead, lost = spec
-        ev = CaseEvaluator(self.full, dead, self.options, self.loads, lost)
+        ev = CaseEvaluator(self.full, dead, self.options, self.loads, lost, self.demands)
         dead_names = tuple(self.full.thrusters[i].name for i in sorted(ev.dead)) if dead or lost else ()
         return _sweep_case(name, dead_names, ev, self.vessel, self.options)
 
@@ -426,6 +454,10 @@ def _cases(sweep: _Sweep, specs: list[FailureCase], jobs: int) -> list[CaseResul
     jobs = min(jobs, len(specs))
     if jobs <= 1 or "fork" not in multiprocessing.get_all_start_methods():
         return [sweep.case(spec) for spec in specs]
+    if sweep.options.level != "2-site":  # the DP-number steps of every case, computed once
+        for d_deg in sweep.options.directions_deg:
+            for k in range(12):
+                sweep.demands(dp_environment(k), math.radians(d_deg))
     _FORKED = sweep
     try:
         with multiprocessing.get_context("fork").Pool(jobs) as pool:
@@ -449,7 +481,8 @@ def capability(vessel: Vessel, options: CapabilityOptions = CapabilityOptions(),
     full = vessel.full_scale()
     loads = load_model_for(full, options.level)
     intact: FailureCase = ("intact", frozenset(), frozenset())
-    done = _cases(_Sweep(vessel, full, options, loads), [intact, *failure_cases(full, options.failure)], jobs)
+    sweep = _Sweep(vessel, full, options, loads, Demands(full, options, loads))
+    done = _cases(sweep, [intact, *failure_cases(full, options.failure)], jobs)
     cases = {"intact": done[0]}
     failed = done[1:]
     worst = None

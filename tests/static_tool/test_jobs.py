@@ -3,17 +3,19 @@ figures (static_tool.plot_jobs). Both must give what one process gives, and fail
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 from pathlib import Path
 from typing import Any
 
 import pytest
 
-from static_tool import CapabilityOptions, builtin_vessel_path, capability, load_vessel
+from static_tool import CapabilityOptions, builtin_vessel_path, capability, failure_cases, load_vessel
+from static_tool.environment import dp_environment
 from static_tool.errors import StaticToolError
 from static_tool.plot_jobs import FIGURES, PlotJobs
-from static_tool.results_io import result_dict
-from static_tool.sweep import CapabilityResult
+from static_tool.results_io import case_dict, result_dict
+from static_tool.sweep import CapabilityResult, Demands, _Sweep, load_model_for
 
 #: A few directions (the bow among them, for the notation): every failure case, in seconds.
 OPTIONS = CapabilityOptions(directions_deg=(0.0, 90.0, 200.0), failure="all")
@@ -54,3 +56,27 @@ def test_a_figure_that_fails_in_a_worker_fails_the_command(serial: CapabilityRes
     with pytest.raises(StaticToolError, match="drawing .* failed"):
         PlotJobs(2).draw_all(serial, tmp_path / "no" / "such" / "folder")
     assert not multiprocessing.active_children()
+
+
+
+def test_shared_demands_are_what_a_case_computes_alone(serial: CapabilityResult) -> None:
+    """A failure case with the demands the other cases filled in equals the same case computed
+    with none shared; a hit gives the caller its own arrays; keys are the floats' bits."""
+    full = serial.vessel.full_scale()
+    loads = load_model_for(full, OPTIONS.level)
+    name = list(serial.cases)[2]
+    spec = next(s for s in failure_cases(full, "all") if s[0] == name)
+    alone = _Sweep(serial.vessel, full, OPTIONS, loads, Demands(full, OPTIONS, loads)).case(spec)
+    assert _untimed(case_dict(alone)) == _untimed(case_dict(serial.cases[name]))
+
+    demands = Demands(full, OPTIONS, loads)
+    env, beta = dp_environment(5.5), math.radians(30.0)
+    tau, vent, _ = demands(env, beta)
+    tau[:] = 0.0
+    vent[:] = 0.0
+    again, vent_again, _ = demands(env, beta)
+    fresh, vent_fresh, _ = Demands(full, OPTIONS, loads)(env, beta)
+    assert again.any() and again.tobytes() == fresh.tobytes() and vent_again.tobytes() == vent_fresh.tobytes()
+    demands(env, 0.0)
+    demands(env, -0.0)
+    assert len(demands._known) == 3
