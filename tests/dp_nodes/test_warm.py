@@ -83,6 +83,8 @@ def test_forked_child_runs_main_with_its_log_env_and_exit_code(tmp_path: Path) -
             print('argv', argv[1:], 'env', os.environ.get('DP_FAKE'), 'same session', os.getsid(0) == os.getpid())
             print('to stderr', file=sys.stderr)
             print('sigterm default', signal.getsignal(signal.SIGTERM) == signal.SIG_DFL)
+            print('cmdline', open('/proc/self/cmdline', 'rb').read().rstrip(b'\\0').decode())
+            print('comm', open('/proc/self/comm').read().strip())
             return int(argv[1])
     """), encoding="utf-8")
     out = json.loads(_python(f"""
@@ -104,4 +106,5 @@ def test_forked_child_runs_main_with_its_log_env_and_exit_code(tmp_path: Path) -
     log = (tmp_path / "node.log").read_text(encoding="utf-8")
     assert "argv ['3'] env child same session True" in log
     assert "to stderr" in log and "sigterm default True" in log
+    assert f"cmdline {sys.executable} -m fake_node 3\n" in log and "comm fake_node\n" in log, log
     assert "ValueError" in (tmp_path / "node.log.2").read_text(encoding="utf-8")

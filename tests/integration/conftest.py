@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -57,6 +58,13 @@ def wait_for_line(log: Path, text: str, proc: subprocess.Popen, timeout_s: float
         if time.monotonic() > deadline:
             pytest.fail(f"{log.name} did not say {text!r} within {timeout_s:.0f} s")
         time.sleep(0.05)
+
+
+def command_line(pid: int) -> list[str]:
+    """The command line of ``pid`` as ``ps`` shows it: its argv, or, for a node the runner forked
+    from itself, the title it set (the ``python -m`` command that would have started it)."""
+    parts = Path(f"/proc/{pid}/cmdline").read_bytes().rstrip(b"\0").decode().split("\0")
+    return shlex.split(parts[0]) if len(parts) == 1 else parts
 
 
 def listening_on(pid: int) -> list[str]:

@@ -10,10 +10,9 @@ import json
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
-from conftest import REPO, listening_on, runner_env, stop_runner
+from conftest import REPO, command_line, listening_on, runner_env, stop_runner
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -42,7 +41,7 @@ def test_a_stand_emulated_run_records_the_stand_layout_and_listens_on_loopback_o
             if (out / "pids.json").exists() and log.exists() and "streaming" in log.read_text(errors="replace"):
                 for name, pid in json.loads((out / "pids.json").read_text()).items():
                     listening[name] = listening_on(pid)
-                    cmdlines[name] = Path(f"/proc/{pid}/cmdline").read_bytes().decode().split("\0")
+                    cmdlines[name] = command_line(pid)
                 break
             time.sleep(0.1)
         text, _ = runner.communicate(timeout=120)

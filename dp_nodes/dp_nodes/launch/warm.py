@@ -21,11 +21,18 @@ import ctypes
 import gc
 import importlib
 import os
+import shlex
 import signal
 import sys
 import threading
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+
+import setproctitle
+
+# setproctitle finds the memory of argv (where a forked node writes its own command line) by
+# walking environ from there: it must look before the runner or a child changes the environment
+setproctitle.getproctitle()
 
 #: What the node modules import that needs no ROS (tests/dp_nodes/test_warm.py keeps it complete).
 WARM_MODULES = (
@@ -121,8 +128,9 @@ def die_with_the_parent() -> None:
 def fork_node(module: str, argv: Sequence[str], log: Path, env: Mapping[str, str]) -> ForkedProcess:
     """Fork a child that runs ``module``'s ``main(argv)`` (``argv[0]`` the program name) as
     ``python -m module`` would: its own session, SIGTERM when the parent dies, stdout and stderr
-    to ``log``, environment ``env``. The child exits with main's return value and never returns
-    here."""
+    to ``log``, environment ``env``, and that command as its title (``ps``, /proc/PID/cmdline; as much of it as the runner's own
+    command line and environment leave room for).
+    The child exits with main's return value and never returns here."""
     sys.stdout.flush()
     sys.stderr.flush()
     parent = os.getpid()
@@ -149,6 +157,9 @@ def fork_node(module: str, argv: Sequence[str], log: Path, env: Mapping[str, str
         os.environ.clear()
         os.environ.update(env)
         sys.argv = list(argv)
+        # what `ps` and /proc/PID/cmdline show: the command that would have started this node
+        setproctitle.setproctitle(shlex.join([sys.executable, "-m", module, *argv[1:]]))
+        setproctitle.setthreadtitle(module.rsplit(".", 1)[-1][:15])  # top's and ps -o comm's name
         code = int(importlib.import_module(module).main(list(argv)) or 0)
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
