@@ -63,6 +63,18 @@ def dp_sweep(vessel_full, options: CapabilityOptions, lost: frozenset[str] = fro
     return out
 
 
+def sweep_demands(vessel_full, options: CapabilityOptions, result) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(demand, ventilation) of the capability run ``result``'s own allocations: each direction at
+    the DP number held and at the power polar's."""
+    ev = CaseEvaluator(vessel_full, frozenset(), options, load_model_for(vessel_full, options.level))
+    demands = []
+    for d, dp in zip(options.directions_deg, result.cases["intact"].dp_numbers):
+        for k in (int(dp), options.power_dp_number):
+            tau, vent, _ = ev.demand(dp_environment(k), math.radians(d))
+            demands.append((tau, vent))
+    return demands
+
+
 def best_of(fn, repeat: int) -> tuple[float, float, object]:
     times, value = [], None
     for _ in range(repeat):
@@ -89,12 +101,7 @@ def main() -> None:
 
     # 2: single allocations
     regions = build_regions(full)
-    ev = CaseEvaluator(full, frozenset(), opts, load_model_for(full, "1"))
-    sweep_demands = []
-    for d, dp in zip(opts.directions_deg, res.cases["intact"].dp_numbers):
-        for k in (int(dp), opts.power_dp_number):
-            tau, vent, _ = ev.demand(dp_environment(k), math.radians(d))
-            sweep_demands.append((tau, vent))
+    demands = sweep_demands(full, opts, res)
     rand = sample_feasible_demands(regions, 200, seed=11)
     # a demand that turns slowly, as a DP controller's does between 10 Hz ticks
     track_dir = np.deg2rad(np.arange(0.0, 360.0, 1.0))
@@ -102,7 +109,7 @@ def main() -> None:
     for label, kw in (("stage 1 (QP over all sub-problems)", dict(refine_candidates=0)),
                       ("with DNV-power refinement (default)", {})):
         qp = QpAllocator(regions, **kw)
-        sweep_results = [qp.allocate(tau, vent) for tau, vent in sweep_demands]
+        sweep_results = [qp.allocate(tau, vent) for tau, vent in demands]
         ts_sweep = [r.solve_time_s for r in sweep_results]
         qp = QpAllocator(regions, **kw)
         ts_rand = [qp.allocate(tau).solve_time_s for tau in rand]
@@ -114,7 +121,7 @@ def main() -> None:
               f"{statistics.mean(r.subproblems_solved for r in sweep_results):.1f} QP solves per allocation "
               f"on the sweep demands after the bound; target <= 1 ms per allocation)")
     qp_all = QpAllocator(regions, refine_candidates=0, prune=False)
-    ts_all = [qp_all.allocate(tau, vent) for tau, vent in sweep_demands]
+    ts_all = [qp_all.allocate(tau, vent) for tau, vent in demands]
     print(f"2  the same stage 1 without the branch and bound: sweep demands "
           f"{1e3 * statistics.median(r.solve_time_s for r in ts_all):.2f} ms, "
           f"{statistics.mean(r.subproblems_solved for r in ts_all):.1f} QP solves per allocation")

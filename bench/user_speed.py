@@ -17,7 +17,6 @@ Commands run through ``./dp`` as a user runs them; each writes into a temporary 
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import statistics
 import subprocess
@@ -111,21 +110,16 @@ def osqp_floor(runs: int) -> None:
 
 
 def allocation(runs: int) -> None:
+    from static_sweep import sweep_demands
+
     from static_tool import CapabilityOptions, QpAllocator, build_regions, builtin_vessel_path, capability, load_vessel
-    from static_tool.environment import dp_environment
     from static_tool.reference import sample_feasible_demands
-    from static_tool.sweep import CaseEvaluator, load_model_for
     opts = CapabilityOptions()
     for name in ("rescue_vessel", "msv"):
         vessel = load_vessel(builtin_vessel_path(name))
         full = vessel.full_scale()
         res = capability(vessel, opts)
-        ev = CaseEvaluator(full, frozenset(), opts, load_model_for(full, "1"))
-        sweep = []
-        for d, dp in zip(opts.directions_deg, res.cases["intact"].dp_numbers):
-            for k in (int(dp), opts.power_dp_number):
-                tau, vent, _ = ev.demand(dp_environment(k), math.radians(d))
-                sweep.append((tau, vent))
+        sweep = sweep_demands(full, opts, res)
         regions = build_regions(full)
         rand = [(tau, None) for tau in sample_feasible_demands(regions, 200, seed=11)]
         for label, demands in (("sweep", sweep), ("random", rand)):
