@@ -179,32 +179,29 @@ def _site(args: argparse.Namespace) -> Site | None:
 def _run_capability(args: argparse.Namespace) -> int:
     if args.jobs is not None and args.jobs < 1:
         raise InputError("argument", "--jobs", args.jobs, "must be 1 or more")
-    jobs = default_jobs() if args.jobs is None else args.jobs
-    # forked now, before the vessel is read: their matplotlib import overlaps the sweep
-    plotter = None if args.no_plots else PlotJobs(jobs)
-    try:
-        return _capability(args, jobs, plotter)
-    finally:
-        if plotter is not None:
-            plotter.close()
-
-
-def _capability(args: argparse.Namespace, jobs: int, plotter: PlotJobs | None) -> int:
     vessel = _switched(_vessel(args.vessel), args)
     site = _site(args)
     opts = CapabilityOptions(level=args.level, site=site, dnv_allowance=not args.no_dnv_allowance, f_dyn=args.f_dyn,
                              failure=args.failure, power_dp_number=args.power_dp,
                              directions_deg=site.directions_deg if site else CapabilityOptions().directions_deg)
+    failure_cases(vessel, opts.failure)  # a bad name refused before any process starts
     if args.level != "1" and not any((vessel.level2.wind, vessel.level2.current, vessel.level2.waves,
                                       *(t.loss_table or t.thrust_n for t in vessel.thrusters))):
         print(f"note: {vessel.source} has no Level 2 data (level2 tables, loss_table, thrust_n); "
               "the Level 1 formulas are used throughout", file=sys.stderr)
-    result = capability(vessel, opts, jobs=jobs)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    files = [write_json(result, out / "capability.json"), *write_csv(result, out)]
-    if plotter is not None:
-        files += plotter.draw_all(result, out)
+    jobs = default_jobs() if args.jobs is None else args.jobs
+    # forked before the sweep: the workers' matplotlib import overlaps it
+    plotter = None if args.no_plots else PlotJobs(jobs)
+    try:
+        result = capability(vessel, opts, jobs=jobs)
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        files = [write_json(result, out / "capability.json"), *write_csv(result, out)]
+        if plotter is not None:
+            files += plotter.draw_all(result, out)
+    finally:
+        if plotter is not None:
+            plotter.close()
     print(_summary(result))
     print(f"wrote {len(files)} files to {out}/ ({', '.join(f.name for f in files)}) in {result.elapsed_s:.2f} s")
     return 0
