@@ -3,14 +3,15 @@ workers when a command starts, each imports matplotlib (half a second) while the
 and when the result is there they draw the report and the three polars between them.
 
 Why processes: matplotlib draws in Python under one GIL; the report and each polar are separate
-figures, so they split over cores without any shared state. The figures are those of
+figures, so they split over cores without any shared state. Plain processes and pipes, not a
+``multiprocessing.Pool``: a pool's handler threads would be in the parent when the sweep forks
+its case workers (:func:`static_tool.sweep.capability`). The figures are those of
 :func:`static_tool.plots.save_polars` and :func:`static_tool.plots.save_report`, one call each.
 """
 
 from __future__ import annotations
 
 import multiprocessing
-import os
 import traceback
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
@@ -107,6 +108,6 @@ class PlotJobs:
             conn.close()
             proc.join(timeout=5)
             if proc.is_alive():
-                os.kill(proc.pid, 9)
+                proc.kill()
                 proc.join()
         self.workers = []

@@ -362,11 +362,11 @@ def run(argv: list[str] | None = None) -> int:
             for name in ("qualisys", "actuator_bridge"):
                 extra[name] = [*extra.get(name, []), "--stand", str(stand_file)]
             common[common.index("--run-nodes") + 1] = ",".join(nodes)
-        no_fork = can_fork(env) or warm_up()
-        if no_fork and not args.quiet and os.environ.get(START_ENV) != "exec":
-            print(f"dp run: starting each node with its own interpreter ({no_fork})", file=sys.stderr)
+        why_not_fork = can_fork(env) or warm_up()
+        if why_not_fork and not args.quiet and os.environ.get(START_ENV) != "exec":
+            print(f"dp run: starting each node with its own interpreter ({why_not_fork})", file=sys.stderr)
         for name in nodes:
-            children.append(start_node(name, [*common, *extra.get(name, [])], logs / f"{name}.log", env, not no_fork))
+            children.append(start_node(name, [*common, *extra.get(name, [])], logs / f"{name}.log", env, not why_not_fork))
         # who is who, for the operator (and the tests that kill a node on purpose)
         (out / "pids.json").write_text(json.dumps({c.name: c.proc.pid for c in children}), encoding="utf-8")
         # where the run's nodes meet: ./dp panel RUN_DIR attaches to them
