@@ -102,10 +102,12 @@ def _kill_and_see_the_run_end(runner: subprocess.Popen, out, node: str) -> None:
 
 
 def _turning(url: str) -> bool:
-
+    """Does the panel show a drive above 100 rpm? (Not yet while no feedback has come, nor while
+    every rpm is unknown, as in the first answers after the ACS link is up.)"""
     with urllib.request.urlopen(url + "api/state", timeout=10) as r:
         fb = json.loads(r.read()).get("feedback")
-    return bool(fb) and max(abs(v) for v in fb["rpm"] if v is not None) > 100.0
+    known = [abs(v) for v in fb["rpm"] if v is not None] if fb else []
+    return bool(known) and max(known) > 100.0
 
 
 def test_when_the_runner_is_killed_its_nodes_stop_as_on_a_clean_stop(tmp_path):
