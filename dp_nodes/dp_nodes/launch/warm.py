@@ -128,9 +128,9 @@ def die_with_the_parent() -> None:
 def fork_node(module: str, argv: Sequence[str], log: Path, env: Mapping[str, str]) -> ForkedProcess:
     """Fork a child that runs ``module``'s ``main(argv)`` (``argv[0]`` the program name) as
     ``python -m module`` would: its own session, SIGTERM when the parent dies, stdout and stderr
-    to ``log``, environment ``env``, and that command as its title (``ps``, /proc/PID/cmdline; as much of it as the runner's own
-    command line and environment leave room for).
-    The child exits with main's return value and never returns here."""
+    to ``log``, environment ``env``, and that command as its title (``ps``, /proc/PID/cmdline; as
+    much of it as the runner's own command line and environment leave room for). The child exits
+    with main's return value and never returns here."""
     sys.stdout.flush()
     sys.stderr.flush()
     parent = os.getpid()
