@@ -1,6 +1,7 @@
-"""The capability figures drawn on other cores while the sweep runs: :class:`PlotJobs` forks its
-workers when a command starts, each imports matplotlib (half a second) while the parent sweeps,
-and when the result is there they draw the report and the three polars between them.
+"""The capability figures drawn on other cores: :class:`PlotJobs` starts a process when a command
+starts, which imports matplotlib (half a second) while the parent sweeps and then forks the other
+workers from itself, warm; when the result is there they draw the report and the three polars
+between them.
 
 Why processes: matplotlib draws in Python under one GIL; the report and each polar are separate
 figures, so they split over cores without any shared state. Plain processes and pipes, not a
@@ -12,6 +13,7 @@ its case workers (:func:`static_tool.sweep.capability`). The figures are those o
 from __future__ import annotations
 
 import multiprocessing
+import os
 import traceback
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
@@ -35,10 +37,9 @@ def draw(result: CapabilityResult, out_dir: Path, figure: str) -> list[Path]:
     return plots.save_polars(result, out_dir, only=(figure,))
 
 
-def _worker(conn: Connection) -> None:
+def _serve(conn: Connection) -> None:
+    """Draw what the parent sends over ``conn`` until it sends None or goes."""
     try:
-        from . import plots  # noqa: F401  (the import is the point: it overlaps the sweep)
-
         while True:
             job = conn.recv()
             if job is None:
@@ -54,45 +55,72 @@ def _worker(conn: Connection) -> None:
         conn.close()
 
 
+def _workers(conns: list[Connection]) -> None:
+    """The first plotting process: imports matplotlib (the import is the point: it overlaps the
+    sweep, on one core, not on every core the sweep needs), then forks a warm worker for each
+    further connection and serves the first itself."""
+    from . import plots  # noqa: F401
+
+    forked = []
+    for k, conn in enumerate(conns[1:], start=1):
+        pid = os.fork()
+        if pid == 0:
+            code = 0
+            try:
+                for other in conns[:k] + conns[k + 1:]:
+                    other.close()
+                _serve(conn)
+            except BaseException:
+                code = 1
+            finally:
+                os._exit(code)
+        forked.append(pid)
+        conn.close()
+    _serve(conns[0])
+    for pid in forked:
+        os.waitpid(pid, 0)
+
+
 class PlotJobs:
-    """Up to ``jobs`` plotting processes forked now (none for ``jobs`` ≤ 1 or without fork: then
-    :meth:`draw_all` draws in this process)."""
+    """Up to ``jobs`` plotting processes, started now (none for ``jobs`` ≤ 1 or without fork:
+    then :meth:`draw_all` draws in this process)."""
 
     def __init__(self, jobs: int) -> None:
-        self.workers: list[tuple[Any, Connection]] = []
+        self.conns: list[Connection] = []
+        self.proc: Any = None
         if jobs <= 1 or "fork" not in multiprocessing.get_all_start_methods():
             return
         ctx = multiprocessing.get_context("fork")
-        for _ in range(min(jobs, len(FIGURES))):
-            parent, child = ctx.Pipe()
-            proc = ctx.Process(target=_worker, args=(child,), daemon=True)
-            proc.start()
+        pipes = [ctx.Pipe() for _ in range(min(jobs, len(FIGURES)))]
+        self.proc = ctx.Process(target=_workers, args=([child for _, child in pipes],), daemon=True)
+        self.proc.start()
+        for parent, child in pipes:
             child.close()
-            self.workers.append((proc, parent))
+            self.conns.append(parent)
 
     def draw_all(self, result: CapabilityResult, out_dir: Path) -> list[Path]:
         """Every figure of :data:`FIGURES` of ``result`` into ``out_dir``; the files in that order."""
-        if not self.workers:
+        if not self.conns:
             return [p for figure in FIGURES for p in draw(result, out_dir, figure)]
         files: dict[str, list[Path]] = {}
         pending = list(DRAW_ORDER)
         busy: dict[int, str] = {}
         try:
-            for k, (_, conn) in enumerate(self.workers):
+            for k, conn in enumerate(self.conns):
                 if pending:
                     busy[k] = pending.pop(0)
                     conn.send((result, out_dir, busy[k]))
             while busy:
-                ready = wait([self.workers[k][1] for k in busy])
-                for k in [k for k in busy if self.workers[k][1] in ready]:
+                ready = wait([self.conns[k] for k in busy])
+                for k in [k for k in busy if self.conns[k] in ready]:
                     figure = busy.pop(k)
-                    status, value = self.workers[k][1].recv()
+                    status, value = self.conns[k].recv()
                     if status != "ok":
                         raise StaticToolError(f"drawing {figure} failed:\n{value}")
                     files[figure] = value
                     if pending:
                         busy[k] = pending.pop(0)
-                        self.workers[k][1].send((result, out_dir, busy[k]))
+                        self.conns[k].send((result, out_dir, busy[k]))
         except EOFError:
             raise StaticToolError("a plotting process ended before its figure was drawn") from None
         finally:
@@ -100,14 +128,16 @@ class PlotJobs:
         return [p for figure in FIGURES for p in files[figure]]
 
     def close(self) -> None:
-        for proc, conn in self.workers:
+        for conn in self.conns:
             try:
                 conn.send(None)
             except OSError:
                 pass
             conn.close()
-            proc.join(timeout=5)
-            if proc.is_alive():
-                proc.kill()
-                proc.join()
-        self.workers = []
+        self.conns = []
+        if self.proc is not None:
+            self.proc.join(timeout=5)
+            if self.proc.is_alive():
+                self.proc.kill()
+                self.proc.join()
+            self.proc = None
