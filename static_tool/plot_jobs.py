@@ -55,10 +55,13 @@ def _serve(conn: Connection) -> None:
         conn.close()
 
 
-def _workers(conns: list[Connection]) -> None:
+def _workers(conns: list[Connection], parents: list[Connection]) -> None:
     """The first plotting process: imports matplotlib (the import is the point: it overlaps the
     sweep, on one core, not on every core the sweep needs), then forks a warm worker for each
-    further connection and serves the first itself."""
+    further connection and serves the first itself. ``parents``: the parent's ends, which the fork
+    copied; closed, so that a parent that dies, however it dies, ends every worker's ``recv``."""
+    for end in parents:
+        end.close()
     from . import plots  # noqa: F401
 
     forked = []
@@ -92,7 +95,7 @@ class PlotJobs:
             return
         ctx = multiprocessing.get_context("fork")
         pipes = [ctx.Pipe() for _ in range(min(jobs, len(FIGURES)))]
-        self.proc = ctx.Process(target=_workers, args=([child for _, child in pipes],), daemon=True)
+        self.proc = ctx.Process(target=_workers, args=([c for _, c in pipes], [p for p, _ in pipes]), daemon=True)
         self.proc.start()
         for parent, child in pipes:
             child.close()

@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import subprocess
+import sys
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -80,3 +83,28 @@ def test_shared_demands_are_what_a_case_computes_alone(serial: CapabilityResult)
     demands(env, 0.0)
     demands(env, -0.0)
     assert len(demands._known) == 3
+
+
+def test_plot_workers_end_when_their_parent_is_killed(tmp_path: Path) -> None:
+    """SIGKILL to the command leaves no plotting worker behind: each sees its pipe close."""
+    script = tmp_path / "killed_parent.py"
+    script.write_text(textwrap.dedent("""
+        import os, signal, sys, time
+        from static_tool.plot_jobs import PlotJobs
+        pid = os.fork()
+        if pid == 0:
+            jobs = PlotJobs(2)
+            time.sleep(1.0)  # the first worker has forked the second by now, or will
+            os.kill(os.getpid(), signal.SIGKILL)
+        os.waitpid(pid, 0)
+        for _ in range(300):  # the workers' ends, polled (no time bound asserted)
+            others = [p for p in os.listdir('/proc') if p.isdigit() and int(p) != os.getpid()
+                      and sys.argv[0].encode() in open(f'/proc/{p}/cmdline', 'rb').read()]
+            if not others:
+                break
+            time.sleep(0.1)
+        print(others)
+    """), encoding="utf-8")
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, check=False)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[]", f"plotting workers left running: {out.stdout}"
