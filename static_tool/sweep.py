@@ -274,7 +274,6 @@ class CaseEvaluator:
                  lost: frozenset[str] = frozenset(), demands: Demands | None = None):
         self.vessel = vessel_full
         self.options = options
-        self.load_model = loads
         self.demand = demands if demands is not None else Demands(vessel_full, options, loads)
         self.dead, self.regions, limits = case_regions(vessel_full, dead, lost, level=options.level,
                                                        tolerance=options.polygon_tolerance)
