@@ -97,9 +97,17 @@ def test_plot_workers_end_when_their_parent_is_killed(tmp_path: Path) -> None:
             time.sleep(1.0)  # the first worker has forked the second by now, or will
             os.kill(os.getpid(), signal.SIGKILL)
         os.waitpid(pid, 0)
+
+        def cmdline(p):  # b'' for a process that ended between listdir and open (any on the machine)
+            try:
+                with open(f'/proc/{p}/cmdline', 'rb') as f:
+                    return f.read()
+            except OSError:
+                return b''
+
         for _ in range(300):  # the workers' ends, polled (no time bound asserted)
             others = [p for p in os.listdir('/proc') if p.isdigit() and int(p) != os.getpid()
-                      and sys.argv[0].encode() in open(f'/proc/{p}/cmdline', 'rb').read()]
+                      and sys.argv[0].encode() in cmdline(p)]
             if not others:
                 break
             time.sleep(0.1)
