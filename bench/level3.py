@@ -9,7 +9,14 @@ DP number 6 from 90°, the QP allocation, build-up then 1800 s. Wall time of the
 per-runner split is measured by timing each runner's calls.
 
     ./dp python bench/level3.py                       # the two exposures
-    ./dp python bench/level3.py --sweep --directions 36 [--exposure-s 1800] [--dask]
+    ./dp python bench/level3.py --lost-cell           # a lost cell run out: the allocator's paths per tick
+    ./dp python bench/level3.py --sweep [--directions 36] [--search guided|bisect|grid] [--full-exposure]
+                                        [--exposure-s S] [--dask]
+
+The sweep is the command a user runs, timed from outside: ``./dp capability-l3
+msv_1to36_cfd.yaml --no-plots`` (36 directions × DP 0–11, PID, intact, the DNV exposure, 2 local
+processes; its static Level 1 capability is the first guess), in a fresh output directory so that
+no cell is cached; with ``--dask`` also through a 2-worker LocalCluster on 127.0.0.1.
 """
 
 from __future__ import annotations
@@ -21,6 +28,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import dataclasses  # noqa: E402
+import json  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -74,38 +84,82 @@ def exposure(controller: str, spent: dict[str, list[float]]) -> None:
           f"{wall:.1f} s = {sc.duration_s / wall:.0f}x real time  [{split}]")
 
 
-def sweep(directions: int, exposure_s: float, use_dask: bool) -> None:
-    dirs = [float(d) for d in range(0, 360, 360 // directions)][:directions]
-    spec = dataclasses.replace(SPEC, exposure_s=exposure_s)
-    for label, kw in (("2 local processes", {"jobs": 2}),) + ((("Dask LocalCluster, 2 workers", {}),) if use_dask else ()):
-        with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            if kw:
-                with sw.Executor(**kw) as ex:
-                    cases = sw.sweep(spec, dirs, list(range(12)), [None], Path(tmp), ex, progress=lambda s: None)
-            else:
-                from distributed import LocalCluster
+def sweep(directions: int, search: str, full_exposure: bool, use_dask: bool, exposure_s: float | None) -> None:
+    step = 360 // directions
+    cmd = [sys.executable, "-m", "dp_nodes.level3.cli", VESSEL, "--directions", f"0-{360 - step}:{step}",
+           "--search", search, "--no-plots"] + (["--full-exposure"] if full_exposure else []) + \
+        ([] if exposure_s is None else ["--exposure-s", str(exposure_s)])
+    runs: list[tuple[str, list[str]]] = [("2 local processes", ["--jobs", "2"])]
+    cluster = None
+    if use_dask:
+        from distributed import LocalCluster
 
-                with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster, sw.Executor(address=cluster.scheduler_address) as ex:
-                    cases = sw.sweep(spec, dirs, list(range(12)), [None], Path(tmp), ex, progress=lambda s: None)
-            wall = time.perf_counter() - t0
-            n = sum(len(c) for c in cases[0].cells.values())
-            caps = [cases[0].capability(d) for d in dirs]
-            print(f"sweep on {label}: {len(dirs)} directions x DP 0-11 (bisection: {n} cells, exposure "
-                  f"{exposure_s:.0f} s) in {wall / 60:.1f} min; capability {caps}")
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None)
+        runs.append(("Dask LocalCluster, 2 workers", ["--executor", cluster.scheduler_address]))
+    try:
+        for label, extra in runs:
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                subprocess.run(cmd + extra + ["--out", tmp], check=True, stdout=subprocess.DEVNULL)
+                wall = time.perf_counter() - t0
+                res = json.loads((Path(tmp) / "capability.json").read_text())
+            cells = res["cases"]["intact"]["cells"]
+            lost = [c for c in cells if c["lost_at_s"] is not None]
+            model = sum(c["buildup_s"] + res["exposure_s"] if c["lost_at_s"] is None else c["lost_at_s"] for c in cells)
+            print(f"./dp capability-l3 on {label}: {directions} directions x DP 0-11, {search} search, "
+                  f"{len(cells)} cells ({sum(c['kept'] for c in cells)} kept, {len(lost)} ended where lost), "
+                  f"{model / 3600:.1f} h of model time, in {wall / 60:.1f} min")
+            print(f"  capability {res['cases']['intact']['dp_number']}")
+            if lost:
+                into = sorted(c["lost_at_s"] - c["buildup_s"] for c in lost)
+                print(f"  lost cells ended {into[len(into) // 2]:.1f} s into the exposure (median; "
+                      f"{sum(t < 0.1 for t in into)} of {len(lost)} at its first pose, the last at {into[-1]:.0f} s)")
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def lost_cell_methods(direction_deg: float, dp_number: int, exposure_s: float) -> None:
+    """One lost cell run to its end: how often the allocator took each path, and the speed."""
+    from collections import Counter
+
+    from dp_nodes.core import dynamic_allocation as da
+
+    count: Counter[str] = Counter()
+    orig = da.DynamicAllocator.step
+
+    def step(self, *a, **k):  # type: ignore[no-untyped-def]
+        out = orig(self, *a, **k)
+        count[out[0].method.split(" (")[0]] += 1
+        return out
+
+    da.DynamicAllocator.step = step  # type: ignore[method-assign]
+    spec = dataclasses.replace(SPEC, direction_deg=direction_deg, dp_number=dp_number, exposure_s=exposure_s)
+    sc, ramp, _ = cl.scenario(spec)
+    t0 = time.perf_counter()
+    rec = inprocess.run_inprocess(sc).arrays()
+    wall = time.perf_counter() - t0
+    r = (rec["eta_truth"][:, 0] ** 2 + rec["eta_truth"][:, 1] ** 2) ** 0.5
+    print(f"a lost cell run to its end ({direction_deg:g} deg, DP {dp_number}, {ramp:.0f} s build-up + {exposure_s:.0f} s): "
+          f"{sc.duration_s / wall:.0f}x real time, r_max {r.max():.1f} m; allocator paths per tick {dict(count)}")
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sweep", action="store_true")
     p.add_argument("--directions", type=int, default=36)
-    p.add_argument("--exposure-s", type=float, default=1800.0)
+    p.add_argument("--search", choices=sw.SEARCHES, default="guided")
+    p.add_argument("--full-exposure", action="store_true")
+    p.add_argument("--exposure-s", type=float, help="the sweep's exposure (default the CLI's: DNV 3 h full scale)")
     p.add_argument("--dask", action="store_true")
+    p.add_argument("--lost-cell", action="store_true", help="one lost cell (350 deg, DP 9) run to its end")
     args = p.parse_args()
     print(machine("one process" if not args.sweep else "sweep"))
-    if args.sweep:
-        sweep(args.directions, args.exposure_s, args.dask)
+    if args.lost_cell:
+        lost_cell_methods(350.0, 9, 300.0)
+    elif args.sweep:
+        sweep(args.directions, args.search, args.full_exposure, args.dask, args.exposure_s)
     else:
         spent = _timed_runners()
         exposure("pid", spent)

@@ -94,7 +94,7 @@ class IndicatorState:
         return cls(0, math.nan, math.nan, 0.0, 0.0, 0.0, 0.0, z, z)
 
 
-def _deviation(eta: Array, ref: Array) -> tuple[Array, Array]:
+def deviation(eta: Array, ref: Array) -> tuple[Array, Array]:
     """(r [m], Δψ [rad] wrapped) per sample of ``eta`` (k, 3)."""
     r = np.hypot(eta[:, 0] - ref[0], eta[:, 1] - ref[1])
     return r, np.asarray(wrap_pi(eta[:, 2] - ref[2]))
@@ -140,7 +140,7 @@ def indicators(t_s: ArrayLike, eta_tank: ArrayLike, params: IndicatorParams, thr
     eta = np.asarray(eta_tank, dtype=float).reshape(len(t), 3)
     thrust = np.zeros((len(t), 0)) if thrust_n is None else np.abs(np.asarray(thrust_n, dtype=float)).reshape(len(t), -1)
     power = np.zeros((len(t), thrust.shape[1])) if power_w is None else np.asarray(power_w, dtype=float).reshape(len(t), -1)
-    r_all, dpsi_all = _deviation(eta, params.eta_ref_tank)
+    r_all, dpsi_all = deviation(eta, params.eta_ref_tank)
     last_r = float(r_all[-1]) if len(t) else math.nan
     last_dpsi = float(dpsi_all[-1]) if len(t) else math.nan
     keep = t >= params.start_s
@@ -161,7 +161,7 @@ def accumulate(state: IndicatorState, t_s: float, eta_tank: ArrayLike, params: I
     indicators so far and the new state (``state`` is not changed)."""
     x, y, psi = np.asarray(eta_tank, dtype=float).reshape(3).tolist()
     x_ref, y_ref, psi_ref = params.eta_ref_tank.tolist()
-    r, dpsi = float(np.hypot(x - x_ref, y - y_ref)), wrap_pi_scalar(psi - psi_ref)  # as _deviation, one sample
+    r, dpsi = float(np.hypot(x - x_ref, y - y_ref)), wrap_pi_scalar(psi - psi_ref)  # as deviation, one sample
     if thrust_n is None and power_w is None:
         thrust = power = _NONE
     else:

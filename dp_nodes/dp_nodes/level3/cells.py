@@ -14,6 +14,11 @@ simulator's QP (Eqs. 5.22–5.24).
 Kept: the true footprint over the exposure (after the build-up) within the radius and heading
 limits (DNV Table 7.3 at model scale: 0.14 m, 3°). A failure case loses its thruster at the end
 of the build-up (a drive fault: the transient is in the exposure).
+
+A lost cell ends where it is lost: at the first true pose of the exposure outside a limit (or not
+finite) the verdict is settled, since the footprint is a maximum, so the rest of the exposure is
+not run (``lost_at_s``; its r_max, Δψ_max, RMS and T_dyn are over the exposure up to that pose).
+``full_exposure`` runs a lost cell to its end, for its statistics.
 """
 
 from __future__ import annotations
@@ -45,7 +50,7 @@ GAMMA = 3.3
 class CellSpec:
     """What one cell runs: the vessel file, the direction α [deg], the DP number (None with a
     site file), the controller, the lost thruster (None: intact), the exposure and limits at the
-    vessel's scale, and the seed of its waves."""
+    vessel's scale, the seed of its waves, and whether a lost cell runs to the exposure's end."""
 
     vessel: str
     direction_deg: float
@@ -57,32 +62,52 @@ class CellSpec:
     radius_limit_m: float
     heading_limit_deg: float
     seed: int
+    full_exposure: bool = False
 
     def key(self) -> str:
         """Hash of everything the result depends on: the spec and the bytes of the vessel file,
         its ``base:`` chain and the site file (a changed file is a new cell)."""
         h = hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode())
-        for f in _input_files(Path(self.vessel)) + ([Path(self.site)] if self.site else []):
-            h.update(f.read_bytes())
+        for _, data in _input_files(Path(self.vessel)):
+            h.update(data)
+        if self.site:
+            h.update(Path(self.site).read_bytes())
         return h.hexdigest()[:24]
 
 
-def _input_files(vessel: Path) -> list[Path]:
-    out, p = [], vessel.resolve()
-    while p not in out:
-        out.append(p)
-        raw, _ = read_yaml(p)
-        base = raw.get("base") if isinstance(raw, dict) else None
+def _input_files(vessel: Path) -> list[tuple[Path, bytes]]:
+    """The vessel file and its ``base:`` chain, each with its bytes."""
+    out: list[tuple[Path, bytes]] = []
+    p = vessel.resolve()
+    while p not in [q for q, _ in out]:
+        data = p.read_bytes()
+        out.append((p, data))
+        base = _base_of(p, data)
         if not base:
             break
-        p = (p.parent / str(base)).resolve()
+        p = (p.parent / base).resolve()
     return out
+
+
+_BASES: dict[tuple[Path, str], str | None] = {}
+
+
+def _base_of(path: Path, data: bytes) -> str | None:
+    """The ``base:`` a vessel file names, parsed once per content (a sweep asks for the keys of
+    hundreds of cells)."""
+    version = (path, hashlib.sha256(data).hexdigest())
+    if version not in _BASES:
+        raw, _ = read_yaml(path)
+        base = raw.get("base") if isinstance(raw, dict) else None
+        _BASES[version] = str(base) if base else None
+    return _BASES[version]
 
 
 @dataclass(frozen=True)
 class CellResult:
     """A cell's outcome: kept, true footprint over the exposure [m, deg], RMS, the summed mean
-    thrust T_dyn [N], the build-up [s] and the environment at the vessel's scale."""
+    thrust T_dyn [N], the build-up [s], the environment at the vessel's scale, and the time [s]
+    at which a lost cell was ended (None: it ran to its end; see the module doc)."""
 
     key: str
     direction_deg: float
@@ -96,6 +121,7 @@ class CellResult:
     t_dyn_n: float
     buildup_s: float
     environment: dict[str, float]
+    lost_at_s: float | None = None
 
 
 def environment(spec: CellSpec, scale: float) -> dict[str, float]:
@@ -153,10 +179,13 @@ def scenario(spec: CellSpec) -> tuple[Scenario, float, dict[str, float]]:
 def run_cell(spec: CellSpec) -> CellResult:
     """Run one cell (any process: a local worker or a Dask worker)."""
     sc, ramp, env = scenario(spec)
-    rec = run_inprocess(sc).arrays()
+    run = run_inprocess(sc, until_lost=None if spec.full_exposure else sc.evaluation)
+    rec = run.arrays()
     truth, forces = record_indicators(rec, sc.evaluation)
-    finite = bool(np.all(np.isfinite(rec["eta_truth"])))
-    return CellResult(spec.key(), spec.direction_deg, spec.dp_number, spec.failed, truth.within_limits and finite,
+    kept = truth.within_limits and bool(np.all(np.isfinite(rec["eta_truth"])))
+    if kept and run.lost_at_s is not None:  # the stop and the indicators disagree on one pose
+        raise RuntimeError(f"cell {spec.key()}: ended as lost at {run.lost_at_s} s but its footprint is kept")
+    return CellResult(spec.key(), spec.direction_deg, spec.dp_number, spec.failed, kept,
                       truth.radius_max_m, math.degrees(truth.heading_error_max_rad), truth.rms_radius_m,
                       math.degrees(truth.rms_heading_error_rad), forces.total_thrust_n, ramp,
-                      {k: v for k, v in env.items() if k != "wind_full_m_s"})
+                      {k: v for k, v in env.items() if k != "wind_full_m_s"}, run.lost_at_s)

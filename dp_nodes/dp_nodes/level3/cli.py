@@ -1,5 +1,6 @@
 """``./dp capability-l3 VESSEL.yaml [--site SITE.yaml] [--directions …] [--dp-numbers …]
-[--controller pid|mpc] [--failure …] [--jobs N | --executor tcp://HOST:PORT] [--out DIR]``:
+[--controller pid|mpc] [--failure …] [--jobs N | --executor tcp://HOST:PORT] [--search …]
+[--full-exposure] [--out DIR]``:
 DNV-ST-0111 Level 3 (or 3-site) capability by closed-loop simulation (dp_nodes.level3), drawn over
 the static tool's Level 1/2 (or 2-site), with ``capability.json`` in the static tool's layout.
 
@@ -25,7 +26,7 @@ from static_tool.vessel import Vessel, load_vessel
 
 from ..config.jsonable import finite
 from .cells import EXPOSURE_FULL_S, HEADING_LIMIT_DEG, RADIUS_LIMIT_FULL_M, CellSpec
-from .sweep import Executor, SweepCase, default_jobs, sweep
+from .sweep import SEARCHES, Executor, SweepCase, default_jobs, sweep
 
 
 def _numbers(text: str, what: str, integer: bool = False) -> list[float]:
@@ -59,15 +60,26 @@ def _failures(vessel: Vessel, text: str) -> list[str | None]:
     return out
 
 
-def _static(vessel: Vessel, site: Any, directions: list[float]) -> dict[str, CapabilityResult]:
-    """The static capabilities to draw under Level 3: Level 1 and (with Level 2 data) 2, or 2-site."""
+def _static(vessel: Vessel, site: Any, directions: list[float], failures: list[str | None]
+            ) -> dict[str, CapabilityResult]:
+    """The static capabilities to draw under Level 3: Level 1 (with every failure case when some
+    are swept: their first guesses) and, with Level 2 data, 2; or 2-site."""
     if site is not None:
         return {"L2-site": capability(vessel, CapabilityOptions(level="2-site", site=site,
                                                                 directions_deg=tuple(directions)))}
-    out = {"L1": capability(vessel, CapabilityOptions(level="1", directions_deg=tuple(directions), notation=False))}
+    failure = "all" if any(f is not None for f in failures) else "intact"
+    out = {"L1": capability(vessel, CapabilityOptions(level="1", directions_deg=tuple(directions), notation=False,
+                                                      failure=failure), jobs=default_jobs())}
     if vessel.level2.wind or vessel.level2.current or vessel.level2.waves:
         out["L2"] = capability(vessel, CapabilityOptions(level="2", directions_deg=tuple(directions)))
     return out
+
+
+def _guesses(failures: list[str | None], l1: CapabilityResult) -> dict[str | None, dict[float, int]]:
+    """Each case's first guess per direction: its static Level 1 DP number (a lost thruster's
+    from the static tool's case of that thruster)."""
+    return {f: {d.direction_deg: d.dp_number for d in l1.cases["intact" if f is None else f].directions
+                if d.dp_number is not None} for f in failures}
 
 
 def result_dict(vessel: Vessel, args: argparse.Namespace, cases: list[SweepCase], directions: list[float],
@@ -77,7 +89,7 @@ def result_dict(vessel: Vessel, args: argparse.Namespace, cases: list[SweepCase]
         "vessel": {"name": vessel.name, "file": vessel.source, "scale": vessel.scale},
         "level": "3-site" if site else "3",
         "site": None if not site else {"file": args.site},
-        "controller": spec.controller, "allocation": "qp", "search": args.search,
+        "controller": spec.controller, "allocation": "qp", "search": args.search, "full_exposure": spec.full_exposure,
         "exposure_s": spec.exposure_s, "limits": {"radius_m": spec.radius_limit_m, "heading_deg": spec.heading_limit_deg},
         "units": {"force": "N", "angle": "deg", "length": "m", "scale_note": "at the vessel file's scale"},
         "elapsed_s": elapsed,
@@ -142,7 +154,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--failure", default="intact", help="intact | all | THRUSTER[,THRUSTER]: lost at the build-up's end")
     p.add_argument("--jobs", type=int, default=None, help="local processes (default: every core)")
     p.add_argument("--executor", help="tcp://HOST:PORT of a running Dask scheduler (instead of --jobs)")
-    p.add_argument("--search", choices=["bisect", "grid"], default="bisect")
+    p.add_argument("--search", choices=SEARCHES, default="guided",
+                   help="guided (default): static guess, then the neighbours'; bisect; grid (every cell)")
+    p.add_argument("--full-exposure", action="store_true", help="run a lost cell to the exposure's end (its statistics)")
     p.add_argument("--exposure-s", type=float, help="exposure at the vessel's scale [s] (default DNV: 3 h full scale)")
     p.add_argument("--radius-m", type=float, help="radius limit at the vessel's scale (default 5 m full scale)")
     p.add_argument("--heading-deg", type=float, default=HEADING_LIMIT_DEG)
@@ -170,20 +184,18 @@ def main(argv: list[str] | None = None) -> int:
             if not (math.isfinite(v) and v > 0):
                 raise InputError("argument", name, v, "must be a finite number > 0")
         spec = CellSpec(str(args.vessel.resolve()), 0.0, None, str(Path(args.site).resolve()) if args.site else None,
-                        args.controller, None, exposure, radius, args.heading_deg, args.seed)
+                        args.controller, None, exposure, radius, args.heading_deg, args.seed, args.full_exposure)
         failures = _failures(vessel, args.failure)
-        static = _static(vessel, site, directions)
-        guess = None
-        if site is None:
-            l1 = static["L1"].cases["intact"]
-            guess = {d.direction_deg: d.dp_number for d in l1.directions if d.dp_number is not None}
+        static = _static(vessel, site, directions, failures)
+        guesses = None if site is not None else _guesses(failures, static["L1"])
         jobs = args.jobs if args.jobs is not None else default_jobs()
         where = args.executor or f"{jobs} local process{'es' if jobs > 1 else ''}"
         grid = "the site" if dp_numbers is None else f"DP {','.join(map(str, dp_numbers))}"
         print(f"capability-l3: {vessel.name}, {len(directions)} directions x {grid}"
               + f", {args.controller.upper()}, exposure {exposure:.0f} s, on {where}; cells cached in {args.out}/cells")
         with Executor(jobs, args.executor) as ex:
-            cases = sweep(spec, directions, dp_numbers, failures, args.out, ex, search=args.search, first_guess=guess)
+            cases = sweep(spec, directions, dp_numbers, failures, args.out, ex, search=args.search,
+                          case_guesses=guesses)
         result = result_dict(vessel, args, cases, directions, static, spec, time.perf_counter() - t0)
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "capability.json").write_text(json.dumps(finite(result), indent=1), encoding="utf-8")

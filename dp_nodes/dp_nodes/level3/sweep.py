@@ -3,24 +3,41 @@ run cell by cell (:mod:`dp_nodes.level3.cells`) on local cores or a Dask cluster
 cell's input hash (``OUT/cells/KEY.json``), so that a killed sweep resumes without redoing a
 finished cell.
 
-Search (``bisect``, the default): the Level 3 capability in a direction is the highest DP number
-kept; assuming that a kept DP number keeps every lower one, each direction bisects 0..11 (4 runs
-instead of 12; the static Level 1 capability is the first guess). ``grid`` runs every cell given.
+The Level 3 capability in a direction is the highest DP number kept; every search assumes that a
+kept DP number keeps every lower one, so a direction is settled once a kept number and the next
+one lost (or the ends of the range) are known. Searches:
+
+* ``guided`` (the default): every other direction starts at its first guess (the static Level 1
+  number) and steps away from it by 1, 1, 2, 4, … until the outcome turns, then bisects; a right
+  guess costs 2 runs, one off 2 or 3. Each remaining direction starts once its neighbours (in
+  the order given, round the circle if the directions go round it) are settled: at its own
+  static number shifted by the mean of the neighbours' Level 3 − static differences (without
+  static numbers, at the mean of their capabilities), which in a polar of 10° steps is usually
+  right.
+* ``bisect``: every direction at once, the first guess then bisection of what is left (4 runs of
+  0..11, one more when the guess misses).
+* ``grid``: every cell given.
+
+Whatever the order in which the cells finish, the same cells are run: a direction's next DP
+number depends only on its own outcomes and on its neighbours' capabilities. A cell is started
+as soon as the one before it in its direction has finished (no rounds), so both cores stay busy.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Iterable
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, replace
+from collections import deque
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from .cells import CellResult, CellSpec, run_cell
 
 Progress = Callable[[str], None]
+SEARCHES = ("guided", "bisect", "grid")
 
 
 class CellCache:
@@ -46,12 +63,14 @@ class CellCache:
 
 class Executor:
     """Runs cells: in this process (jobs 1), on local processes, or on a Dask cluster
-    (``tcp://HOST:PORT``), and yields the results as they finish."""
+    (``tcp://HOST:PORT``). ``start`` queues a cell; ``next_finished`` waits for one."""
 
     def __init__(self, jobs: int = 1, address: str | None = None) -> None:
         self.jobs, self.address = jobs, address
         self._pool: ProcessPoolExecutor | None = None
         self._client: Any = None
+        self._pending: dict[Any, CellSpec] = {}
+        self._queued: deque[CellSpec] = deque()
 
     def __enter__(self) -> Executor:
         if self.address is not None:
@@ -68,20 +87,63 @@ class Executor:
         if self._client is not None:
             self._client.close()
 
-    def map(self, specs: list[CellSpec]) -> Iterable[tuple[CellSpec, CellResult]]:
-        if self._client is not None:
-            from distributed import as_completed as dask_completed
+    @property
+    def busy(self) -> bool:
+        return bool(self._pending or self._queued)
 
-            futs = {self._client.submit(run_cell, s, pure=False): s for s in specs}
-            for f in dask_completed(list(futs)):
-                yield futs[f], f.result()
+    def start(self, spec: CellSpec) -> None:
+        if self._client is not None:
+            self._pending[self._client.submit(run_cell, spec, pure=False)] = spec
         elif self._pool is not None:
-            pending: dict[Future[CellResult], CellSpec] = {self._pool.submit(run_cell, s): s for s in specs}
-            for f in as_completed(pending):
-                yield pending[f], f.result()
+            self._pending[self._pool.submit(run_cell, spec)] = spec
         else:
-            for s in specs:
-                yield s, run_cell(s)
+            self._queued.append(spec)
+
+    def next_finished(self) -> tuple[CellSpec, CellResult]:
+        """One finished cell (the oldest of those done at once); only while ``busy``."""
+        if self._queued:
+            spec = self._queued.popleft()
+            return spec, run_cell(spec)
+        if self._client is not None:
+            from distributed import wait as dask_wait
+
+            done = dask_wait(list(self._pending), return_when="FIRST_COMPLETED").done
+        else:
+            done, _ = wait(list(self._pending), return_when=FIRST_COMPLETED)
+        f = next(f for f in self._pending if f in done)
+        spec = self._pending.pop(f)
+        result: CellResult = f.result()
+        return spec, result
+
+
+class _Cells:
+    """The cells of a sweep: from the cache, or started on the executor; progress per cell."""
+
+    def __init__(self, cache: CellCache, executor: Executor, progress: Progress) -> None:
+        self.cache, self.executor, self.progress = cache, executor, progress
+        self.ready: deque[tuple[CellSpec, CellResult]] = deque()
+        self.count = 0
+
+    def start(self, spec: CellSpec) -> None:
+        hit = self.cache.get(spec)
+        if hit is not None:
+            self.ready.append((spec, hit))
+        else:
+            self.executor.start(spec)
+
+    def finished(self) -> Iterator[tuple[CellSpec, CellResult]]:
+        """Every started cell as it finishes, including those started while iterating."""
+        while self.ready or self.executor.busy:
+            if self.ready:
+                spec, result = self.ready.popleft()
+                how = "cached, "
+            else:
+                spec, result = self.executor.next_finished()
+                self.cache.put(spec, result)
+                how = ""
+            self.count += 1
+            self.progress(f"[{self.count}] {_label(spec)}: {how}{_outcome(result)}")
+            yield spec, result
 
 
 @dataclass
@@ -102,77 +164,156 @@ class SweepCase:
         return None if r is None else r.kept
 
 
-def _run(specs: list[CellSpec], cache: CellCache, executor: Executor, progress: Progress,
-         counter: list[int]) -> list[tuple[CellSpec, CellResult]]:
-    done, todo = [], []
-    for s in specs:
-        hit = cache.get(s)
-        if hit is not None:
-            done.append((s, hit))
-            counter[0] += 1
-            progress(f"[{counter[0]}] {_label(s)}: cached, {_outcome(hit)}")
-        else:
-            todo.append(s)
-    for s, r in executor.map(todo):
-        cache.put(s, r)
-        counter[0] += 1
-        progress(f"[{counter[0]}] {_label(s)}: {_outcome(r)}")
-        done.append((s, r))
-    return done
-
-
 def _label(s: CellSpec) -> str:
     env = f"DP {s.dp_number}" if s.site is None else "site"
     return f"{s.direction_deg:5.0f} deg {env}" + ("" if s.failed is None else f" ({s.failed} lost)")
 
 
 def _outcome(r: CellResult) -> str:
-    return f"{'kept' if r.kept else 'NOT kept'}, r_max {r.r_max_m:.3f} m, dpsi_max {r.dpsi_max_deg:.1f} deg"
+    lost = "" if r.lost_at_s is None else f" (lost at {r.lost_at_s - r.buildup_s:.0f} s of the exposure)"
+    return f"{'kept' if r.kept else 'NOT kept'}, r_max {r.r_max_m:.3f} m, dpsi_max {r.dpsi_max_deg:.1f} deg{lost}"
+
+
+@dataclass
+class _Direction:
+    """One direction's search over the DP numbers given, by index into them (ascending): the
+    highest index known kept (``lo``, −1 below the range), the lowest known lost (``hi``, the
+    count above it), the first guess and the outcomes so far."""
+
+    lo: int
+    hi: int
+    guess: int | None = None
+    outcomes: list[bool] = field(default_factory=list)
+    static: int | None = None  # the first guess given (the static number's index)
+
+    @property
+    def settled(self) -> bool:
+        return self.hi - self.lo <= 1
+
+    def next_index(self, gallop: bool) -> int | None:
+        """The index to run next (None: settled). Before the first outcome the guess; while
+        every outcome so far was on one side, with ``gallop``, steps of 1, 1, 2, 4, … away from
+        it; else bisection of (lo, hi)."""
+        if self.settled:
+            return None
+        if not self.outcomes:
+            k = (self.lo + self.hi) // 2 if self.guess is None else self.guess
+        elif gallop and self.guess is not None and len(set(self.outcomes)) == 1:
+            n = len(self.outcomes)
+            step = 1 if n <= 2 else 2 ** (n - 2)
+            k = self.lo + step if self.outcomes[0] else self.hi - step
+        else:
+            k = (self.lo + self.hi) // 2
+        return min(max(k, self.lo + 1), self.hi - 1)
+
+    def record(self, index: int, kept: bool) -> None:
+        self.outcomes.append(kept)
+        if kept:
+            self.lo = max(self.lo, index)
+        else:
+            self.hi = min(self.hi, index)
+
+
+def _neighbours(directions: list[float]) -> dict[float, list[float]]:
+    """Each direction's neighbours in the order given [deg]: round the circle when the gap from
+    the last back to the first is no wider than the widest step between them, else an arc (its
+    ends have one neighbour)."""
+    n = len(directions)
+    steps = [(b - a) % 360.0 for a, b in zip(directions[:-1], directions[1:])]
+    circle = n > 2 and (directions[0] - directions[-1]) % 360.0 <= max(steps) + 1e-9
+    out: dict[float, list[float]] = {}
+    for i, d in enumerate(directions):
+        idx = [i - 1, i + 1] if circle else [j for j in (i - 1, i + 1) if 0 <= j < n]
+        out[d] = [directions[j % n] for j in idx]
+    return out
+
+
+def _neighbours_guess(own: _Direction, settled: list[_Direction]) -> int:
+    """``own``'s static index shifted by the settled neighbours' mean Level 3 − static difference,
+    or without static numbers the mean of their capabilities (indices)."""
+    if own.static is not None and all(a.static is not None for a in settled):
+        return own.static + sum(a.lo - (a.static or 0) for a in settled) // len(settled)
+    return sum(a.lo for a in settled) // len(settled)
+
+
+class _Search:
+    """One case's search (module doc): the cells to start first, then, per finished cell, the
+    cells it lets start; ``found`` holds the outcomes per direction and DP number."""
+
+    def __init__(self, base: CellSpec, directions: list[float], dp_numbers: list[int] | None, search: str,
+                 first_guess: dict[float, int]) -> None:
+        self.base, self.directions = base, directions
+        self.found: dict[float, dict[int | None, CellResult]] = {d: {} for d in directions}
+        self.numbers = [] if dp_numbers is None else sorted(set(dp_numbers))
+        self.grid = dp_numbers is None or search == "grid"
+        self.guided = search == "guided"
+        self.index = {k: i for i, k in enumerate(self.numbers)}
+        static = {d: self._at_or_below(int(first_guess[d])) for d in directions if d in first_guess}
+        self.state = {d: _Direction(-1, len(self.numbers), static.get(d), static=static.get(d)) for d in directions}
+        self.later = set(directions[1::2]) if self.guided and len(directions) > 2 else set()
+        self.neighbours = _neighbours(directions)
+
+    def _at_or_below(self, k: int) -> int:
+        """The index of the highest DP number given that is <= k (-1: none)."""
+        return max((i for i, v in enumerate(self.numbers) if v <= k), default=-1)
+
+    def _next(self, d: float) -> list[CellSpec]:
+        i = self.state[d].next_index(gallop=self.guided)
+        return [] if i is None else [replace(self.base, direction_deg=d, dp_number=self.numbers[i])]
+
+    def begin(self) -> list[CellSpec]:
+        if self.grid:  # every cell (Level 3-site: one per direction)
+            ks: list[int | None] = [None] if not self.numbers else list(self.numbers)
+            return [replace(self.base, direction_deg=d, dp_number=k) for d in self.directions for k in ks]
+        return [s for d in self.directions if d not in self.later for s in self._next(d)]
+
+    def take(self, spec: CellSpec, result: CellResult) -> list[CellSpec]:
+        d = spec.direction_deg
+        self.found[d][spec.dp_number] = result
+        if self.grid:
+            return []
+        assert spec.dp_number is not None
+        self.state[d].record(self.index[spec.dp_number], result.kept)
+        out = self._next(d)
+        if self.state[d].settled:
+            for b in self.neighbours[d]:
+                if b in self.later and not self.state[b].outcomes and \
+                        all(self.state[a].settled for a in self.neighbours[b]):
+                    self.state[b].guess = _neighbours_guess(self.state[b], [self.state[a] for a in self.neighbours[b]])
+                    out += self._next(b)
+        return out
+
+    def case(self, failed: str | None) -> SweepCase:
+        # the cells of a direction in DP-number order, whatever order they finished in
+        by_dir = {d: dict(sorted(c.items(), key=lambda kv: -1 if kv[0] is None else kv[0]))
+                  for d, c in self.found.items()}
+        return SweepCase("intact" if failed is None else f"{failed} lost", failed, by_dir)
 
 
 def sweep(template: CellSpec, directions: list[float], dp_numbers: list[int] | None, failures: list[str | None],
-          out: Path, executor: Executor, *, search: str = "bisect", first_guess: dict[float, int] | None = None,
+          out: Path, executor: Executor, *, search: str = "guided", first_guess: dict[float, int] | None = None,
+          case_guesses: dict[str | None, dict[float, int]] | None = None,
           progress: Progress = print) -> list[SweepCase]:
-    """Every failure case over ``directions`` (see the module doc); ``dp_numbers`` None with a site."""
-    cache = CellCache(out)
-    counter = [0]
-    cases = []
-    for failed in failures:
-        cells: dict[float, dict[int | None, CellResult]] = {d: {} for d in directions}
-        base = replace(template, failed=failed)
-        if dp_numbers is None:  # Level 3-site: one cell per direction
-            specs = [replace(base, direction_deg=d, dp_number=None) for d in directions]
-            for s, r in _run(specs, cache, executor, progress, counter):
-                cells[s.direction_deg][None] = r
-        elif search == "grid":
-            specs = [replace(base, direction_deg=d, dp_number=k) for d in directions for k in dp_numbers]
-            for s, r in _run(specs, cache, executor, progress, counter):
-                cells[s.direction_deg][s.dp_number] = r
-        else:  # bisect every direction at once: one round of cells per step
-            lo = {d: min(dp_numbers) - 1 for d in directions}   # highest known kept (or below the range)
-            hi = {d: max(dp_numbers) + 1 for d in directions}   # lowest known not kept (or above)
-            guess = first_guess or {}
-            first = True
-            while True:
-                specs = []
-                for d in directions:
-                    if hi[d] - lo[d] <= 1:
-                        continue
-                    g = guess.get(d) if first else None
-                    k = (lo[d] + hi[d]) // 2 if g is None else min(max(int(g), lo[d] + 1), hi[d] - 1)
-                    specs.append(replace(base, direction_deg=d, dp_number=k))
-                first = False
-                if not specs:
-                    break
-                for s, r in _run(specs, cache, executor, progress, counter):
-                    assert s.dp_number is not None
-                    cells[s.direction_deg][s.dp_number] = r
-                    if r.kept:
-                        lo[s.direction_deg] = max(lo[s.direction_deg], s.dp_number)
-                    else:
-                        hi[s.direction_deg] = min(hi[s.direction_deg], s.dp_number)
-        cases.append(SweepCase("intact" if failed is None else f"{failed} lost", failed, cells))
-    return cases
+    """Every failure case over ``directions`` (see the module doc); ``dp_numbers`` None with a site.
+    ``first_guess`` (direction → DP number) is every case's, unless ``case_guesses`` has one for
+    the case (keyed by the lost thruster, None intact). The cases' cells share the executor, so
+    one case's tail does not leave a core idle."""
+    if search not in SEARCHES:
+        raise ValueError(f"search = {search!r}: expected one of {', '.join(SEARCHES)}")
+    directions = list(dict.fromkeys(directions))  # a direction or DP number given twice is run once
+    dp_numbers = None if dp_numbers is None else list(dict.fromkeys(dp_numbers))
+    failures = list(dict.fromkeys(failures))
+    cells = _Cells(CellCache(out), executor, progress)
+    guesses = case_guesses or {}
+    searches = {f: _Search(replace(template, failed=f), directions, dp_numbers, search,
+                           guesses.get(f, first_guess or {})) for f in failures}
+    for s in searches.values():
+        for spec in s.begin():
+            cells.start(spec)
+    for spec, result in cells.finished():
+        for nxt in searches[spec.failed].take(spec, result):
+            cells.start(nxt)
+    return [s.case(f) for f, s in searches.items()]
 
 
 def default_jobs() -> int:

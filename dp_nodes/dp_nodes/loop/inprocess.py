@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..config.scenario import Scenario
 from ..core import indicators as ind
@@ -24,7 +24,8 @@ Array = NDArray[np.float64]
 @dataclass
 class LoopRecord:
     """Per control tick: time [s], measured pose (NaN in a dropout), estimate, control force,
-    allocated force, set-points; per plant step: time and true pose."""
+    allocated force, set-points; per plant step: time and true pose. ``lost_at_s``: the time [s]
+    at which a run with ``until_lost`` ended outside its limits (None: it ran to its end)."""
 
     t: list[float] = field(default_factory=list)
     pose: list[Array] = field(default_factory=list)
@@ -38,13 +39,23 @@ class LoopRecord:
     azimuth_cmd: list[Array] = field(default_factory=list)
     t_truth: list[float] = field(default_factory=list)
     eta_truth: list[Array] = field(default_factory=list)
+    lost_at_s: float | None = None
 
     def arrays(self) -> dict[str, Array]:
-        return {k: np.asarray(v) for k, v in self.__dict__.items()}
+        """The per-sample series as arrays."""
+        return {k: np.asarray(v) for k, v in self.__dict__.items() if isinstance(v, list)}
 
 
-def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 0.1, *, record: bool = True) -> LoopRecord:
-    """Run ``scenario`` for its duration; returns what the graph's topics would carry."""
+def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 0.1, *, record: bool = True,
+                  until_lost: ind.IndicatorParams | None = None) -> LoopRecord:
+    """Run ``scenario`` for its duration; returns what the graph's topics would carry.
+
+    With ``until_lost``, the run ends at the first true pose of its evaluation window (t ≥
+    ``start_s``) outside the radius or heading limit, or not finite: from there on the station is
+    lost whatever follows (Eqs. 8.1–8.2 take the maximum), so the rest would only cost time. The
+    record is then a prefix of the full run's, bit for bit, ending with that pose; ``lost_at_s``
+    gives its time (None: the run went to its end).
+    """
     substeps = round(tick_s / plant_dt_s)
     # times as the graph has them: integer nanoseconds of sim time divided once (the stamps)
     dt_ns, tick_ns = round(plant_dt_s * NS), round(tick_s * NS)
@@ -98,7 +109,19 @@ def run_inprocess(scenario: Scenario, plant_dt_s: float = 0.05, tick_s: float = 
             if record:
                 rec.t_truth.append(k_plant * dt_ns / NS)
                 rec.eta_truth.append(np.array(pose))
+            if until_lost is not None and _outside(k_plant * dt_ns / NS, pose, until_lost):
+                rec.lost_at_s = k_plant * dt_ns / NS
+                return rec
     return rec
+
+
+def _outside(t_s: float, pose: ArrayLike, limits: ind.IndicatorParams) -> bool:
+    """This true pose is evaluated (t ≥ start) and outside a limit, or not finite: the same
+    deviation and comparisons as :func:`dp_nodes.core.indicators.indicators` on the record."""
+    if t_s < limits.start_s:
+        return False
+    r, dpsi = ind.deviation(np.asarray(pose, dtype=float).reshape(1, 3), limits.eta_ref_tank)
+    return not (float(r[0]) <= limits.radius_limit_m and abs(float(dpsi[0])) <= limits.heading_limit_rad)
 
 
 def record_indicators(rec: dict[str, Array], params: ind.IndicatorParams) -> tuple[ind.Indicators, ind.Indicators]:
