@@ -15,9 +15,11 @@ rates of a few deg/s over 10 s). Discretised exactly for a zero-order hold of ``
 U = [u_0 … u_{N−1}] and six slacks σ).
 
 Cost, Eq. (5.19): Σ_j x_jᵀ Q x_j + Σ_j Δu_jᵀ R Δu_j over the horizon (x_ref = 0), Δu_0 = u_0 − u of the
-last tick. Eq. (5.19) adds squares of metres, radians and m/s unweighted; here each is divided by
-its bound (Bryson's rule, Q = diag(1/x_max²)) and R = diag(λ_MPC / u_max²), λ_MPC the prototype's
-Δu penalty.
+last tick. As printed: Q = diag(``state_weight``), by default ones on the SI state (squares of
+metres, radians and m/s unweighted), and R = diag(λ_MPC) [N⁻²] with λ_MPC the prototype's Δu penalty
+(``delta_weight``). Bryson's rule (each term over its bound) was tried first and dropped: it made the
+Δu penalty 10⁵ times weaker relative to the state (``docs/level3.md``, "Weights"). The bounds only
+scale the QP's variables and rows (for ADMM's convergence), not the cost.
 
 Constraints: Eq. (5.20) u_min ≤ u_j ≤ u_max, the prototype's bounds intersected with what the
 allocation can give along each axis (:func:`force_box`: the fixed-angle allocation's directions, or

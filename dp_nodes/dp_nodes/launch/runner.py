@@ -531,7 +531,7 @@ def _summary(out: Path, scenario: Scenario, graph, **about: object) -> int:
     (out / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
     print(summary["text"])
     print(f"dp run: bag {out / 'bag' / 'bag_0.mcap'}, summary {out / 'summary.json'}")
-    return 0 if summary["kept"] else 1
+    return 0 if summary["kept"] or not summary["evaluated"] else 1
 
 
 def main() -> None:

@@ -37,7 +37,9 @@ def _ind_dict(i: ind.Indicators) -> dict[str, Any]:
 
 
 def summarise(bag: str | Path, scenario: Scenario, graph: GraphConfig) -> dict[str, Any]:
-    """Indicators and topic statistics of one recorded run (``kept``: both DNV limits held)."""
+    """Indicators and topic statistics of one recorded run (``kept``: both DNV limits held over at
+    least one valid pose; ``evaluated``: the record's last pose is at or after
+    ``evaluation.start_s``, else the run is not judged and the command's exit code is 0)."""
     t_pose, t_status, t_alloc, t_truth = (graph.topic(k).name for k in ("pose", "dp_status", "allocation", "truth"))
     data = read_topics(bag, [t_pose, t_status, t_alloc, t_truth], required=[t_pose, t_alloc])
     names = scenario.thruster_names
@@ -69,12 +71,23 @@ def summarise(bag: str | Path, scenario: Scenario, graph: GraphConfig) -> dict[s
         want = expected_count(spec.rate_hz, 0, end_ns)
         rates[spec.name] = {"messages": counts.get(spec.name, 0), "expected": want, "rate_hz": spec.rate_hz}
     kept = bool(measured.within_limits) and measured.n_samples > 0
+    # a record that ends before the build-up does (a quick check, an excitation run, a stand run
+    # stopped early) is kept, not judged: its last pose, valid or not, is before evaluation.start_s
+    evaluated = bool(data[t_pose]) and data[t_pose][-1][0] >= params.start_s
     s = _ind_dict(measured)
-    text = (f"{scenario.name}: r_max {s['r_max_m']:.3f} m (limit {params.radius_limit_m:g} m), "
-            f"dpsi_max {s['dpsi_max_deg']:.2f} deg (limit {math.degrees(params.heading_limit_rad):g} deg), "
-            f"RMS_r {s['rms_r_m']:.3f} m, RMS_dpsi {s['rms_dpsi_deg']:.2f} deg, T_total {forces.total_thrust_n:.3f} N, "
-            f"power {forces.power_ratio_percent:.1f} % -> {'KEPT' if kept else 'FAILED'} (DNV, "
-            f"{s['duration_s']:.0f} s evaluated)")
+    if not evaluated:
+        end = f"ends at {data[t_pose][-1][0]:g} s" if data[t_pose] else "has no pose"
+        text = (f"{scenario.name}: not evaluated: the record {end}, the DNV indicators start at "
+                f"{params.start_s:g} s (evaluation.start_s, after the load build-up)")
+    elif measured.n_samples == 0:
+        text = (f"{scenario.name}: FAILED: no valid motion-capture pose from {params.start_s:g} s to the "
+                f"record's end at {data[t_pose][-1][0]:g} s, nothing to evaluate")
+    else:
+        text = (f"{scenario.name}: r_max {s['r_max_m']:.3f} m (limit {params.radius_limit_m:g} m), "
+                f"dpsi_max {s['dpsi_max_deg']:.2f} deg (limit {math.degrees(params.heading_limit_rad):g} deg), "
+                f"RMS_r {s['rms_r_m']:.3f} m, RMS_dpsi {s['rms_dpsi_deg']:.2f} deg, T_total "
+                f"{forces.total_thrust_n:.3f} N, power {forces.power_ratio_percent:.1f} % -> "
+                f"{'KEPT' if kept else 'FAILED'} (DNV, {s['duration_s']:.0f} s evaluated)")
     return {
         "scenario": scenario.name,
         "scenario_file": scenario.source,
@@ -90,6 +103,7 @@ def summarise(bag: str | Path, scenario: Scenario, graph: GraphConfig) -> dict[s
         "mean_power_w": dict(zip(names, map(float, forces.mean_power_w))),
         "power_ratio_percent": forces.power_ratio_percent,
         "kept": kept,
+        "evaluated": evaluated,
         "topics": rates,
         "text": text,
     }
