@@ -9,8 +9,10 @@ or sea state only ``update()`` s bounds and warm-starts from the last solution.
 Stage 1 is the dissertation's method: the power-weighted quadratic u^T W u (Eq. 4.11) with w_i
 chosen so that its optimum shares load like the DNV power law P = P_B (T/T_max)^1.5
 (:func:`power_weight`; in spoiled zones T_max carries the zone's largest loss, §4.2.4).
-Stage 2 (``refine_candidates`` > 0) takes the best combinations by DNV power and refines each
-by sequential QP on the true DNV power inside its polygons (:meth:`QpAllocator._refine`); the
+Stage 2 (``refine_candidates`` > 0) takes the best combinations by DNV power and minimises the
+true DNV power inside each one's polygons by Newton's method, every step an exact active-set QP
+(:meth:`QpAllocator._refine`, :mod:`static_tool.active_set`), to convergence; any other
+combination whose dual power bound is below the least power found is refined too, so the
 combination of least DNV power wins (Eq. 4.13 with the true power).
 
 Branch and bound (``prune``, default on): before any solve, a dual lower bound on each
@@ -34,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .active_set import solve_qp
 from .errors import AllocationError
 from .kinematics import angle_offset, wrap_2pi
 from .power_bound import PowerBound
@@ -212,6 +215,10 @@ class _SubProblem:
         self._sigma_vent: Array | None = None
         self.x_extra = np.zeros(self.n_extra)
         self.last_cert: Array | None = None
+        #: the refinement's working set (zone rows held as equalities), kept for its next step
+        self.working: tuple[int, ...] = ()
+        #: (zone rows over x, each row's capacity, balance and E rows over x), built on first use
+        self.refine_rows: tuple[Array, Array, Array] | None = None
         self.solver = Osqp(data, **settings)
 
     def certificate_proves_infeasible(self) -> bool:
@@ -309,6 +316,10 @@ class _Bounds:
         self.incumbent = math.inf
         self.lb, self.lam = bound.raise_bounds(np.tile(bound.start(tau), (len(self.rows), 1)), tau, self.coef, steps)
 
+    def lower_bound(self, k: int) -> float:
+        """The least DNV power [kW] combination ``k`` can hold (its dual bound as last raised)."""
+        return float(self.lb[int(np.flatnonzero(self.rows == k)[0])])
+
     def order(self) -> Iterator[int]:
         first = int(np.argmin(self.lb))
         yield int(self.rows[first])
@@ -340,13 +351,12 @@ class QpAllocator:
     eps
         OSQP absolute/relative tolerance on the scaled problem.
     refine_candidates
-        How many of the best zone combinations are refined on the DNV power (0: stage 1 only,
-        the dissertation's method).
-    rerank
-        Give every feasible combination one refinement step before choosing the candidates
-        (stage 1 ranks combinations with spoiled zones poorly).
+        How many of the zone combinations of least stage-1 power are refined on the DNV power
+        (0: stage 1 only, the dissertation's method); others only where their dual power bound
+        says they may hold less (:meth:`_stage2`).
     refine_steps, refine_tol
-        At most this many refinement steps; stop when a step gains less than ``refine_tol``.
+        At most this many refinement steps; stop when a step gains less than ``refine_tol`` of
+        the power (relative) or vanishes (the refinement has converged).
     prune, bound_steps
         Skip combinations whose dual power bound (raised by ``bound_steps`` Newton steps)
         exceeds an allocation already found; used when more than
@@ -367,13 +377,24 @@ class QpAllocator:
     BOUND_MORE_STEPS = 2
     #: Smallest thrust used in the re-weighting, as a fraction of capacity (avoids w → ∞ at 0).
     REFINE_FLOOR = 0.005
+    #: Half-widths [rad] of :meth:`_power_derivatives`' differences of the loss table: slope, curvature.
+    SLOPE_STEP = 1e-4
+    CURVATURE_STEP = 1e-2
+    _DIFFERENCE_OFFSETS = np.array([[SLOPE_STEP], [-SLOPE_STEP], [CURVATURE_STEP], [-CURVATURE_STEP], [0.0]])
+    #: How far inside a ray row :meth:`_off_rays` moves a thrust, a fraction of its capacity.
+    RAY_MARGIN = 1e-9
+    #: Largest refinement step (scaled thrust, a fraction of capacity) taken as "converged".
+    REFINE_STEP_TOL = 1e-10
+    #: The refinement with power rows (:meth:`_refine_osqp`): its steps and relative gain to stop.
+    OSQP_REFINE_STEPS = 6
+    OSQP_REFINE_TOL = 1e-4
     #: ADMM iterations on a problem with power rows before the LP settles it (measured on the RV
     #: with its power plant, starboard switchboard lost: 2000 → 400 cut the run by a fifth).
     POWER_MAX_ITER = 400
 
     def __init__(self, regions: Sequence[ThrustRegion], *, eps: float = 1e-5, max_iter: int = 2000,
-                 refine_steps: int = 6, refine_candidates: int = 3, rerank: bool = True,
-                 refine_tol: float = 1e-4, prune: bool = True, bound_steps: int = 1,
+                 refine_steps: int = 40, refine_candidates: int = 3,
+                 refine_tol: float = 1e-9, prune: bool = True, bound_steps: int = 1,
                  power: PowerLimits | None = None) -> None:
         if not regions:
             raise AllocationError("no thrusters to allocate")
@@ -398,7 +419,6 @@ class QpAllocator:
                             for c in combos]
         self.refine_steps = refine_steps
         self.refine_candidates = refine_candidates
-        self.rerank = rerank
         self.refine_tol = refine_tol
         self._last_feasible = 0
         self._cuts = np.zeros((0, 3))
@@ -445,11 +465,18 @@ class QpAllocator:
                 e[2 * i: 2 * i + 2] = r.segment_axis
                 cols.append(e)
         basis = np.stack(cols, axis=1) if cols else np.zeros((2 * self.n, 0))
+        self._basis = basis
         self._clean = basis @ basis.T
-        # least-change (capacity-weighted) correction onto the balance: u += P (τ − B u)
+        self._project = self._projection(basis)
+        #: the projection without the units of no capacity (β_vent = 0 both ways), per such set
+        self._idle_project: dict[tuple[bool, ...], tuple[Array, Array]] = {}
+
+    def _projection(self, basis: Array) -> Array:
+        """Least-change (capacity-weighted) correction onto the balance over ``basis``'s
+        coordinates: u += P (τ − B u)."""
         m = self.bal @ basis
         wts = (basis.T @ self.scale) ** 2
-        self._project = basis @ (wts[:, None] * m.T) @ np.linalg.pinv((m * wts[None, :]) @ m.T)
+        return np.asarray(basis @ (wts[:, None] * m.T) @ np.linalg.pinv((m * wts[None, :]) @ m.T))
 
     @property
     def n_subproblems(self) -> int:
@@ -492,11 +519,24 @@ class QpAllocator:
     def _verify(self, sub: _SubProblem, x: Array, demand: Array, ventilation: Array) -> Array | None:
         """Project the solution onto the balance exactly and check every zone row."""
         # dead thrusters exactly zero, tunnels and shaft lines exactly on their axis
-        u = self._clean @ (x * self.scale)
-        u = u + self._project @ (demand - self.bal @ u)
+        idle = np.all(ventilation <= 0.0, axis=1)
+        if np.any(idle):
+            # a unit of no capacity either way (β_vent = 0) is exactly zero, and the balance is
+            # projected without it: the solver leaves it the tolerance, where its power reads inf
+            key = tuple(idle.tolist())
+            if key not in self._idle_project:
+                basis = self._basis[:, ~np.any(self._basis[np.repeat(idle, 2)] != 0.0, axis=0)]
+                self._idle_project[key] = (basis @ basis.T, self._projection(basis))
+            clean, project = self._idle_project[key]
+        else:
+            clean, project = self._clean, self._project
+        u = clean @ (x * self.scale)
+        u = u + project @ (demand - self.bal @ u)
         slack = sub.g_all @ u - sub.h_all * sub.row_ventilation(ventilation)
         if slack.size and np.max(slack / self.scale[2 * sub.row_owner]) > FEASIBILITY_TOL:
             return None
+        if slack.size and self.power_rows is None:  # with power rows: as it was (see _refine_osqp)
+            u = self._off_rays(sub, u, slack, demand, ventilation)
         if sub.e_all.size and np.max(np.abs(sub.e_all @ u)) > FEASIBILITY_TOL * float(np.min(self.scale)):
             return None
         if np.max(np.abs(self.bal @ u - demand) / self.row_scale) > BALANCE_TOL:
@@ -507,12 +547,37 @@ class QpAllocator:
             return None
         return u
 
+    def _off_rays(self, sub: _SubProblem, u: Array, slack: Array, demand: Array, ventilation: Array) -> Array:
+        """``u`` with every thrust that crosses a ray row (a zone edge through the origin, towards a
+        forbidden sector) by the solvers' tolerance moved just inside it, the balance kept: within
+        the tolerance it would thrust into the sector, where its power reads inf. The least such
+        move of the rotating units that thrust (least squares; tunnels stay on their axes, idle
+        units at zero), kept only if every check of :meth:`_verify` still holds; else ``u``."""
+        cap_rows = self.scale[2 * sub.row_owner]
+        thrusting = self._rot & (np.hypot(u[0::2], u[1::2]) > 0.0)
+        over = (sub.h_all == 0.0) & thrusting[sub.row_owner] & (slack >= 0.0)
+        if not np.any(over):
+            return u
+        cols = np.repeat(thrusting, 2)
+        a = np.vstack([self.bal, sub.g_all[over]])[:, cols]
+        rhs = np.concatenate([demand - self.bal @ u, -slack[over] - self.RAY_MARGIN * cap_rows[over]])
+        moved = u.copy()
+        moved[cols] += np.linalg.lstsq(a, rhs, rcond=None)[0]
+        after = sub.g_all @ moved - sub.h_all * sub.row_ventilation(ventilation)
+        rays = (sub.h_all == 0.0) & thrusting[sub.row_owner]
+        if np.max(after / cap_rows) > FEASIBILITY_TOL or np.any(after[rays] >= 0.0) or \
+                np.max(np.abs(self.bal @ moved - demand) / self.row_scale) > BALANCE_TOL:
+            return u
+        return moved
+
     def _prepare_capacity(self) -> None:
         """Tables for :meth:`power`: each actuator's exact capacity in a vectorisable form."""
         grid_n = 36001
         self._grid_step = 2.0 * math.pi / (grid_n - 1)
         grid = np.linspace(0.0, 2.0 * math.pi, grid_n)
         self._rot = np.array([r.thruster.rotates and not r.dead for r in self.regions])
+        self._all_rows = np.arange(self.n)
+        self._dead = np.array([r.dead for r in self.regions])
         self._fan = [i for i, r in enumerate(self.regions)
                      if not r.dead and r.thruster.type == "shaft" and r.thruster.rudder != "none"]
         # rotating units: the continuous loss tabulated, forbidden sectors masked exactly
@@ -579,12 +644,17 @@ class QpAllocator:
         """(utilisation, power [kW]) per thruster of allocation ``u`` with exact capacities
         (``forbidden``: as :meth:`capacity`; with it, thrust inside a forbidden sector is u = inf).
         ``ventilation``: (N, 2) ahead/astern, or (N,) for both."""
+        util, pw, _ = self._power_capacity(u, ventilation_pairs(ventilation, self.n), forbidden)
+        return util, pw
+
+    def _power_capacity(self, u: Array, vent: Array, forbidden: bool = True) -> tuple[Array, Array, Array]:
+        """:meth:`power` and the capacity it used, β_vent applied [N]; ``vent`` (N, 2)."""
         t = u.reshape(self.n, 2)
         mag = np.hypot(t[:, 0], t[:, 1])
-        cap = self.capacity(u, forbidden=forbidden) * self.direction_ventilation(u, ventilation_pairs(ventilation, self.n))
+        cap = self.capacity(u, forbidden=forbidden) * self.direction_ventilation(u, vent)
         with np.errstate(divide="ignore", invalid="ignore"):
             util = np.where(mag == 0.0, 0.0, np.where(cap > 0.0, mag / cap, np.inf))
-        return util, power_kw(self._brake_kw, util)
+        return util, power_kw(self._brake_kw, util), cap
 
     def _power_gradient(self, u: Array, vent: Array) -> tuple[Array, Array]:
         """(k_i = P_B / T_avail^1.5, dP/du (2N,)) of the DNV power at ``u``.
@@ -608,21 +678,175 @@ class QpAllocator:
         e_t = np.stack([-np.sin(theta), np.cos(theta)], axis=1)
         return k, (radial[:, None] * e_r + tangential[:, None] * e_t).ravel()
 
+    def _power_derivatives(self, u: Array, vent: Array, cap: Array) -> tuple[Array, Array, Array, Array]:
+        """(dP/du (2N,), and per thruster ∂²P/∂Tx², ∂²P/∂Ty², ∂²P/∂Tx∂Ty (N each), the Hessian made
+        positive definite) of the DNV power [kW/N, kW/N²] at ``u``, where the capacity with
+        β_vent applied is ``cap`` [N] (:meth:`_power_capacity`).
+
+        In polar coordinates of each thrust, P = A r^1.5 with A = P_B / c(θ)^1.5 and c the
+        available thrust (continuous loss of rotating units; constant otherwise). With
+        γ₁ = c'/c, γ₂ = c''/c (c' = dc/dθ), in the frame e_r, e_t of the thrust::
+
+            ∇P = A √r (1.5 e_r − 1.5 γ₁ e_t)
+            ∇²P = A / √r [[0.75, −0.75 γ₁], [−0.75 γ₁, 1.5 + 3.75 γ₁² − 1.5 γ₂]]
+
+        (from P_r, P_rr, P_θ, P_θθ, P_rθ and ∇²f = f_rr e_r e_rᵀ + (f_r/r + f_θθ/r²) e_t e_tᵀ +
+        (f_rθ/r − f_θ/r²)(e_r e_tᵀ + e_t e_rᵀ)). A spoiled zone can make the block indefinite
+        (γ₂ large): its eigenvalues are raised to at least a tenth of the radial curvature (0.75),
+        so that the Newton step stays a descent direction. The Hessian's r (→ ∞ at r = 0) and c
+        are floored at REFINE_FLOOR of capacity. c' and c'' are central differences of the loss
+        table over ±SLOPE_STEP and ±CURVATURE_STEP.
+        """
+        tx, ty = u[0::2], u[1::2]
+        floor = self.REFINE_FLOOR * self.scale[::2]
+        r = np.hypot(tx, ty)
+        theta = np.arctan2(ty, tx)
+        cos, sin = np.cos(theta), np.sin(theta)
+        c = np.maximum(cap, floor)
+        a = self._brake_kw / c**1.5
+        # c' and c'' by central differences of the loss table (what power() reads). The table is
+        # linear between its 0.01° points: c' over ±SLOPE_STEP (about half an interval: exact inside
+        # one, an average across a kink, so Newton does not stall on a kink), c'' over the wider
+        # ±CURVATURE_STEP (it is zero inside an interval)
+        h1, h2 = self.SLOPE_STEP, self.CURVATURE_STEP
+        near = self._table_capacity(theta[None, :] + self._DIFFERENCE_OFFSETS, self._all_rows)
+        g1 = np.where(self._rot, (near[0] - near[1]) * vent[:, 0] / (2.0 * h1), 0.0) / c
+        g2 = np.where(self._rot, (near[2] + near[3] - 2.0 * near[4]) * vent[:, 0] / h2**2, 0.0) / c
+        root = 1.5 * a * np.sqrt(r)
+        grad = np.empty(2 * self.n)
+        grad[0::2] = root * (cos + g1 * sin)
+        grad[1::2] = root * (sin - g1 * cos)
+        curv = a / np.sqrt(np.maximum(r, floor))
+        p00 = 0.75 * curv
+        p11 = curv * (1.5 + 3.75 * g1**2 - 1.5 * g2)
+        p01 = -0.75 * curv * g1
+        # eigenvalues raised to the floor along their eigenvectors (2×2 in closed form)
+        half = np.hypot(0.5 * (p00 - p11), p01)
+        low, high = 0.5 * (p00 + p11) - half, 0.5 * (p00 + p11) + half
+        lift_low = np.maximum(0.075 * curv - low, 0.0)
+        if np.any(lift_low > 0.0):
+            lift_high = np.maximum(0.075 * curv - high, 0.0)
+            # eigenvector of `low` from either row of (P − low I) v = 0, the better conditioned one
+            ax, ay, bx, by = p01, low - p00, low - p11, p01
+            first = np.hypot(ax, ay) >= np.hypot(bx, by)
+            vx, vy = np.where(first, ax, bx), np.where(first, ay, by)
+            norm = np.hypot(vx, vy)
+            vx, vy = np.where(norm > 0.0, vx, 1.0), np.where(norm > 0.0, vy, 0.0)  # P = low·I: any v
+            norm = np.hypot(vx, vy)
+            vx, vy = vx / norm, vy / norm  # the other eigenvector is (−vy, vx)
+            p00, p11, p01 = (p00 + lift_low * vx * vx + lift_high * vy * vy,
+                             p11 + lift_low * vy * vy + lift_high * vx * vx,
+                             p01 + (lift_low - lift_high) * vx * vy)
+        # from the frame (e_r, e_t) to (x, y): H = F P Fᵀ, F = [[cos, −sin], [sin, cos]]
+        cc, ss, cs = cos * cos, sin * sin, cos * sin
+        return (grad, p00 * cc - 2.0 * p01 * cs + p11 * ss, p00 * ss + 2.0 * p01 * cs + p11 * cc,
+                (p00 - p11) * cs + p01 * (cc - ss))
+
     def _refine(self, k: int, u: Array, power: float, tau: Array, vent: Array,
                 steps: int | None = None) -> tuple[Array, float, int]:
-        """Sequential QP on the DNV power inside one zone combination.
+        """Least DNV power inside one zone combination: Newton's method with line search, each step an
+        exact QP over the zone polygons and the balance (:func:`static_tool.active_set.solve_qp`).
+
+        In x = u / s the step p minimises the second-order model of P(u) = Σ P_B,i (|t_i|/c_i(θ_i))^1.5
+        at the current point (gradient and Hessian of :meth:`_power_derivatives`: exact, with the
+        tangential terms where the capacity changes with the angle, the Hessian made positive
+        definite) subject to B p = 0, E p = 0 and G (x + p) ≤ h: an exact QP
+        (:func:`static_tool.active_set.solve_qp`, its working set kept between steps and calls).
+        The step stops where a thrust would cross the line through the origin across its present
+        direction (the model of |t|^1.5 is wrong past t = 0: Newton would jump to −t and back) and
+        is backtracked (Armijo) on the true power; every point between two allocations of the
+        convex polygons is one too. Iterates until the step vanishes, the model's decrease (the
+        Newton decrement) or the gain is below ``refine_tol`` of the power, at most
+        ``refine_steps`` steps: a fixed point is a KKT point of least DNV power over the
+        combination's polygons (to the loss table's slope read across ±SLOPE_STEP).
+        Returns the best allocation seen, its power and the number of steps.
+        """
+        if self.power_rows is not None:
+            return self._refine_osqp(k, u, power, tau, vent, steps)
+        sub = self.subproblems[k]
+        s = self.scale
+        if sub.refine_rows is None:
+            cap_rows = self.scale[2 * sub.row_owner]
+            sub.refine_rows = (sub.g_all * s[None, :] / cap_rows[:, None], cap_rows,
+                               np.vstack([self.bal_scaled * s[None, :], sub.e_all * s[None, :] / float(np.max(s))]))
+        g_x, cap_rows, a_eq = sub.refine_rows
+        h_x = sub.h_all * sub.row_ventilation(vent) / cap_rows
+        x = u / s
+        best_u, best_p, used = u, power, 0
+        best_cap = self._power_capacity(best_u, vent)[2]
+        n2 = 2 * self.n
+        pair_i = np.arange(0, n2, 2)
+        idle = np.repeat(np.all(vent <= 0.0, axis=1) | self._dead, 2)
+        for _ in range(self.refine_steps if steps is None else steps):
+            grad, h_xx, h_yy, h_xy = self._power_derivatives(best_u, vent, best_cap)
+            hess = np.zeros((n2, n2))  # block diagonal, in x: s_a s_b ∂²P/∂u_a∂u_b
+            hess[pair_i, pair_i] = h_xx * s[pair_i] ** 2
+            hess[pair_i + 1, pair_i + 1] = h_yy * s[pair_i + 1] ** 2
+            hess[pair_i, pair_i + 1] = hess[pair_i + 1, pair_i] = h_xy * s[pair_i] * s[pair_i + 1]
+            g = grad * s
+            norm = float(max(np.max(hess[pair_i, pair_i]), np.max(hess[pair_i + 1, pair_i + 1])))
+            res = solve_qp(hess / norm, g / norm, a_eq, g_x, h_x - g_x @ x, sub.working)
+            used += 1
+            sub.working = res.working
+            if not res.converged:
+                break
+            step_p = np.where(idle, 0.0, res.p)  # a dead or idle unit stays at zero, not round-off
+            slope = float(g @ step_p)
+            if float(np.max(np.abs(step_p))) <= self.REFINE_STEP_TOL or slope >= 0.0:
+                break
+            # the quadratic model of |t|^1.5 is wrong past t = 0 (Newton would jump to −t and back):
+            # no thrust is carried beyond the line through the origin across its present direction
+            t_now = best_u.reshape(self.n, 2)
+            along_now = np.einsum("ij,ij->i", t_now, t_now)
+            along_move = np.einsum("ij,ij->i", t_now, (step_p * s).reshape(self.n, 2))
+            crossing = (along_now > (1e-9 * s[::2]) ** 2) & (along_now + along_move < 0.0)
+            alpha = min(1.0, float(np.min(along_now[crossing] / -along_move[crossing], initial=1.0)))
+            capped = alpha < 1.0
+            if not capped and -(slope + 0.5 * float(step_p @ hess @ step_p)) <= self.refine_tol * best_p:
+                break  # the model's own decrease (Newton decrement) says converged
+            cand = (x + alpha * step_p) * s
+            if capped:  # a thrust that lands on zero (a tunnel's always does) is zero, not round-off
+                tiny = np.hypot(cand[0::2], cand[1::2]) <= 1e-9 * s[::2]
+                cand[np.repeat(tiny, 2)] = 0.0
+            _, pw, cap = self._power_capacity(cand, vent)
+            p_new = float(np.sum(pw))
+            while p_new > best_p + 1e-4 * alpha * slope and alpha > 1.0 / 64.0:
+                alpha *= 0.5
+                capped = False
+                cand = (x + alpha * step_p) * s
+                _, pw, cap = self._power_capacity(cand, vent)
+                p_new = float(np.sum(pw))
+            if not p_new < best_p:
+                break
+            gain = best_p - p_new
+            x, best_u, best_p, best_cap = cand / s, cand, p_new, cap
+            if gain <= self.refine_tol * best_p and not capped:
+                break
+        if best_u is u:
+            return u, power, used
+        final = self._verify(sub, x, tau, vent)
+        if final is None:
+            return u, power, used
+        p_final = float(np.sum(self.power(final, vent)[1]))
+        return (final, p_final, used) if p_final <= power else (u, power, used)
+
+    def _refine_osqp(self, k: int, u: Array, power: float, tau: Array, vent: Array,
+                     steps: int | None = None) -> tuple[Array, float, int]:
+        """Sequential QP on the DNV power inside one zone combination with power rows (their extra
+        variables have no cost, so the exact active-set step of :meth:`_refine` does not apply).
 
         Each step replaces the quadratic by one that matches the DNV power's gradient at the
         current point: curvature w_i = 0.75·k_i/√|t_i| (so w_i|t_i|² is tangent radially to
         k_i|t_i|^1.5) plus a linear term for the rest of the gradient (the tangential part in
         spoiled zones). A step is followed by backtracking on the true power: the zone polygons
         are convex and the balance linear, so every point between two verified allocations is
-        one too. A fixed point is a KKT point of least DNV power over the zone polygons.
-        Returns the best allocation seen, its power and the number of solves.
+        one too. A fixed point is a KKT point of least DNV power over the zone polygons; it stops
+        after OSQP_REFINE_STEPS steps or a gain below OSQP_REFINE_TOL, short of it (as before the
+        Newton refinement). Returns the best allocation seen, its power and the number of solves.
         """
         sub = self.subproblems[k]
         best_u, best_p, solves = u, power, 0
-        for _ in range(self.refine_steps if steps is None else steps):
+        for _ in range(self.OSQP_REFINE_STEPS if steps is None else steps):
             t = best_u.reshape(self.n, 2)
             mag = np.maximum(np.hypot(t[:, 0], t[:, 1]), self.REFINE_FLOOR * self.scale[::2])
             k_coef, grad = self._power_gradient(best_u, vent)
@@ -640,7 +864,7 @@ class QpAllocator:
             while p >= best_p and step > 1.0 / 32.0:
                 step *= 0.5
                 p = float(np.sum(self.power(best_u + step * (cand - best_u), vent)[1]))
-            if p >= best_p * (1.0 - self.refine_tol):
+            if p >= best_p * (1.0 - self.OSQP_REFINE_TOL):
                 break
             best_u, best_p = best_u + step * (cand - best_u), p
         sub.solver.update(Px=sub.p_nominal, q=np.zeros(len(sub.p_nominal)))
@@ -718,6 +942,47 @@ class QpAllocator:
             return u, u is not None, solves
         return None, False, solves
 
+    def _stage2(self, candidates: list[tuple[float, Array, int]], bounds: _Bounds | None, tau: Array,
+                vent: Array) -> tuple[tuple[float, Array, int], int]:
+        """Refine the stage-1 allocations ``candidates`` (power, u, combination) on the DNV power:
+        (least power, u, combination) and the refinement steps used.
+
+        The ``refine_candidates`` of least stage-1 power are refined; any other only when its
+        combination's dual bound (:class:`_Bounds`, raised for them if stage 1 had none) is below
+        the least power found: no allocation in the others can use less. Stage 1's power ranks
+        poorly in spoiled zones (a refinement gains up to 30 % there on the MSV), the bound does not.
+        With power rows the refinement is :meth:`_refine_osqp`, not converged: one step each
+        re-ranks the candidates, then the best few are refined (the bound is not a bound of a
+        refinement that stops early).
+        """
+        used = 0
+        if self.power_rows is not None:
+            if len(candidates) > 1:
+                ranked = []
+                for total, u, k in candidates:
+                    u, total, n = self._refine(k, u, total, tau, vent, steps=1)
+                    used += n
+                    ranked.append((total, u, k))
+                candidates = ranked
+            candidates.sort(key=lambda c: c[0])
+            candidates, bounds = candidates[: self.refine_candidates], None
+        else:
+            candidates.sort(key=lambda c: c[0])
+            rest = [k for _, _, k in candidates[self.refine_candidates:]]
+            if rest and bounds is None:
+                bounds = _Bounds(self._bound, tau, vent, rest, self.bound_steps + self.BOUND_MORE_STEPS, 0)
+        best: tuple[float, Array, int] | None = None
+        for rank, (total, u, k) in enumerate(candidates):
+            if rank >= self.refine_candidates and bounds is not None and best is not None \
+                    and not bounds.lower_bound(k) < best[0]:
+                continue
+            u, total, n = self._refine(k, u, total, tau, vent)
+            used += n
+            if best is None or total < best[0]:
+                best = (total, u, k)
+        assert best is not None
+        return best, used
+
     def allocate(self, demand: ArrayLike, ventilation: ArrayLike | None = None, *,
                  feasibility_only: bool = False) -> AllocationResult:
         """Allocate ``demand`` = (Fx [N], Fy [N], Mz [N·m]) the thrusters must deliver.
@@ -764,21 +1029,8 @@ class QpAllocator:
             if bounds:
                 bounds.incumbent = min(bounds.incumbent, candidates[-1][0])
         if candidates and self.refine_candidates:
-            # stage 1 ranks combinations poorly where spoiled-zone weights are crude: one
-            # refinement step each re-ranks them, then the best few are refined fully
-            if self.rerank and len(candidates) > 1:
-                ranked = []
-                for total, u, k in candidates:
-                    u, total, used = self._refine(k, u, total, tau, vent, steps=1)
-                    solves += used
-                    ranked.append((total, u, k))
-                candidates = ranked
-            candidates.sort(key=lambda c: c[0])
-            for total, u, k in candidates[: self.refine_candidates]:
-                u, total, used = self._refine(k, u, total, tau, vent)
-                solves += used
-                if best is None or total < best[0]:
-                    best = (total, u, k)
+            best, used = self._stage2(candidates, bounds, tau, vent)
+            solves += used
         elif candidates:
             best = min(candidates, key=lambda c: c[0])
         elapsed = time.perf_counter() - t0
