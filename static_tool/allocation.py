@@ -181,6 +181,8 @@ class _SubProblem:
             e_rows.append(blk[len(z.G):])
         self.g_all = np.vstack(g_rows)
         self.h_all = np.concatenate(h_rows)
+        #: the zone rows through the origin (a polygon's edges towards a forbidden sector)
+        self.ray_rows = np.flatnonzero(self.h_all == 0.0)
         self.row_owner = np.array(owners, dtype=int)
         self.row_astern = np.concatenate([z.row_astern for _, _, z in self.zone_rows]).astype(int)
         self.e_all = np.vstack(e_rows)
@@ -519,8 +521,8 @@ class QpAllocator:
     def _verify(self, sub: _SubProblem, x: Array, demand: Array, ventilation: Array) -> Array | None:
         """Project the solution onto the balance exactly and check every zone row."""
         # dead thrusters exactly zero, tunnels and shaft lines exactly on their axis
-        idle = np.all(ventilation <= 0.0, axis=1)
-        if np.any(idle):
+        idle = np.all(ventilation <= 0.0, axis=1) if float(np.min(ventilation)) <= 0.0 else None
+        if idle is not None and np.any(idle):
             # a unit of no capacity either way (β_vent = 0) is exactly zero, and the balance is
             # projected without it: the solver leaves it the tolerance, where its power reads inf
             key = tuple(idle.tolist())
@@ -535,8 +537,6 @@ class QpAllocator:
         slack = sub.g_all @ u - sub.h_all * sub.row_ventilation(ventilation)
         if slack.size and np.max(slack / self.scale[2 * sub.row_owner]) > FEASIBILITY_TOL:
             return None
-        if slack.size and self.power_rows is None:  # with power rows: as it was (see _refine_osqp)
-            u = self._off_rays(sub, u, slack, demand, ventilation)
         if sub.e_all.size and np.max(np.abs(sub.e_all @ u)) > FEASIBILITY_TOL * float(np.min(self.scale)):
             return None
         if np.max(np.abs(self.bal @ u - demand) / self.row_scale) > BALANCE_TOL:
@@ -547,12 +547,15 @@ class QpAllocator:
             return None
         return u
 
-    def _off_rays(self, sub: _SubProblem, u: Array, slack: Array, demand: Array, ventilation: Array) -> Array:
-        """``u`` with every thrust that crosses a ray row (a zone edge through the origin, towards a
-        forbidden sector) by the solvers' tolerance moved just inside it, the balance kept: within
-        the tolerance it would thrust into the sector, where its power reads inf. The least such
-        move of the rotating units that thrust (least squares; tunnels stay on their axes, idle
-        units at zero), kept only if every check of :meth:`_verify` still holds; else ``u``."""
+    def _off_rays(self, sub: _SubProblem, u: Array, demand: Array, ventilation: Array) -> Array:
+        """``u`` (verified) with every thrust that crosses a ray row (a zone edge through the origin,
+        towards a forbidden sector) by the solvers' tolerance moved just inside it, the balance
+        kept: within the tolerance it thrusts into the sector, where its power reads inf. The least
+        such move of the rotating units that thrust (least squares; tunnels stay on their axes,
+        idle units at zero), kept only if every check of :meth:`_verify` still holds; else ``u``."""
+        if not sub.ray_rows.size:
+            return u
+        slack = sub.g_all @ u - sub.h_all * sub.row_ventilation(ventilation)
         cap_rows = self.scale[2 * sub.row_owner]
         thrusting = self._rot & (np.hypot(u[0::2], u[1::2]) > 0.0)
         over = (sub.h_all == 0.0) & thrusting[sub.row_owner] & (slack >= 0.0)
@@ -1025,7 +1028,11 @@ class QpAllocator:
             if feasibility_only:
                 best = (math.nan, u, k)
                 break
-            candidates.append((float(np.sum(self.power(u, vent)[1])), u, k))
+            total = float(np.sum(self.power(u, vent)[1]))
+            if not total < math.inf and self.power_rows is None:  # a thrust a hair inside a sector
+                u = self._off_rays(self.subproblems[k], u, tau, vent)
+                total = float(np.sum(self.power(u, vent)[1]))
+            candidates.append((total, u, k))
             if bounds:
                 bounds.incumbent = min(bounds.incumbent, candidates[-1][0])
         if candidates and self.refine_candidates:
