@@ -182,7 +182,7 @@ class _SubProblem:
         self.g_all = np.vstack(g_rows)
         self.h_all = np.concatenate(h_rows)
         #: the zone rows through the origin (a polygon's edges towards a forbidden sector)
-        self.ray_rows = np.flatnonzero(self.h_all == 0.0)
+        self.is_ray: NDArray[np.bool_] = self.h_all == 0.0
         self.row_owner = np.array(owners, dtype=int)
         self.row_astern = np.concatenate([z.row_astern for _, _, z in self.zone_rows]).astype(int)
         self.e_all = np.vstack(e_rows)
@@ -521,7 +521,7 @@ class QpAllocator:
     def _verify(self, sub: _SubProblem, x: Array, demand: Array, ventilation: Array) -> Array | None:
         """Project the solution onto the balance exactly and check every zone row."""
         # dead thrusters exactly zero, tunnels and shaft lines exactly on their axis
-        idle = np.all(ventilation <= 0.0, axis=1) if float(np.min(ventilation)) <= 0.0 else None
+        idle = self._no_capacity(ventilation) if float(np.min(ventilation)) <= 0.0 else None
         if idle is not None and np.any(idle):
             # a unit of no capacity either way (β_vent = 0) is exactly zero, and the balance is
             # projected without it: the solver leaves it the tolerance, where its power reads inf
@@ -547,18 +547,24 @@ class QpAllocator:
             return None
         return u
 
+    @staticmethod
+    def _no_capacity(ventilation: Array) -> NDArray[np.bool_]:
+        """Per unit: no capacity either way (β_vent ≤ 0 ahead and astern), ``ventilation`` (N, 2)."""
+        return np.asarray(np.all(ventilation <= 0.0, axis=1))
+
     def _off_rays(self, sub: _SubProblem, u: Array, demand: Array, ventilation: Array) -> Array:
         """``u`` (verified) with every thrust that crosses a ray row (a zone edge through the origin,
         towards a forbidden sector) by the solvers' tolerance moved just inside it, the balance
         kept: within the tolerance it thrusts into the sector, where its power reads inf. The least
         such move of the rotating units that thrust (least squares; tunnels stay on their axes,
         idle units at zero), kept only if every check of :meth:`_verify` still holds; else ``u``."""
-        if not sub.ray_rows.size:
+        if not np.any(sub.is_ray):
             return u
         slack = sub.g_all @ u - sub.h_all * sub.row_ventilation(ventilation)
         cap_rows = self.scale[2 * sub.row_owner]
         thrusting = self._rot & (np.hypot(u[0::2], u[1::2]) > 0.0)
-        over = (sub.h_all == 0.0) & thrusting[sub.row_owner] & (slack >= 0.0)
+        rays = sub.is_ray & thrusting[sub.row_owner]
+        over = rays & (slack >= 0.0)
         if not np.any(over):
             return u
         cols = np.repeat(thrusting, 2)
@@ -567,7 +573,6 @@ class QpAllocator:
         moved = u.copy()
         moved[cols] += np.linalg.lstsq(a, rhs, rcond=None)[0]
         after = sub.g_all @ moved - sub.h_all * sub.row_ventilation(ventilation)
-        rays = (sub.h_all == 0.0) & thrusting[sub.row_owner]
         if np.max(after / cap_rows) > FEASIBILITY_TOL or np.any(after[rays] >= 0.0) or \
                 np.max(np.abs(self.bal @ moved - demand) / self.row_scale) > BALANCE_TOL:
             return u
@@ -779,7 +784,7 @@ class QpAllocator:
         best_cap = self._power_capacity(best_u, vent)[2]
         n2 = 2 * self.n
         pair_i = np.arange(0, n2, 2)
-        idle = np.repeat(np.all(vent <= 0.0, axis=1) | self._dead, 2)
+        idle = np.repeat(self._no_capacity(vent) | self._dead, 2)
         for _ in range(self.refine_steps if steps is None else steps):
             grad, h_xx, h_yy, h_xy = self._power_derivatives(best_u, vent, best_cap)
             hess = np.zeros((n2, n2))  # block diagonal, in x: s_a s_b ∂²P/∂u_a∂u_b
@@ -787,7 +792,7 @@ class QpAllocator:
             hess[pair_i + 1, pair_i + 1] = h_yy * s[pair_i + 1] ** 2
             hess[pair_i, pair_i + 1] = hess[pair_i + 1, pair_i] = h_xy * s[pair_i] * s[pair_i + 1]
             g = grad * s
-            norm = float(max(np.max(hess[pair_i, pair_i]), np.max(hess[pair_i + 1, pair_i + 1])))
+            norm = float(np.max(np.diag(hess)))
             res = solve_qp(hess / norm, g / norm, a_eq, g_x, h_x - g_x @ x, sub.working)
             used += 1
             sub.working = res.working
