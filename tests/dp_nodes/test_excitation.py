@@ -13,6 +13,7 @@ from dp_nodes.config.scenario import load_scenario
 from dp_nodes.core.excitation import prbs_steps
 from dp_nodes.loop.inprocess import run_inprocess
 from dp_nodes.loop.runners import AllocatorRunner, BridgeRunner, ControllerRunner
+from sim_plant.config import load_plant_model
 from static_tool.errors import InputError
 
 TICK = 0.1
@@ -102,13 +103,22 @@ def test_manual_thrust_turns_dp_off_and_gives_the_set_thrust_and_its_force():
     after = int(np.argmax(rec["t"] >= 103.0 - 1e-9))
     assert np.any(rec["tau_control"][after] != 0.0) and np.any(rec["tau_control"][_ticks(rec, 90.0, 100.0)] != 0.0)
     # the push moves the vessel as its force points (body +y is tank −x at heading 90°; the tunnels
-    # ahead of the origin turn it CCW): against the same run without that segment, 1 s after it (DP, back on, undoes the turn)
-    without = run_inprocess(load_scenario("excite_manual", duration_s=110.0, overrides=[
+    # ahead of the origin turn it CCW), against the same run whose segment sets zero thrust: DP is off
+    # for the same 3 s in both, so the difference is the tunnels' force alone (a baseline with DP on
+    # measured the controller's own action, whose sign follows where the noise had left the vessel)
+    zero = run_inprocess(load_scenario("excite_manual", duration_s=110.0, overrides=[
         "excitation.manual_thrust=[{t_s: 20, duration_s: 2, thrust_n: {Thr1: 0.3, Thr2: 0.3}, azimuth_deg: {Thr1: 0, Thr2: 0}},"
-        " {t_s: 60, duration_s: 2, thrust_n: {Thr1: 0.3, Thr2: 0.3}, azimuth_deg: {Thr1: 180, Thr2: 180}}]"])).arrays()
-    k = int(np.searchsorted(rec["t_truth"], 104.0))
-    dx, dy, dpsi = rec["eta_truth"][k] - without["eta_truth"][k]
-    assert dx < -0.005 and abs(dy) < abs(dx) / 2 and dpsi > 0.01
+        " {t_s: 60, duration_s: 2, thrust_n: {Thr1: 0.3, Thr2: 0.3}, azimuth_deg: {Thr1: 180, Thr2: 180}},"
+        " {t_s: 100, duration_s: 3, thrust_n: {Thr3: 0, Thr4: 0}}]"])).arrays()
+    k0, k = (int(np.searchsorted(rec["t_truth"], t)) for t in (100.0, 103.0))
+    assert k0 > 0 and np.array_equal(rec["eta_truth"][:k0], zero["eta_truth"][:k0])   # the same run up to the push
+    dx, dy, dpsi = rec["eta_truth"][k] - zero["eta_truth"][k]
+    assert dx < -0.001 and abs(dy) < abs(dx) / 5 and dpsi > 0.0
+    # yaw against sway as M⁻¹ (rigid body + added mass, a26 coupling) gives for this force pair from rest;
+    # the damping's N_v v turns it a little less
+    m = load_plant_model(s.vessel_path).mass_matrix
+    _, v_dot, r_dot = np.linalg.solve(m, [0.0, 0.6, 0.3 * xs[2] + 0.3 * xs[3]])
+    assert dpsi / -dx == pytest.approx(r_dot / v_dot, rel=0.1)
     # and DP holds the vessel near the start between the pushes
     assert np.max(np.abs(rec["eta_truth"][:, :2])) < 0.05
 
