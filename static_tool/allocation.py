@@ -379,6 +379,12 @@ class QpAllocator:
     BOUND_MORE_STEPS = 2
     #: Smallest thrust used in the re-weighting, as a fraction of capacity (avoids w → ∞ at 0).
     REFINE_FLOOR = 0.005
+    #: ε of :meth:`_settle_exact`'s least balance miss (scaled x: the Hessian's other entries are O(1))
+    REGULARISATION = 1e-9
+    #: KKT solves per round of :meth:`_settle_exact` (from x = 0 it adds about one zone row each),
+    #: and its proximal rounds
+    EXACT_ITERATIONS = 200
+    EXACT_ROUNDS = 3
     #: Half-widths [rad] of :meth:`_power_derivatives`' differences of the loss table: slope, curvature.
     SLOPE_STEP = 1e-4
     CURVATURE_STEP = 1e-2
@@ -750,6 +756,17 @@ class QpAllocator:
         return (grad, p00 * cc - 2.0 * p01 * cs + p11 * ss, p00 * ss + 2.0 * p01 * cs + p11 * cc,
                 (p00 - p11) * cs + p01 * (cc - ss))
 
+    def _rows_over_x(self, sub: _SubProblem) -> tuple[Array, Array, Array]:
+        """The combination's rows over x = u / s for the exact QPs (built on first use): zone rows G
+        (each divided by its thruster's capacity), that capacity per row, and the balance over x
+        (3 rows, in scaled τ) above the E rows."""
+        if sub.refine_rows is None:
+            s = self.scale
+            cap_rows = s[2 * sub.row_owner]
+            sub.refine_rows = (sub.g_all * s[None, :] / cap_rows[:, None], cap_rows,
+                               np.vstack([self.bal_scaled * s[None, :], sub.e_all * s[None, :] / float(np.max(s))]))
+        return sub.refine_rows
+
     def _refine(self, k: int, u: Array, power: float, tau: Array, vent: Array,
                 steps: int | None = None) -> tuple[Array, float, int]:
         """Least DNV power inside one zone combination: Newton's method with line search, each step an
@@ -773,11 +790,7 @@ class QpAllocator:
             return self._refine_osqp(k, u, power, tau, vent, steps)
         sub = self.subproblems[k]
         s = self.scale
-        if sub.refine_rows is None:
-            cap_rows = self.scale[2 * sub.row_owner]
-            sub.refine_rows = (sub.g_all * s[None, :] / cap_rows[:, None], cap_rows,
-                               np.vstack([self.bal_scaled * s[None, :], sub.e_all * s[None, :] / float(np.max(s))]))
-        g_x, cap_rows, a_eq = sub.refine_rows
+        g_x, cap_rows, a_eq = self._rows_over_x(sub)
         h_x = sub.h_all * sub.row_ventilation(vent) / cap_rows
         x = u / s
         best_u, best_p, used = u, power, 0
@@ -905,17 +918,22 @@ class QpAllocator:
                 status, x, cert = sub.solve()
                 sub.solver.update_settings(**{key: self.settings[key] for key in self.strict})
                 solves += 1
-        return self._settle_lp(sub, tau, vent, solves)
+        return self._settle_lp(k, tau, vent, solves)
 
-    def _settle_lp(self, sub: _SubProblem, tau: Array, vent: Array, solves: int) -> tuple[Array | None, bool, int]:
+    def _settle_lp(self, k: int, tau: Array, vent: Array, solves: int) -> tuple[Array | None, bool, int]:
         """Last resort when ADMM cannot settle a combination (it can stall on near-degenerate
-        feasible sets at the capacity limit): the feasibility LP by HiGHS' simplex, which ends
-        in a vertex or an infeasibility proof. A feasible point found is verified like any other."""
-        from scipy.optimize import linprog  # here, not at the top: 0.25 s of import for a last resort
-
-        n2 = 2 * self.n
+        feasible sets at the capacity limit): :meth:`_settle_exact`, else the feasibility LP by
+        HiGHS' simplex, which ends in a vertex or an infeasibility proof. A feasible point found
+        is verified like any other."""
+        sub = self.subproblems[k]
         if sub.power is not None:
             return self._settle_lp_power(sub, tau, vent, solves)
+        exact = self._settle_exact(k, tau, vent)
+        if exact is not None:
+            return exact[0], True, solves + 1
+        from scipy.optimize import linprog  # here, not at the top: 0.2-0.3 s of import for a last resort
+
+        n2 = 2 * self.n
         eq = [self.bal] + [np.pad(z.E, ((0, 0), (2 * i, n2 - 2 * i - 2))) for i, _, z in sub.zone_rows if len(z.E)]
         b_eq = np.concatenate([tau, np.zeros(sum(len(m) for m in eq) - 3)])
         res = linprog(np.zeros(n2), A_ub=sub.g_all, b_ub=sub.h_all * sub.row_ventilation(vent), A_eq=np.vstack(eq),
@@ -927,6 +945,47 @@ class QpAllocator:
             u = self._verify(sub, np.asarray(res.x) / self.scale, tau, vent)
             return u, u is not None, solves
         return None, False, solves
+
+    def _settle_exact(self, k: int, tau: Array, vent: Array) -> tuple[Array | None] | None:
+        """Settle a combination without power rows exactly, as the active-set QP of least balance miss
+
+            min ½‖B̃x − b‖² + ½ε‖x − x_k‖²   subject to   G x ≤ h β,   E x = 0   (x = u / s, b = τ scaled)
+
+        from x₀ = 0, which meets the zone rows (every polygon holds the origin; else None). ε
+        (REGULARISATION) makes the Hessian definite (B̃ has three rows); it leaves a miss of order ε
+        on a demand the polygons can deliver (5.8e-7 of the scaled demand at the MSV's limit), which
+        each proximal round (x_k the last answer, up to EXACT_ROUNDS) shrinks by about ε/σ² (σ: B̃'s
+        singular values on the active face; the next round left 6e-10). Returns (u,) when the
+        minimiser verifies, (None,) when its miss d = b − B̃x* separates the demand from what the
+        combination can deliver (at the minimiser dᵀB̃x ≤ dᵀb − ‖d‖² for every allocation x of the
+        polygons; :meth:`_separated` checks it against the exact support, and the direction is kept
+        as a cut), else None: the LP decides. Near-degenerate sets at the capacity limit, where ADMM
+        stalls, are the case it is for."""
+        sub = self.subproblems[k]
+        g_x, cap_rows, a_eq = self._rows_over_x(sub)
+        h_x = sub.h_all * sub.row_ventilation(vent) / cap_rows
+        if h_x.size and float(np.min(h_x)) < 0.0:
+            return None  # x = 0 outside a polygon: no feasible start
+        bal = a_eq[:3]
+        b = tau / self.row_scale
+        hess = bal.T @ bal + self.REGULARISATION * np.eye(bal.shape[1])
+        x = np.zeros(bal.shape[1])
+        working: tuple[int, ...] = ()
+        for _ in range(self.EXACT_ROUNDS):
+            res = solve_qp(hess, bal.T @ (bal @ x - b), a_eq[3:], g_x, np.maximum(h_x - g_x @ x, 0.0), working,
+                           max_iter=self.EXACT_ITERATIONS)
+            if not res.converged:
+                return None
+            x, working = x + res.p, res.working
+            u = self._verify(sub, x, tau, vent)
+            if u is not None:
+                return (u,)
+        miss = b - bal @ x
+        norm = float(np.linalg.norm(miss))
+        if norm > 0.0 and self._separated(miss[None, :] / norm, b, vent)[0, k]:
+            self._remember(miss)
+            return (None,)
+        return None
 
     def _settle_lp_power(self, sub: _SubProblem, tau: Array, vent: Array, solves: int
                          ) -> tuple[Array | None, bool, int]:

@@ -10,7 +10,6 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import ndtr
 
 from .dnv_tables import (
     BETA_MISC,
@@ -66,6 +65,10 @@ def ventilation_factor(
     implementations take the larger of the two for both directions.
     With ``hs_m == 0`` the wave term is dropped (σ from loading alone).
     """
+    # here, not at the top: scipy.special costs 0.05-0.1 s of import in every command, and only a
+    # vessel whose file switches ventilation on calls this (math.erfc would differ in the last bits)
+    from scipy.special import ndtr
+
     d = np.abs(wrap_neg_pi(wave_dir_rad))
     xi = hull.draft_m - thruster.z_m
     t_nom = nominal_thrust_n(thruster, reverse=True) if reverse else 0.0
