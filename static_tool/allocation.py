@@ -380,11 +380,11 @@ class QpAllocator:
     #: Smallest thrust used in the re-weighting, as a fraction of capacity (avoids w → ∞ at 0).
     REFINE_FLOOR = 0.005
     #: ε of :meth:`_settle_exact`'s least balance miss (scaled x: the Hessian's other entries are O(1))
-    REGULARISATION = 1e-9
+    REGULARISATION = 1e-12
     #: KKT solves per round of :meth:`_settle_exact` (from x = 0 it adds about one zone row each),
     #: and its proximal rounds
     EXACT_ITERATIONS = 200
-    EXACT_ROUNDS = 3
+    EXACT_ROUNDS = 4
     #: Half-widths [rad] of :meth:`_power_derivatives`' differences of the loss table: slope, curvature.
     SLOPE_STEP = 1e-4
     CURVATURE_STEP = 1e-2
@@ -911,6 +911,10 @@ class QpAllocator:
             if attempt == 0 and sub.power is not None:
                 break  # ADMM is slow on the power rows' chords near the boundary: the LP settles it
             if attempt == 0:
+                exact = self._settle_exact(k, tau, vent)
+                solves += 1
+                if exact is not None:
+                    return exact[0], True, solves
                 # unsettled: again from a cold start (a warm start from a distant demand can
                 # stall ADMM near the feasibility boundary) with strict tolerances
                 sub.solver.update_settings(**self.strict)
@@ -921,16 +925,13 @@ class QpAllocator:
         return self._settle_lp(k, tau, vent, solves)
 
     def _settle_lp(self, k: int, tau: Array, vent: Array, solves: int) -> tuple[Array | None, bool, int]:
-        """Last resort when ADMM cannot settle a combination (it can stall on near-degenerate
-        feasible sets at the capacity limit): :meth:`_settle_exact`, else the feasibility LP by
-        HiGHS' simplex, which ends in a vertex or an infeasibility proof. A feasible point found
-        is verified like any other."""
+        """Last resort when neither ADMM nor :meth:`_settle_exact` settles a combination (ADMM can
+        stall on near-degenerate feasible sets at the capacity limit): the feasibility LP by HiGHS'
+        simplex, which ends in a vertex or an infeasibility proof. A feasible point found is
+        verified like any other."""
         sub = self.subproblems[k]
         if sub.power is not None:
             return self._settle_lp_power(sub, tau, vent, solves)
-        exact = self._settle_exact(k, tau, vent)
-        if exact is not None:
-            return exact[0], True, solves + 1
         from scipy.optimize import linprog  # here, not at the top: 0.2-0.3 s of import for a last resort
 
         n2 = 2 * self.n
@@ -953,10 +954,11 @@ class QpAllocator:
 
         from x₀ = 0, which meets the zone rows (every polygon holds the origin; else None). ε
         (REGULARISATION) makes the Hessian definite (B̃ has three rows); it leaves a miss of order ε
-        on a demand the polygons can deliver (5.8e-7 of the scaled demand at the MSV's limit), which
-        each proximal round (x_k the last answer, up to EXACT_ROUNDS) shrinks by about ε/σ² (σ: B̃'s
-        singular values on the active face; the next round left 6e-10). Returns (u,) when the
-        minimiser verifies, (None,) when its miss d = b − B̃x* separates the demand from what the
+        on a demand the polygons can deliver (about 1e-11 of the scaled demand at the RV's limit),
+        which proximal rounds (x_k the last answer, up to EXACT_ROUNDS) shrink by about ε/σ² each (σ:
+        B̃'s singular values on the active face) to round-off, 1e-16, in one more. Returns (u,) when the
+        minimiser verifies (u then the least ½ xᵀPx of stage 1's QP from there, exact, if it
+        verifies), (None,) when its miss d = b − B̃x* separates the demand from what the
         combination can deliver (at the minimiser dᵀB̃x ≤ dᵀb − ‖d‖² for every allocation x of the
         polygons; :meth:`_separated` checks it against the exact support, and the direction is kept
         as a cut), else None: the LP decides. Near-degenerate sets at the capacity limit, where ADMM
@@ -971,15 +973,26 @@ class QpAllocator:
         hess = bal.T @ bal + self.REGULARISATION * np.eye(bal.shape[1])
         x = np.zeros(bal.shape[1])
         working: tuple[int, ...] = ()
+        last = math.inf
         for _ in range(self.EXACT_ROUNDS):
             res = solve_qp(hess, bal.T @ (bal @ x - b), a_eq[3:], g_x, np.maximum(h_x - g_x @ x, 0.0), working,
                            max_iter=self.EXACT_ITERATIONS)
             if not res.converged:
                 return None
             x, working = x + res.p, res.working
-            u = self._verify(sub, x, tau, vent)
-            if u is not None:
-                return (u,)
+            miss_norm = float(np.linalg.norm(bal @ x - b))
+            if miss_norm <= 1e-15 * float(np.linalg.norm(b)) or miss_norm > 0.1 * last:
+                break  # at round-off, or no longer shrinking: the demand's true miss
+            last = miss_norm
+        u = self._verify(sub, x, tau, vent)
+        if u is not None:
+            # then stage 1's own objective, ½ xᵀPx, from there (the balance kept): the allocation
+            # OSQP would have ended near, so that candidates rank as they did
+            w = sub.p_nominal[: sub.n_thrust]
+            least = solve_qp(np.diag(w), w * x, a_eq, g_x, np.maximum(h_x - g_x @ x, 0.0),
+                             max_iter=self.EXACT_ITERATIONS)
+            v = self._verify(sub, x + least.p, tau, vent) if least.converged else None
+            return (u if v is None else v,)
         miss = b - bal @ x
         norm = float(np.linalg.norm(miss))
         if norm > 0.0 and self._separated(miss[None, :] / norm, b, vent)[0, k]:
@@ -1096,6 +1109,16 @@ class QpAllocator:
             if not total < math.inf and self.power_rows is None:  # a thrust a hair inside a sector
                 u = self._off_rays(self.subproblems[k], u, tau, vent)
                 total = float(np.sum(self.power(u, vent)[1]))
+                if not total < math.inf:
+                    # ADMM's point leaves other rows near the tolerance, so the move off the ray
+                    # pushes one past it: move the exact point instead (its rows hold to round-off)
+                    exact = self._settle_exact(k, tau, vent)
+                    solves += 1
+                    if exact is not None and exact[0] is not None:
+                        moved = self._off_rays(self.subproblems[k], exact[0], tau, vent)
+                        p = float(np.sum(self.power(moved, vent)[1]))
+                        if p < math.inf:
+                            u, total = moved, p
             candidates.append((total, u, k))
             if bounds:
                 bounds.incumbent = min(bounds.incumbent, candidates[-1][0])

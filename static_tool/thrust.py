@@ -65,34 +65,56 @@ def ventilation_factor(
     implementations take the larger of the two for both directions.
     With ``hs_m == 0`` the wave term is dropped (σ from loading alone).
     """
-    # here, not at the top: scipy.special costs 0.05-0.1 s of import in every command, and only a
-    # vessel whose file switches ventilation on calls this (math.erfc would differ in the last bits)
-    from scipy.special import ndtr
-
     d = np.abs(wrap_neg_pi(wave_dir_rad))
-    xi = hull.draft_m - thruster.z_m
-    t_nom = nominal_thrust_n(thruster, reverse=True) if reverse else 0.0
-    t_nom = t_nom if t_nom > 0.0 else nominal_thrust_n(thruster)
-    plf = math.sqrt(t_nom / thruster.diameter_m**3) / KV3
-    load_term = max(plf - 1.0, 0.0)
-    if hs_m == 0.0:
-        wave_term = np.zeros_like(d)
-    else:
-        bf = np.where(d <= np.pi / 2, 1.0 + KV5 * d / np.pi, (1.0 + KV5) - KV5 * d / np.pi)
-        c = 1.0 if thruster.x_m >= 0 else 1.0 + 0.4 * thruster.x_m / hull.lpp_m
-        tz = tp_s / TP_OVER_TZ
-        t0 = 0.64 * math.sqrt(hull.lpp_m) / tz
-        wave_term = KV4 * bf * c * hs_m * min(t0, 1.0)
-    sigma = 0.25 * (wave_term + load_term)
-    return np.asarray(ndtr(KV1 * 2.0 * xi / thruster.diameter_m - KV2 * sigma), dtype=float)
+    immersion, load_term, c = _ventilation_constants(thruster, hull, reverse)
+    return _beta_vent(immersion, load_term, c, hull, hs_m, tp_s, d)
 
 
 def ventilation_factors(thrusters: tuple[Thruster, ...], hull: Hull, hs_m: float, tp_s: float,
                         wave_dir_rad: float) -> Array:
     """:func:`ventilation_factor` of several thrusters for one sea state and wave direction,
-    (N, 2): ahead, astern."""
-    return np.array([[float(ventilation_factor(t, hull, hs_m, tp_s, wave_dir_rad, reverse=astern))
-                      for astern in (False, True)] for t in thrusters])
+    (N, 2): ahead, astern. One array expression for all (a sweep asks this once per demand);
+    each element is computed as :func:`ventilation_factor` computes it, bit for bit."""
+    key = (thrusters, hull)
+    consts = _VENT_CONSTANTS.get(key)
+    if consts is None:
+        rows = np.array([_ventilation_constants(t, hull, astern) for t in thrusters for astern in (False, True)])
+        consts = _VENT_CONSTANTS[key] = (rows[:, 0], rows[:, 1], rows[:, 2])
+    d = np.abs(wrap_neg_pi(wave_dir_rad))
+    return _beta_vent(consts[0], consts[1], consts[2], hull, hs_m, tp_s, d).reshape(len(thrusters), 2)
+
+
+#: (thrusters, hull) → the per-unit constants of :func:`_ventilation_constants`, ahead and astern.
+_VENT_CONSTANTS: dict[tuple[tuple[Thruster, ...], Hull], tuple[Array, Array, Array]] = {}
+
+
+def _ventilation_constants(thruster: Thruster, hull: Hull, reverse: bool) -> tuple[float, float, float]:
+    """(KV1·2·ξ/D, max(PLF − 1, 0), the position factor c of the wave term) of one unit, §3.9.4."""
+    xi = hull.draft_m - thruster.z_m
+    t_nom = nominal_thrust_n(thruster, reverse=True) if reverse else 0.0
+    t_nom = t_nom if t_nom > 0.0 else nominal_thrust_n(thruster)
+    plf = math.sqrt(t_nom / thruster.diameter_m**3) / KV3
+    c = 1.0 if thruster.x_m >= 0 else 1.0 + 0.4 * thruster.x_m / hull.lpp_m
+    return KV1 * 2.0 * xi / thruster.diameter_m, max(plf - 1.0, 0.0), c
+
+
+def _beta_vent(immersion: Array | float, load_term: Array | float, c: Array | float, hull: Hull, hs_m: float,
+               tp_s: float, d: Array) -> Array:
+    """β_vent = Φ(KV1·2ξ/D − KV2·σ), σ = (wave term + load term) / 4, §3.9.4, at the folded wave
+    direction ``d`` [rad] (Φ: the standard normal distribution function)."""
+    # here, not at the top: scipy.special costs 0.05-0.1 s of import in every command, and only a
+    # vessel whose file switches ventilation on calls this (math.erfc would differ in the last bits)
+    from scipy.special import ndtr
+
+    if hs_m == 0.0:
+        wave_term = np.zeros_like(c * d)
+    else:
+        bf = np.where(d <= np.pi / 2, 1.0 + KV5 * d / np.pi, (1.0 + KV5) - KV5 * d / np.pi)
+        tz = tp_s / TP_OVER_TZ
+        t0 = 0.64 * math.sqrt(hull.lpp_m) / tz
+        wave_term = KV4 * bf * c * hs_m * min(t0, 1.0)
+    sigma = 0.25 * (wave_term + load_term)
+    return np.asarray(ndtr(immersion - KV2 * sigma), dtype=float)
 
 
 def rudder_coefficients(thruster: Thruster) -> tuple[float, float]:

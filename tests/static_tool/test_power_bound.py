@@ -88,7 +88,9 @@ def test_pruning_keeps_the_least_power_combination_and_solves_fewer(name, dead, 
         if not a.feasible:
             continue
         feasible += 1
-        assert b.total_power_kw == pytest.approx(a.total_power_kw, rel=1e-6)
+        # to ADMM's own tolerance (eps 1e-5): their warm starts differ, so one may take the exact
+        # settlement where the other has ADMM's point (1.1e-6 apart on the MSV with Thr3 dead)
+        assert b.total_power_kw == pytest.approx(a.total_power_kw, rel=1e-5)
         solves_all += a.subproblems_solved
         solves_bb += b.subproblems_solved
         c, d = ref_all.allocate(tau, vent), ref_bb.allocate(tau, vent)
