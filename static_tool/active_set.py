@@ -1,4 +1,5 @@
-"""An exact primal active-set solver for the small dense QPs of the allocation's refinement.
+"""An exact primal active-set solver for the small dense QPs of the allocation's refinement and
+of its exact settlement of a zone combination (QpAllocator._settle_exact).
 
     min ½ pᵀHp + gᵀp   subject to   A_eq p = 0,   A_in p ≤ b   (b ≥ 0: p = 0 is feasible)
 

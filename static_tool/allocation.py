@@ -343,8 +343,11 @@ class QpAllocator:
     the zone polygons' vertices (the support function). Directions come from OSQP's primal
     infeasibility certificates and are kept, so a sweep of similar demands rejects most
     infeasible zone combinations without solving them. A combination that neither check settles
-    is re-solved with strict tolerances; if it still is not settled it counts as infeasible and
-    is reported in :attr:`AllocationResult.unsettled`.
+    (ADMM stalls on near-degenerate sets at the capacity limit) is settled exactly by an
+    active-set QP of least balance miss (:meth:`_settle_exact`: a verified point, or the miss as
+    a separating direction); failing that it is re-solved with strict tolerances, then by
+    HiGHS' LP; if it still is not settled it counts as infeasible and is reported in
+    :attr:`AllocationResult.unsettled`.
 
     Parameters
     ----------
