@@ -1077,10 +1077,30 @@ class QpAllocator:
         DNV power is returned.
         """
         t0 = time.perf_counter()
+        tau, vent = self._checked(demand, ventilation)
+        best, solves, unsettled = self._search(tau, vent, feasibility_only)
+        elapsed = time.perf_counter() - t0
+        if best is None:
+            return self._result(False, tau, np.zeros(2 * self.n), vent, (), solves, unsettled, elapsed)
+        return self._result(True, tau, best[1], vent, self.subproblems[best[2]].combo, solves, unsettled, elapsed)
+
+    def feasible(self, demand: ArrayLike, ventilation: ArrayLike | None = None) -> bool:
+        """``allocate(demand, ventilation, feasibility_only=True).feasible``, the same search and
+        the same state after it, without building the result (a sweep's bisection asks only this:
+        the result's powers and rows were a tenth of its time)."""
+        tau, vent = self._checked(demand, ventilation)
+        return self._search(tau, vent, True)[0] is not None
+
+    def _checked(self, demand: ArrayLike, ventilation: ArrayLike | None) -> tuple[Array, Array]:
         tau = np.asarray(demand, dtype=float).reshape(3)
         vent = ventilation_pairs(ventilation, self.n)
         if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(vent))):
             raise AllocationError(f"demand {tau.tolist()} or ventilation {vent.tolist()} is not finite")
+        return tau, vent
+
+    def _search(self, tau: Array, vent: Array, feasibility_only: bool
+                ) -> tuple[tuple[float, Array, int] | None, int, int]:
+        """:meth:`allocate`'s search: (best (power, u, combination) or None, solves, unsettled)."""
         b_scaled = tau / self.row_scale
         rejected: NDArray[np.bool_] = np.asarray(self._separated(self._cuts, b_scaled, vent).any(axis=0))
         order = [k for k in range(len(self.subproblems)) if not rejected[k]]
@@ -1130,11 +1150,9 @@ class QpAllocator:
             solves += used
         elif candidates:
             best = min(candidates, key=lambda c: c[0])
-        elapsed = time.perf_counter() - t0
-        if best is None:
-            return self._result(False, tau, np.zeros(2 * self.n), vent, (), solves, unsettled, elapsed)
-        self._last_feasible = best[2]
-        return self._result(True, tau, best[1], vent, self.subproblems[best[2]].combo, solves, unsettled, elapsed)
+        if best is not None:
+            self._last_feasible = best[2]
+        return best, solves, unsettled
 
     def _result(self, feasible: bool, tau: Array, u: Array, vent: Array, combo: tuple[int, ...], solved: int,
                 unsettled: int, elapsed: float) -> AllocationResult:

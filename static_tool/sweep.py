@@ -281,7 +281,7 @@ class CaseEvaluator:
 
     def holds(self, env: Environment, beta_rad: float) -> bool:
         tau, vent, _ = self.demand(env, beta_rad)
-        return self.allocator.allocate(tau, vent, feasibility_only=True).feasible
+        return self.allocator.feasible(tau, vent)
 
     def allocate(self, env: Environment, beta_rad: float) -> tuple[AllocationResult, LoadBreakdown]:
         tau, vent, loads = self.demand(env, beta_rad)

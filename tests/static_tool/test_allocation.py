@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from static_tool import ExactAllocator, QpAllocator, build_regions, builtin_vessel_path, load_vessel, vessel_from_mapping
+from static_tool.errors import AllocationError
 from static_tool.reference import sample_feasible_demands
 from static_tool.regions import ThrustRegion
 from static_tool.thrust import ventilation_factors
@@ -247,3 +248,29 @@ def test_astern_ventilation_factor_bounds_astern_thrust_only() -> None:
     # ahead the ahead factor bounds: just above it is infeasible whatever the astern factor
     assert not qp.allocate([1.001 * ahead * region.forward_n, 0.0, 0.0], vent).feasible
     assert qp.allocate([0.999 * ahead * region.forward_n, 0.0, 0.0], vent).feasible
+
+
+@pytest.mark.parametrize("name", VESSELS)
+def test_feasible_is_allocate_feasibility_only_and_leaves_the_same_state(name: str) -> None:
+    """Two allocators, one asked ``feasible``, the other ``allocate(feasibility_only=True)``, over
+    the same bisections towards the capacity limit: the same answers, and afterwards the same
+    allocation of the same demand, bit for bit (the same cuts, warm starts and last combination)."""
+    regions = _regions(name)
+    qa, qb = QpAllocator(regions), QpAllocator(regions)
+    rng = np.random.default_rng(8)
+    answers = []
+    for _ in range(6):
+        direction = rng.normal(size=3) * np.array([1.0, 1.0, 30.0])
+        lo, hi = 0.0, 1e8
+        for _ in range(20):
+            tau = 0.5 * (lo + hi) * direction / np.linalg.norm(direction)
+            a = qa.feasible(tau)
+            assert a == qb.allocate(tau, feasibility_only=True).feasible
+            answers.append(a)
+            lo, hi = (0.5 * (lo + hi), hi) if a else (lo, 0.5 * (lo + hi))
+        ra, rb = qa.allocate(0.9 * lo * direction / np.linalg.norm(direction)), \
+            qb.allocate(0.9 * lo * direction / np.linalg.norm(direction))
+        assert np.array_equal(ra.u, rb.u) and ra.zones == rb.zones
+    assert any(answers) and not all(answers)
+    with pytest.raises(AllocationError):
+        qa.feasible([np.nan, 0.0, 0.0])
