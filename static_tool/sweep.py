@@ -20,7 +20,7 @@ import multiprocessing
 import os
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import astuple, dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -229,6 +229,10 @@ def case_regions(vessel_full: Vessel, dead: frozenset[int], lost: frozenset[str]
 Demand = tuple[Array, Array, LoadBreakdown]
 
 
+#: Environment's fields, in order: a demand's cache key (dataclasses.astuple deep-copies: 3 % of a sweep).
+_ENVIRONMENT_FIELDS = tuple(f.name for f in fields(Environment))
+
+
 class Demands:
     """The demands of one vessel, load model and options by environment and direction, each
     computed once: they do not depend on the failure case, so the cases of a sweep share them
@@ -244,7 +248,7 @@ class Demands:
     def __call__(self, env: Environment, beta_rad: float) -> Demand:
         """(thrust demand [N, N, N·m], ventilation factor per thruster, unfactored loads); the
         arrays are the caller's own."""
-        key = (*(float(v).hex() for v in astuple(env)), float(beta_rad).hex())
+        key = (*(float(getattr(env, name)).hex() for name in _ENVIRONMENT_FIELDS), float(beta_rad).hex())
         known = self._known.get(key)
         if known is None:
             known = self._known[key] = self._compute(env, beta_rad)
