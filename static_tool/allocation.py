@@ -9,8 +9,8 @@ or sea state only ``update()`` s bounds and warm-starts from the last solution.
 Stage 1 is the dissertation's method: the power-weighted quadratic u^T W u (Eq. 4.11) with w_i
 chosen so that its optimum shares load like the DNV power law P = P_B (T/T_max)^1.5
 (:func:`power_weight`; in spoiled zones T_max carries the zone's largest loss, §4.2.4).
-Stage 2 (``refine_candidates`` > 0) takes the best combinations by DNV power and minimises the
-true DNV power inside each one's polygons by Newton's method, every step an exact active-set QP
+Stage 2 (``refine_candidates`` > 0) takes the best combination by stage-1 power and minimises the
+true DNV power inside its polygons by Newton's method, every step an exact active-set QP
 (:meth:`QpAllocator._refine`, :mod:`static_tool.active_set`), to convergence; any other
 combination whose dual power bound is below the least power found is refined too, so the
 combination of least DNV power wins (Eq. 4.13 with the true power).
@@ -357,8 +357,10 @@ class QpAllocator:
         OSQP absolute/relative tolerance on the scaled problem.
     refine_candidates
         How many of the zone combinations of least stage-1 power are refined on the DNV power
-        (0: stage 1 only, the dissertation's method); others only where their dual power bound
-        says they may hold less (:meth:`_stage2`).
+        whatever their bound (0: stage 1 only, the dissertation's method); others only where their
+        dual power bound says they may hold less (:meth:`_stage2`). Default (None): the best one
+        (REFINE_CANDIDATES), or with power rows, where there is no bound, the best three after a
+        re-ranking step (POWER_REFINE_CANDIDATES).
     refine_steps, refine_tol
         At most this many refinement steps; stop when a step gains less than ``refine_tol`` of
         the power (relative) or vanishes (the refinement has converged).
@@ -374,6 +376,12 @@ class QpAllocator:
     """
 
     MAX_CUTS = 48
+    #: Refined whatever their bound (``refine_candidates`` None): the best, then any combination whose
+    #: dual bound is below the least power found (the bound is exact, so the answer is that of
+    #: refining all; on 200 random MSV demands 3 -> 1 cut the refined allocation's median ~20 %);
+    #: with power rows the best three (no bound there).
+    REFINE_CANDIDATES = 1
+    POWER_REFINE_CANDIDATES = 3
     #: Bounding pays off only when more combinations are left than this: it costs about 1.5
     #: solves, and of a few combinations differing in one actuator's sector it prunes too few
     #: to gain that back (measured on the RV with Thr1 dead: 7 combinations, 6 → 5 solves).
@@ -404,7 +412,7 @@ class QpAllocator:
     POWER_MAX_ITER = 400
 
     def __init__(self, regions: Sequence[ThrustRegion], *, eps: float = 1e-5, max_iter: int = 2000,
-                 refine_steps: int = 40, refine_candidates: int = 3,
+                 refine_steps: int = 40, refine_candidates: int | None = None,
                  refine_tol: float = 1e-9, prune: bool = True, bound_steps: int = 1,
                  power: PowerLimits | None = None) -> None:
         if not regions:
@@ -429,6 +437,8 @@ class QpAllocator:
         self.subproblems = [_SubProblem(self.regions, c, self.bal_scaled, self.scale, sub_settings, self.power_rows)
                             for c in combos]
         self.refine_steps = refine_steps
+        if refine_candidates is None:
+            refine_candidates = self.REFINE_CANDIDATES if self.power_rows is None else self.POWER_REFINE_CANDIDATES
         self.refine_candidates = refine_candidates
         self.refine_tol = refine_tol
         self._last_feasible = 0

@@ -76,7 +76,8 @@ def test_no_lower_power_in_the_combination_by_an_independent_solver(name: str) -
 
 def test_the_bound_keeps_the_best_combination() -> None:
     """Refining every feasible combination fully finds nothing better than the default, which
-    refines three and skips the rest by their dual bound (the MSV: up to 7 feasible combinations)."""
+    refines the best by stage-1 power and skips the rest by their dual bound (the MSV: up to 7
+    feasible combinations)."""
     qp, demands = _setup("msv")
     every = QpAllocator(qp.regions, refine_candidates=100)
     for tau in demands:
