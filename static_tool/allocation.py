@@ -924,10 +924,10 @@ class QpAllocator:
             if attempt == 0 and sub.power is not None:
                 break  # ADMM is slow on the power rows' chords near the boundary: the LP settles it
             if attempt == 0:
-                exact = self._settle_exact(k, tau, vent)
+                u, settled = self._settle_exact(k, tau, vent)
                 solves += 1
-                if exact is not None:
-                    return exact[0], True, solves
+                if settled:
+                    return u, True, solves
                 # unsettled: again from a cold start (a warm start from a distant demand can
                 # stall ADMM near the feasibility boundary) with strict tolerances
                 sub.solver.update_settings(**self.strict)
@@ -960,7 +960,7 @@ class QpAllocator:
             return u, u is not None, solves
         return None, False, solves
 
-    def _settle_exact(self, k: int, tau: Array, vent: Array) -> tuple[Array | None] | None:
+    def _settle_exact(self, k: int, tau: Array, vent: Array) -> tuple[Array | None, bool]:
         """Settle a combination without power rows exactly, as the active-set QP of least balance miss
 
             min ½‖B̃x − b‖² + ½ε‖x − x_k‖²   subject to   G x ≤ h β,   E x = 0   (x = u / s, b = τ scaled)
@@ -969,18 +969,19 @@ class QpAllocator:
         (REGULARISATION) makes the Hessian definite (B̃ has three rows); it leaves a miss of order ε
         on a demand the polygons can deliver (about 1e-11 of the scaled demand at the RV's limit),
         which proximal rounds (x_k the last answer, up to EXACT_ROUNDS) shrink by about ε/σ² each (σ:
-        B̃'s singular values on the active face) to round-off, 1e-16, in one more. Returns (u,) when the
-        minimiser verifies (u then the least ½ xᵀPx of stage 1's QP from there, exact, if it
-        verifies), (None,) when its miss d = b − B̃x* separates the demand from what the
-        combination can deliver (at the minimiser dᵀB̃x ≤ dᵀb − ‖d‖² for every allocation x of the
-        polygons; :meth:`_separated` checks it against the exact support, and the direction is kept
-        as a cut), else None: the LP decides. Near-degenerate sets at the capacity limit, where ADMM
+        B̃'s singular values on the active face) to round-off, 1e-16, in one more. Returns, as
+        :meth:`_settle`, (verified allocation or None, settled?): (u, True) when the minimiser
+        verifies (u then the least ½ xᵀPx of stage 1's QP from there, exact, if it verifies);
+        (None, True) when its miss d = b − B̃x* separates the demand from what the combination can
+        deliver (at the minimiser dᵀB̃x ≤ dᵀb − ‖d‖² for every allocation x of the polygons;
+        :meth:`_separated` checks it against the exact support, and the direction is kept as a
+        cut); else (None, False): the LP decides. Near-degenerate sets at the capacity limit, where ADMM
         stalls, are the case it is for."""
         sub = self.subproblems[k]
         g_x, cap_rows, a_eq = self._rows_over_x(sub)
         h_x = sub.h_all * sub.row_ventilation(vent) / cap_rows
         if h_x.size and float(np.min(h_x)) < 0.0:
-            return None  # x = 0 outside a polygon: no feasible start
+            return None, False  # x = 0 outside a polygon: no feasible start
         bal = a_eq[:3]
         b = tau / self.row_scale
         hess = bal.T @ bal + self.REGULARISATION * np.eye(bal.shape[1])
@@ -991,7 +992,7 @@ class QpAllocator:
             res = solve_qp(hess, bal.T @ (bal @ x - b), a_eq[3:], g_x, np.maximum(h_x - g_x @ x, 0.0), working,
                            max_iter=self.EXACT_ITERATIONS)
             if not res.converged:
-                return None
+                return None, False
             x, working = x + res.p, res.working
             miss_norm = float(np.linalg.norm(bal @ x - b))
             if miss_norm <= 1e-15 * float(np.linalg.norm(b)) or miss_norm > 0.1 * last:
@@ -1005,13 +1006,13 @@ class QpAllocator:
             least = solve_qp(np.diag(w), w * x, a_eq, g_x, np.maximum(h_x - g_x @ x, 0.0),
                              max_iter=self.EXACT_ITERATIONS)
             v = self._verify(sub, x + least.p, tau, vent) if least.converged else None
-            return (u if v is None else v,)
+            return (u if v is None else v), True
         miss = b - bal @ x
         norm = float(np.linalg.norm(miss))
         if norm > 0.0 and self._separated(miss[None, :] / norm, b, vent)[0, k]:
             self._remember(miss)
-            return (None,)
-        return None
+            return None, True
+        return None, False
 
     def _settle_lp_power(self, sub: _SubProblem, tau: Array, vent: Array, solves: int
                          ) -> tuple[Array | None, bool, int]:
@@ -1145,10 +1146,10 @@ class QpAllocator:
                 if not total < math.inf:
                     # ADMM's point leaves other rows near the tolerance, so the move off the ray
                     # pushes one past it: move the exact point instead (its rows hold to round-off)
-                    exact = self._settle_exact(k, tau, vent)
+                    exact, _ = self._settle_exact(k, tau, vent)
                     solves += 1
-                    if exact is not None and exact[0] is not None:
-                        moved = self._off_rays(self.subproblems[k], exact[0], tau, vent)
+                    if exact is not None:
+                        moved = self._off_rays(self.subproblems[k], exact, tau, vent)
                         p = float(np.sum(self.power(moved, vent)[1]))
                         if p < math.inf:
                             u, total = moved, p

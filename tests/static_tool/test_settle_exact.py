@@ -55,31 +55,31 @@ def test_exact_settlement_verifies_inside_the_limit_and_proves_outside(name: str
             lam = _limit(qp, k, tau, vent)
             if lam < 1e-6:
                 continue
-            inside = qp._settle_exact(k, lam * 0.99 * tau, vent)
-            assert inside is not None and inside[0] is not None, (tau, k, lam)
-            _check_allocation(qp, k, inside[0], lam * 0.99 * tau, vent)
-            outside = qp._settle_exact(k, lam * 1.01 * tau, vent)
-            assert outside == (None,), (tau, k, lam)
+            inside, settled = qp._settle_exact(k, lam * 0.99 * tau, vent)
+            assert settled and inside is not None, (tau, k, lam)
+            _check_allocation(qp, k, inside, lam * 0.99 * tau, vent)
+            outside, settled = qp._settle_exact(k, lam * 1.01 * tau, vent)
+            assert settled and outside is None, (tau, k, lam)
             # its separating direction is kept (or one within 1e-9 of it): a cut past which no
             # allocation of the combination reaches
             assert np.any(qp._separated(qp._cuts, lam * 1.01 * tau / qp.row_scale, vent)[:, k])
-            on = qp._settle_exact(k, lam * tau, vent)
-            if on is not None:
+            on, settled = qp._settle_exact(k, lam * tau, vent)
+            if settled:
                 decided_on_limit += 1
-                if on[0] is not None:
-                    _check_allocation(qp, k, on[0], lam * tau, vent)
+                if on is not None:
+                    _check_allocation(qp, k, on, lam * tau, vent)
     assert decided_on_limit > 0
 
 
 def test_a_start_outside_a_polygon_is_left_to_the_lp() -> None:
     """x = 0 must meet every zone row (the active-set solver starts there); a negative capacity
-    bound (no real polygon has one) returns None, not a wrong answer."""
+    bound (no real polygon has one) leaves it unsettled, not wrongly answered."""
     regions = build_regions(load_vessel(builtin_vessel_path("rescue_vessel")).full_scale())
     qp = QpAllocator(regions)
     vent = ventilation_pairs(None, qp.n)
     sub = qp.subproblems[0]
     tau = sample_feasible_demands(regions, 1, seed=3)[0]
-    assert qp._settle_exact(0, 0.5 * tau, vent) is not None
+    assert qp._settle_exact(0, 0.5 * tau, vent)[1]
     sub.h_all = sub.h_all.copy()
     sub.h_all[0] = -abs(sub.h_all[0]) - 1.0
-    assert qp._settle_exact(0, 0.5 * tau, vent) is None
+    assert qp._settle_exact(0, 0.5 * tau, vent) == (None, False)
