@@ -265,6 +265,10 @@ class _SubProblem:
         """β_vent of every zone row (ahead or astern, by the row), from ``ventilation`` (N, 2)."""
         return ventilation[self.row_owner, self.row_astern]
 
+    def slack(self, u: Array, ventilation: Array) -> Array:
+        """G u − β h of every zone row at allocation ``u`` [N] (> 0: outside the polygon)."""
+        return self.g_all @ u - self.h_all * self.row_ventilation(ventilation)
+
     def solve(self) -> tuple[int, Array | None, Array | None]:
         """(OSQP status value, x if solved (the thrust components; the power variables go to
         :attr:`x_extra`), separating direction in scaled τ-space if infeasible)."""
@@ -553,7 +557,7 @@ class QpAllocator:
             clean, project = self._clean, self._project
         u = clean @ (x * self.scale)
         u = u + project @ (demand - self.bal @ u)
-        slack = sub.g_all @ u - sub.h_all * sub.row_ventilation(ventilation)
+        slack = sub.slack(u, ventilation)
         if slack.size and np.max(slack / self.scale[2 * sub.row_owner]) > FEASIBILITY_TOL:
             return None
         if sub.e_all.size and np.max(np.abs(sub.e_all @ u)) > FEASIBILITY_TOL * float(np.min(self.scale)):
@@ -579,7 +583,7 @@ class QpAllocator:
         idle units at zero), kept only if every check of :meth:`_verify` still holds; else ``u``."""
         if not np.any(sub.is_ray):
             return u
-        slack = sub.g_all @ u - sub.h_all * sub.row_ventilation(ventilation)
+        slack = sub.slack(u, ventilation)
         cap_rows = self.scale[2 * sub.row_owner]
         thrusting = self._rot & (np.hypot(u[0::2], u[1::2]) > 0.0)
         rays = sub.is_ray & thrusting[sub.row_owner]
@@ -591,7 +595,7 @@ class QpAllocator:
         rhs = np.concatenate([demand - self.bal @ u, -slack[over] - self.RAY_MARGIN * cap_rows[over]])
         moved = u.copy()
         moved[cols] += np.linalg.lstsq(a, rhs, rcond=None)[0]
-        after = sub.g_all @ moved - sub.h_all * sub.row_ventilation(ventilation)
+        after = sub.slack(moved, ventilation)
         if np.max(after / cap_rows) > FEASIBILITY_TOL or np.any(after[rays] >= 0.0) or \
                 np.max(np.abs(self.bal @ moved - demand) / self.row_scale) > BALANCE_TOL:
             return u
@@ -965,7 +969,7 @@ class QpAllocator:
 
             min ½‖B̃x − b‖² + ½ε‖x − x_k‖²   subject to   G x ≤ h β,   E x = 0   (x = u / s, b = τ scaled)
 
-        from x₀ = 0, which meets the zone rows (every polygon holds the origin; else None). ε
+        from x₀ = 0, which meets the zone rows (every polygon holds the origin; else unsettled). ε
         (REGULARISATION) makes the Hessian definite (B̃ has three rows); it leaves a miss of order ε
         on a demand the polygons can deliver (about 1e-11 of the scaled demand at the RV's limit),
         which proximal rounds (x_k the last answer, up to EXACT_ROUNDS) shrink by about ε/σ² each (σ:
@@ -1035,6 +1039,28 @@ class QpAllocator:
             u = self._verify(sub, np.asarray(res.x)[: sub.n_thrust], tau, vent)
             return u, u is not None, solves
         return None, False, solves
+
+    def _candidate(self, k: int, u: Array, tau: Array, vent: Array) -> tuple[float, Array, int]:
+        """(DNV power, allocation, solves used) of combination ``k``'s verified stage-1 allocation
+        ``u``. A thrust a hair inside a forbidden sector (power inf) is moved off the ray
+        (:meth:`_off_rays`; without power rows); where ADMM's point leaves other rows so near the
+        tolerance that the move pushes one past it, the exact point (:meth:`_settle_exact`, rows
+        held to round-off) is moved instead."""
+        total = float(np.sum(self.power(u, vent)[1]))
+        if total < math.inf or self.power_rows is not None:
+            return total, u, 0
+        sub = self.subproblems[k]
+        u = self._off_rays(sub, u, tau, vent)
+        total = float(np.sum(self.power(u, vent)[1]))
+        if total < math.inf:
+            return total, u, 0
+        exact, _ = self._settle_exact(k, tau, vent)
+        if exact is not None:
+            moved = self._off_rays(sub, exact, tau, vent)
+            p = float(np.sum(self.power(moved, vent)[1]))
+            if p < math.inf:
+                return p, moved, 1
+        return total, u, 1
 
     def _stage2(self, candidates: list[tuple[float, Array, int]], bounds: _Bounds | None, tau: Array,
                 vent: Array) -> tuple[tuple[float, Array, int], int]:
@@ -1139,20 +1165,8 @@ class QpAllocator:
             if feasibility_only:
                 best = (math.nan, u, k)
                 break
-            total = float(np.sum(self.power(u, vent)[1]))
-            if not total < math.inf and self.power_rows is None:  # a thrust a hair inside a sector
-                u = self._off_rays(self.subproblems[k], u, tau, vent)
-                total = float(np.sum(self.power(u, vent)[1]))
-                if not total < math.inf:
-                    # ADMM's point leaves other rows near the tolerance, so the move off the ray
-                    # pushes one past it: move the exact point instead (its rows hold to round-off)
-                    exact, _ = self._settle_exact(k, tau, vent)
-                    solves += 1
-                    if exact is not None:
-                        moved = self._off_rays(self.subproblems[k], exact, tau, vent)
-                        p = float(np.sum(self.power(moved, vent)[1]))
-                        if p < math.inf:
-                            u, total = moved, p
+            total, u, used = self._candidate(k, u, tau, vent)
+            solves += used
             candidates.append((total, u, k))
             if bounds:
                 bounds.incumbent = min(bounds.incumbent, candidates[-1][0])
